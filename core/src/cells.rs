@@ -1,0 +1,192 @@
+//! Unbounded hashed cell list for the self-avoidance test.
+//!
+//! Space is cut into cubes of side `l_min`; cube coordinates are hashed into a
+//! fixed table of buckets, each an intrusive doubly linked list of vertices.
+//! Any pair closer than `l_min` lies in the same or adjacent cubes, so the
+//! 27 cubes around a point hold every candidate. The grid has no edges: a
+//! vesicle can migrate any distance (the reference code's finite grid aborts
+//! at ≈ 55 `l_min`). Hash collisions only add candidates, which the distance
+//! test discards. Queries and updates are O(1) and never allocate.
+
+use alloc::vec::Vec;
+
+use crate::math::{dist2, Vec3};
+
+const NONE: u32 = u32::MAX;
+
+/// The cell list. Built once per mesh; updated when a vertex move is accepted.
+#[derive(Clone, Debug)]
+pub struct CellList {
+    inv_side: f64,
+    mask: usize,
+    head: Vec<u32>,
+    next: Vec<u32>,
+    prev: Vec<u32>,
+    bucket: Vec<u32>,
+}
+
+impl CellList {
+    /// Builds the list for `positions` with cubes of side `side` (must be at
+    /// least the exclusion distance).
+    pub fn new(positions: &[Vec3], side: f64) -> CellList {
+        let n = positions.len();
+        let size = (4 * n).next_power_of_two().max(64);
+        let mut cl = CellList {
+            inv_side: 1.0 / side,
+            mask: size - 1,
+            head: alloc::vec![NONE; size],
+            next: alloc::vec![NONE; n],
+            prev: alloc::vec![NONE; n],
+            bucket: alloc::vec![0; n],
+        };
+        for (i, p) in positions.iter().enumerate() {
+            let b = cl.bucket_of_point(p);
+            cl.link(i as u32, b);
+        }
+        cl
+    }
+
+    #[inline]
+    fn cell_coords(&self, p: &Vec3) -> [i64; 3] {
+        [
+            libm::floor(p.x * self.inv_side) as i64,
+            libm::floor(p.y * self.inv_side) as i64,
+            libm::floor(p.z * self.inv_side) as i64,
+        ]
+    }
+
+    #[inline]
+    fn hash(&self, c: [i64; 3]) -> usize {
+        let h = (c[0] as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
+            ^ (c[1] as u64).wrapping_mul(0xC2B2_AE3D_27D4_EB4F)
+            ^ (c[2] as u64).wrapping_mul(0x1656_67B1_9E37_79F9);
+        ((h ^ (h >> 29)) as usize) & self.mask
+    }
+
+    #[inline]
+    fn bucket_of_point(&self, p: &Vec3) -> u32 {
+        self.hash(self.cell_coords(p)) as u32
+    }
+
+    #[inline]
+    fn link(&mut self, i: u32, b: u32) {
+        let h = self.head[b as usize];
+        self.next[i as usize] = h;
+        self.prev[i as usize] = NONE;
+        if h != NONE {
+            self.prev[h as usize] = i;
+        }
+        self.head[b as usize] = i;
+        self.bucket[i as usize] = b;
+    }
+
+    #[inline]
+    fn unlink(&mut self, i: u32) {
+        let (p, n) = (self.prev[i as usize], self.next[i as usize]);
+        if p != NONE {
+            self.next[p as usize] = n;
+        } else {
+            self.head[self.bucket[i as usize] as usize] = n;
+        }
+        if n != NONE {
+            self.prev[n as usize] = p;
+        }
+    }
+
+    /// True if some vertex other than `exclude` lies within distance²
+    /// `r2` (inclusive) of `p`.
+    #[inline]
+    pub fn any_within(&self, p: &Vec3, r2: f64, exclude: u32, positions: &[Vec3]) -> bool {
+        let c = self.cell_coords(p);
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                for dz in -1..=1 {
+                    let b = self.hash([c[0] + dx, c[1] + dy, c[2] + dz]);
+                    let mut j = self.head[b];
+                    while j != NONE {
+                        if j != exclude && dist2(p, &positions[j as usize]) <= r2 {
+                            return true;
+                        }
+                        j = self.next[j as usize];
+                    }
+                }
+            }
+        }
+        false
+    }
+
+    /// Calls `f(j)` for every vertex `j != exclude` within distance² `r2`
+    /// of `p`.
+    pub fn for_each_within<F: FnMut(usize)>(&self, p: &Vec3, r2: f64, exclude: u32, positions: &[Vec3], mut f: F) {
+        let c = self.cell_coords(p);
+        // Several of the 27 cubes can share a bucket; visit each bucket once.
+        let mut seen: heapless::Vec<usize, 27> = heapless::Vec::new();
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                for dz in -1..=1 {
+                    let b = self.hash([c[0] + dx, c[1] + dy, c[2] + dz]);
+                    if seen.contains(&b) {
+                        continue;
+                    }
+                    let _ = seen.push(b);
+                    let mut j = self.head[b];
+                    while j != NONE {
+                        if j != exclude && dist2(p, &positions[j as usize]) <= r2 {
+                            f(j as usize);
+                        }
+                        j = self.next[j as usize];
+                    }
+                }
+            }
+        }
+    }
+
+    /// Files vertex `i` under its new position `p`.
+    #[inline]
+    pub fn relocate(&mut self, i: usize, p: &Vec3) {
+        let b = self.bucket_of_point(p);
+        if b != self.bucket[i] {
+            self.unlink(i as u32);
+            self.link(i as u32, b);
+        }
+    }
+
+    /// True if vertex `i` is filed under the bucket of `p`.
+    pub fn is_filed_at(&self, i: usize, p: &Vec3) -> bool {
+        self.bucket[i] == self.bucket_of_point(p)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::{uniform, vec3};
+    use rand_core::SeedableRng;
+    use rand_xoshiro::Xoshiro256PlusPlus;
+
+    #[test]
+    fn finds_exactly_the_pairs_a_brute_force_finds() {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(7);
+        let mut pts: Vec<Vec3> = (0..400)
+            .map(|_| vec3(uniform(&mut rng) * 8.0 - 4.0, uniform(&mut rng) * 8.0 + 1e3, uniform(&mut rng) * 8.0 - 4.0))
+            .collect();
+        let mut cl = CellList::new(&pts, 1.0);
+        for step in 0..2000 {
+            let i = step % pts.len();
+            let q = vec3(uniform(&mut rng) * 8.0 - 4.0, uniform(&mut rng) * 8.0 + 1e3, uniform(&mut rng) * 8.0 - 4.0);
+            let brute = pts.iter().enumerate().any(|(j, p)| j != i && dist2(&q, p) <= 1.0);
+            assert_eq!(cl.any_within(&q, 1.0, i as u32, &pts), brute);
+            let mut found = Vec::new();
+            cl.for_each_within(&q, 1.0, i as u32, &pts, |j| found.push(j));
+            let mut expect: Vec<usize> = (0..pts.len()).filter(|&j| j != i && dist2(&q, &pts[j]) <= 1.0).collect();
+            found.sort_unstable();
+            expect.sort_unstable();
+            assert_eq!(found, expect);
+            pts[i] = q;
+            cl.relocate(i, &q);
+        }
+        for (i, p) in pts.iter().enumerate() {
+            assert!(cl.is_filed_at(i, p));
+        }
+    }
+}

@@ -1,0 +1,1139 @@
+//! The Metropolis engine: trial moves, constraints, acceptance, sweeps.
+//!
+//! The path of one vertex-move trial:
+//!
+//! 1. **propose** a displacement (MODEL.md §4.1);
+//! 2. **constraints**: bond window of the moved vertex's bonds, the
+//!    substrate wall, self-avoidance through the [`CellList`] — an invalid
+//!    trial is rejected before any energy is touched;
+//! 3. **patch geometry**: the trial triangles around the vertex and, as far
+//!    as the terms require ([`Requirements`]), the trial geometry of the
+//!    vertex and its 1-ring, computed once;
+//! 4. **term deltas**: every term prices the same [`VertexMove`];
+//! 5. **accept/reject**: Metropolis on `energy + work`;
+//! 6. **cache update** of only the affected triangles and vertices.
+//!
+//! Bond flips and protein exchanges follow the same pattern. No step of a
+//! trial allocates. One sweep (MODEL.md §4.4) is `N` vertex trials in index
+//! order (or at random vertices, [`VertexOrder::Random`]), then `3N` flip
+//! trials on uniformly drawn bonds, then the optional protein exchanges.
+
+use rand_core::Rng;
+
+use crate::cells::CellList;
+use crate::error::{InvariantError, ParamError};
+use crate::geometry::TriGeom;
+use crate::math::{dist2, uniform, uniform_index, vec3, Vec3};
+use crate::mesh::{canonical_triangle, vertex_geometry_with, Mesh, MeshData, Ring, MAX_DEGREE, MIN_DEGREE};
+use crate::term::{BondFlip, Delta, EnergyTerm, GeometryLevel, PatchVertex, ProteinExchange, Requirements, VertexMove};
+
+/// How a vertex displacement is drawn.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub enum Displacement {
+    /// The reference rule: radius `s·U` (uniform in `[0, s)`, so *not*
+    /// uniform in the ball) in an isotropic direction. Reproduces the paper's
+    /// kinetics. Symmetric, hence a valid Metropolis proposal.
+    #[default]
+    Reference,
+    /// Uniform in the ball of radius `s` (radius `s·U^{1/3}`).
+    UniformBall,
+}
+
+/// Order of the `N` vertex trials of a sweep.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub enum VertexOrder {
+    /// Vertices `0, 1, …, N−1` in index order (the reference).
+    #[default]
+    Sequential,
+    /// `N` vertices drawn uniformly with replacement (each single trial then
+    /// satisfies detailed balance on its own).
+    Random,
+}
+
+/// Move-set parameters.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct MoveParams {
+    /// Maximal displacement `s` of a vertex trial (paper: 0.15).
+    pub step_size: f64,
+    /// Displacement distribution.
+    pub displacement: Displacement,
+    /// Vertex order within a sweep.
+    pub vertex_order: VertexOrder,
+    /// Flip trials per vertex per sweep (reference: 3, i.e. `3N` flips).
+    pub flips_per_vertex: f64,
+    /// Protein-exchange trials per vertex per sweep (default 0: off). The
+    /// exchange move is not in the paper's code: it speeds up the kinetics of
+    /// protein rearrangement but leaves the equilibrium of the conservative
+    /// terms unchanged (it is a symmetric proposal priced by every term).
+    pub exchanges_per_vertex: f64,
+}
+
+impl Default for MoveParams {
+    fn default() -> Self {
+        MoveParams {
+            step_size: 0.15,
+            displacement: Displacement::Reference,
+            vertex_order: VertexOrder::Sequential,
+            flips_per_vertex: 3.0,
+            exchanges_per_vertex: 0.0,
+        }
+    }
+}
+
+/// Hard constraints (MODEL.md §3).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct Constraints {
+    /// Minimal bond length (1 = `l_min`).
+    pub min_bond: f64,
+    /// Maximal bond length `l_max` (paper: 1.7; must stay below
+    /// `√3 · min_distance` so that the surface cannot pass through itself).
+    pub max_bond: f64,
+    /// Minimal distance between any two vertices (1 = `l_min`).
+    pub min_distance: f64,
+    /// Height of the hard substrate wall: every vertex keeps `z ≥ wall`.
+    pub wall: Option<f64>,
+}
+
+impl Default for Constraints {
+    fn default() -> Self {
+        Constraints {
+            min_bond: 1.0,
+            max_bond: 1.7,
+            min_distance: 1.0,
+            wall: None,
+        }
+    }
+}
+
+/// Everything that configures an [`Engine`] besides the mesh and the terms.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct EngineConfig {
+    /// The move set.
+    pub moves: MoveParams,
+    /// The hard constraints.
+    pub constraints: Constraints,
+    /// If non-zero, translate the vesicle so that its centre of mass is at
+    /// `x = y = 0` after every this many sweeps (MODEL.md §7: the reference
+    /// re-centres once per frame; z is never shifted).
+    pub recenter_xy_every: u64,
+    /// Check local invariants after every accepted move (always on in debug
+    /// builds). A violation panics: it is a kernel bug.
+    pub check_invariants: bool,
+}
+
+impl EngineConfig {
+    /// Checks every parameter's range.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        let m = &self.moves;
+        let c = &self.constraints;
+        let err = |name, value, allowed| Err(ParamError { name, value, allowed });
+        if !(m.step_size > 0.0 && m.step_size.is_finite()) {
+            return err("step_size", m.step_size, "a finite number > 0");
+        }
+        if !(m.flips_per_vertex >= 0.0 && m.flips_per_vertex <= 1e3) {
+            return err("flips_per_vertex", m.flips_per_vertex, "0 ..= 1000");
+        }
+        if !(m.exchanges_per_vertex >= 0.0 && m.exchanges_per_vertex <= 1e3) {
+            return err("exchanges_per_vertex", m.exchanges_per_vertex, "0 ..= 1000");
+        }
+        if !(c.min_distance > 0.0 && c.min_distance.is_finite()) {
+            return err("min_distance", c.min_distance, "a finite number > 0");
+        }
+        if !(c.min_bond > 0.0 && c.min_bond.is_finite()) {
+            return err("min_bond", c.min_bond, "a finite number > 0");
+        }
+        if !(c.max_bond > c.min_bond) {
+            return err("max_bond", c.max_bond, "greater than min_bond");
+        }
+        if !(c.max_bond < libm::sqrt(3.0) * c.min_distance) {
+            return err(
+                "max_bond",
+                c.max_bond,
+                "below sqrt(3) * min_distance (otherwise vertices can pass through triangles)",
+            );
+        }
+        if let Some(w) = c.wall {
+            if !w.is_finite() {
+                return err("wall", w, "a finite height");
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Counters of one move type.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct MoveStats {
+    /// Trials attempted.
+    pub attempted: u64,
+    /// Trials accepted.
+    pub accepted: u64,
+    /// Trials rejected by a hard constraint (never priced).
+    pub invalid: u64,
+    /// Trials a term forbade or priced as non-finite.
+    pub forbidden: u64,
+}
+
+impl MoveStats {
+    /// Accepted / attempted (0 when nothing was attempted).
+    pub fn acceptance(&self) -> f64 {
+        if self.attempted == 0 {
+            0.0
+        } else {
+            self.accepted as f64 / self.attempted as f64
+        }
+    }
+}
+
+/// Counters of all move types.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct Stats {
+    /// Vertex moves.
+    pub vertex: MoveStats,
+    /// Bond flips.
+    pub flip: MoveStats,
+    /// Flips rejected only because an endpoint would exceed [`MAX_DEGREE`]
+    /// (included in `flip.invalid`).
+    pub flip_degree_cap: u64,
+    /// Protein exchanges (a draw of a bond that is not protein–bare counts
+    /// as invalid).
+    pub exchange: MoveStats,
+}
+
+/// What happened to one trial.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Outcome {
+    /// Rejected by a hard constraint (or, for flips, an impossible topology).
+    Invalid,
+    /// Rejected because a term returned a non-finite price.
+    Forbidden,
+    /// Rejected by the Metropolis test.
+    Rejected,
+    /// Accepted and applied.
+    Accepted,
+}
+
+/// The result of pricing a proposal without applying it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Proposal {
+    /// Whether the proposal satisfies every hard constraint.
+    pub valid: bool,
+    /// The summed price of all terms (zero when invalid).
+    pub delta: Delta,
+}
+
+/// Serialisable state of an engine (everything except the terms and the RNG).
+#[derive(Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct EngineState {
+    /// The mesh.
+    pub mesh: MeshData,
+    /// The configuration.
+    pub config: EngineConfig,
+    /// Move counters.
+    pub stats: Stats,
+    /// Completed sweeps.
+    pub sweeps: u64,
+    /// Sum of the conservative `energy` deltas of all accepted moves.
+    pub energy_sum: f64,
+    /// Sum of the `work` of all accepted moves.
+    pub work_sum: f64,
+}
+
+/// An error building an engine.
+#[derive(Clone, Debug, PartialEq)]
+pub enum EngineError {
+    /// A parameter out of range.
+    Param(ParamError),
+    /// The mesh violates a constraint or its topology is broken.
+    Invariant(InvariantError),
+}
+
+impl core::fmt::Display for EngineError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            EngineError::Param(e) => write!(f, "{e}"),
+            EngineError::Invariant(e) => write!(f, "initial state: {e}"),
+        }
+    }
+}
+
+impl core::error::Error for EngineError {}
+
+impl From<ParamError> for EngineError {
+    fn from(e: ParamError) -> Self {
+        EngineError::Param(e)
+    }
+}
+
+impl From<InvariantError> for EngineError {
+    fn from(e: InvariantError) -> Self {
+        EngineError::Invariant(e)
+    }
+}
+
+/// Fixed-capacity scratch space for one trial (lives on the stack).
+struct Scratch {
+    new_tri: heapless::Vec<TriGeom, MAX_DEGREE>,
+    patch: heapless::Vec<PatchVertex, { MAX_DEGREE + 1 }>,
+}
+
+impl Scratch {
+    #[inline]
+    fn new() -> Self {
+        Scratch {
+            new_tri: heapless::Vec::new(),
+            patch: heapless::Vec::new(),
+        }
+    }
+}
+
+/// The trial state of a flip, computed before the decision.
+struct FlipTrial {
+    i: u32,
+    k: u32,
+    m: u32,
+    p: u32,
+    t1: u32,
+    t2: u32,
+    tri_a: [u32; 3],
+    tri_b: [u32; 3],
+    geom_a: TriGeom,
+    geom_b: TriGeom,
+    rings: [Ring; 4],
+}
+
+/// The Monte Carlo engine: a mesh, its cell list, a set of terms and the
+/// move configuration.
+///
+/// ```
+/// use minicell_core::{builder, Engine, EngineConfig};
+/// use rand_core::SeedableRng;
+///
+/// let mesh = builder::dipyramid(4).unwrap();
+/// let mut engine = Engine::new(mesh, (), EngineConfig::default()).unwrap();
+/// let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(1);
+/// engine.run(10, &mut rng);
+/// assert_eq!(engine.sweeps(), 10);
+/// assert!(engine.check_invariants().is_ok());
+/// ```
+pub struct Engine<T> {
+    mesh: Mesh,
+    cells: CellList,
+    terms: T,
+    config: EngineConfig,
+    req: Requirements,
+    stats: Stats,
+    sweeps: u64,
+    energy_sum: f64,
+    work_sum: f64,
+}
+
+impl<T: EnergyTerm> Engine<T> {
+    /// Builds an engine; fails if a parameter is out of range or the mesh
+    /// violates a constraint (bond window, minimal distance, wall).
+    pub fn new(mesh: Mesh, terms: T, config: EngineConfig) -> Result<Self, EngineError> {
+        config.validate()?;
+        let cells = CellList::new(mesh.positions(), config.constraints.min_distance);
+        let req = terms.requirements();
+        let e = Engine {
+            mesh,
+            cells,
+            terms,
+            config,
+            req,
+            stats: Stats::default(),
+            sweeps: 0,
+            energy_sum: 0.0,
+            work_sum: 0.0,
+        };
+        e.check_invariants()?;
+        Ok(e)
+    }
+
+    /// Restores an engine from a saved state (the terms are supplied anew).
+    pub fn from_state(state: EngineState, terms: T) -> Result<Self, EngineError> {
+        let mesh = crate::mesh::Mesh::from_data(state.mesh).map_err(InvariantError::Topology)?;
+        let mut e = Engine::new(mesh, terms, state.config)?;
+        e.stats = state.stats;
+        e.sweeps = state.sweeps;
+        e.energy_sum = state.energy_sum;
+        e.work_sum = state.work_sum;
+        Ok(e)
+    }
+
+    /// The serialisable state (mesh, configuration, counters).
+    pub fn state(&self) -> EngineState {
+        EngineState {
+            mesh: self.mesh.to_data(),
+            config: self.config,
+            stats: self.stats,
+            sweeps: self.sweeps,
+            energy_sum: self.energy_sum,
+            work_sum: self.work_sum,
+        }
+    }
+
+    /// The mesh (read-only; no copy).
+    #[inline]
+    pub fn mesh(&self) -> &Mesh {
+        &self.mesh
+    }
+
+    /// The terms.
+    #[inline]
+    pub fn terms(&self) -> &T {
+        &self.terms
+    }
+
+    /// Mutable access to the terms (e.g. to switch shear on between stages).
+    /// The geometry requirements are re-read afterwards.
+    pub fn with_terms_mut<F: FnOnce(&mut T)>(&mut self, f: F) {
+        f(&mut self.terms);
+        self.req = self.terms.requirements();
+    }
+
+    /// Replaces the terms, keeping the mesh, counters and sweep count.
+    pub fn replace_terms<U: EnergyTerm>(self, terms: U) -> Engine<U> {
+        let req = terms.requirements();
+        Engine {
+            mesh: self.mesh,
+            cells: self.cells,
+            terms,
+            config: self.config,
+            req,
+            stats: self.stats,
+            sweeps: self.sweeps,
+            energy_sum: self.energy_sum,
+            work_sum: self.work_sum,
+        }
+    }
+
+    /// The configuration.
+    #[inline]
+    pub fn config(&self) -> &EngineConfig {
+        &self.config
+    }
+
+    /// Changes the move parameters (validated).
+    pub fn set_moves(&mut self, moves: MoveParams) -> Result<(), ParamError> {
+        let mut c = self.config;
+        c.moves = moves;
+        c.validate()?;
+        self.config = c;
+        Ok(())
+    }
+
+    /// Moves the substrate wall (or removes it); fails if a vertex would be
+    /// below it.
+    pub fn set_wall(&mut self, wall: Option<f64>) -> Result<(), EngineError> {
+        let mut c = self.config;
+        c.constraints.wall = wall;
+        c.validate()?;
+        if let Some(w) = wall {
+            if let Some((v, p)) = self.mesh.positions().iter().enumerate().find(|(_, p)| p.z < w) {
+                return Err(InvariantError::BelowWall { vertex: v, z: p.z }.into());
+            }
+        }
+        self.config = c;
+        Ok(())
+    }
+
+    /// Replaces all positions (e.g. from a host simulator), after checking
+    /// the constraints; on failure nothing changes.
+    pub fn set_positions(&mut self, positions: &[Vec3]) -> Result<(), InvariantError> {
+        let old = self.mesh.positions().to_vec();
+        self.mesh.set_positions_unchecked(positions);
+        self.cells = CellList::new(self.mesh.positions(), self.config.constraints.min_distance);
+        if let Err(e) = self.check_invariants() {
+            self.mesh.set_positions_unchecked(&old);
+            self.cells = CellList::new(self.mesh.positions(), self.config.constraints.min_distance);
+            return Err(e);
+        }
+        Ok(())
+    }
+
+    /// Applies a rigid rotation about the vertical axis through the centre
+    /// of mass (leaves every energy term invariant; used to orient a
+    /// phenotype).
+    pub fn rotate_about_z(&mut self, angle: f64) {
+        let c = self.mesh.center_of_mass();
+        self.mesh.rotate_about_z(angle, c.x, c.y);
+        self.cells = CellList::new(self.mesh.positions(), self.config.constraints.min_distance);
+    }
+
+    /// Move counters.
+    #[inline]
+    pub fn stats(&self) -> &Stats {
+        &self.stats
+    }
+
+    /// Resets the move counters (e.g. per output frame).
+    pub fn reset_stats(&mut self) {
+        self.stats = Stats::default();
+    }
+
+    /// Completed sweeps.
+    #[inline]
+    pub fn sweeps(&self) -> u64 {
+        self.sweeps
+    }
+
+    /// Sum of the conservative energy deltas of all accepted moves. Equals
+    /// `total(now) − total(start)` of the conservative terms up to round-off.
+    #[inline]
+    pub fn energy_sum(&self) -> f64 {
+        self.energy_sum
+    }
+
+    /// Sum of the work of all accepted moves (a diagnostic, not a state
+    /// function).
+    #[inline]
+    pub fn work_sum(&self) -> f64 {
+        self.work_sum
+    }
+
+    /// The combined geometry requirements of the terms.
+    #[inline]
+    pub fn requirements(&self) -> Requirements {
+        self.req
+    }
+
+    /// Runs `n` sweeps.
+    pub fn run<R: Rng + ?Sized>(&mut self, n: u64, rng: &mut R) {
+        for _ in 0..n {
+            self.sweep(rng);
+        }
+    }
+
+    /// Number of flip trials per sweep.
+    #[inline]
+    pub fn flips_per_sweep(&self) -> usize {
+        libm::round(self.config.moves.flips_per_vertex * self.mesh.n_vertices() as f64) as usize
+    }
+
+    /// Number of protein-exchange trials per sweep.
+    #[inline]
+    pub fn exchanges_per_sweep(&self) -> usize {
+        libm::round(self.config.moves.exchanges_per_vertex * self.mesh.n_vertices() as f64) as usize
+    }
+
+    /// One MC sweep (MODEL.md §4.4).
+    pub fn sweep<R: Rng + ?Sized>(&mut self, rng: &mut R) {
+        let n = self.mesh.n_vertices();
+        for t in 0..n {
+            let i = match self.config.moves.vertex_order {
+                VertexOrder::Sequential => t,
+                VertexOrder::Random => uniform_index(rng, n),
+            };
+            let d = self.propose_displacement(rng);
+            self.try_vertex_move(i, d, rng);
+        }
+        let nb = self.mesh.n_bonds();
+        for _ in 0..self.flips_per_sweep() {
+            let b = uniform_index(rng, nb);
+            self.try_flip(b, rng);
+        }
+        for _ in 0..self.exchanges_per_sweep() {
+            let b = uniform_index(rng, nb);
+            self.try_exchange(b, rng);
+        }
+        self.sweeps += 1;
+        let every = self.config.recenter_xy_every;
+        if every > 0 && self.sweeps % every == 0 {
+            self.recenter_xy();
+        }
+    }
+
+    /// Draws a displacement from the configured proposal (3 uniforms).
+    #[inline]
+    pub fn propose_displacement<R: Rng + ?Sized>(&self, rng: &mut R) -> Vec3 {
+        let s = self.config.moves.step_size;
+        let u1 = uniform(rng);
+        let u2 = uniform(rng);
+        let u3 = uniform(rng);
+        let r = match self.config.moves.displacement {
+            Displacement::Reference => s * u1,
+            Displacement::UniformBall => s * libm::cbrt(u1),
+        };
+        let phi = 2.0 * core::f64::consts::PI * u2;
+        let cos_t = 2.0 * u3 - 1.0;
+        let sin_t = libm::sqrt((1.0 - cos_t * cos_t).max(0.0));
+        let (sp, cp) = libm::sincos(phi);
+        vec3(r * sin_t * cp, r * sin_t * sp, r * cos_t)
+    }
+
+    /// Translates the vesicle so that its centre of mass has `x = y = 0`
+    /// (z untouched), then rebuilds caches and the cell list.
+    pub fn recenter_xy(&mut self) {
+        let c = self.mesh.center_of_mass();
+        self.mesh.translate(&vec3(-c.x, -c.y, 0.0));
+        self.cells = CellList::new(self.mesh.positions(), self.config.constraints.min_distance);
+    }
+
+    /// Metropolis: accept with probability `min(1, e^{−Δ})`; never accepts a
+    /// non-finite Δ, never computes NaN (`exp` of a large negative number
+    /// underflows to 0).
+    #[inline]
+    fn metropolis<R: Rng + ?Sized>(dw: f64, rng: &mut R) -> bool {
+        if !dw.is_finite() {
+            return false;
+        }
+        if dw <= 0.0 {
+            return true;
+        }
+        uniform(rng) < libm::exp(-dw)
+    }
+
+    // ------------------------------------------------------------------
+    // vertex moves
+    // ------------------------------------------------------------------
+
+    /// Hard constraints for moving vertex `i` to `new`.
+    #[inline]
+    fn vertex_move_valid(&self, i: usize, new: &Vec3) -> bool {
+        let c = &self.config.constraints;
+        let (lo2, hi2) = (c.min_bond * c.min_bond, c.max_bond * c.max_bond);
+        let pos = self.mesh.positions();
+        for &j in self.mesh.neighbours(i) {
+            let d2 = dist2(new, &pos[j as usize]);
+            if !(d2 >= lo2 && d2 <= hi2) {
+                return false;
+            }
+        }
+        if let Some(w) = c.wall {
+            if !(new.z >= w) {
+                return false;
+            }
+        }
+        !self
+            .cells
+            .any_within(new, c.min_distance * c.min_distance, i as u32, pos)
+    }
+
+    /// Trial triangles around `i` (into `sc.new_tri`); false if one is
+    /// degenerate.
+    #[inline]
+    fn vertex_move_triangles(mesh: &Mesh, i: usize, new: &Vec3, sc: &mut Scratch) -> bool {
+        sc.new_tri.clear();
+        let iu = i as u32;
+        let pos = |v: u32| if v == iu { *new } else { mesh.pos[v as usize] };
+        for &t in mesh.rings[i].tri.iter() {
+            let c = mesh.tris[t as usize];
+            let g = TriGeom::new(&pos(c[0]), &pos(c[1]), &pos(c[2]));
+            if g.is_degenerate() {
+                return false;
+            }
+            // capacity equals MAX_DEGREE, the ring's own capacity
+            let _ = sc.new_tri.push(g);
+        }
+        true
+    }
+
+    /// Trial geometry of the moved vertex (`upto_ring == false`) or of the
+    /// whole patch, appended to `sc.patch` from entry `sc.patch.len()` on.
+    #[inline]
+    fn vertex_move_patch(mesh: &Mesh, i: usize, new: &Vec3, sc: &mut Scratch, upto_ring: bool) {
+        let iu = i as u32;
+        let ring_i = &mesh.rings[i];
+        let d = ring_i.len();
+        let pos = |v: u32| if v == iu { *new } else { mesh.pos[v as usize] };
+        if sc.patch.is_empty() {
+            let new_tri = &sc.new_tri;
+            let g = vertex_geometry_with(iu, ring_i, |t| mesh.tris[t as usize], pos, |s, _| new_tri[s]);
+            let _ = sc.patch.push(PatchVertex {
+                index: iu,
+                old: mesh.vgeom[i],
+                new: g,
+            });
+        }
+        if !upto_ring || sc.patch.len() > 1 {
+            return;
+        }
+        for s in 0..d {
+            let j = ring_i.nb[s];
+            let sp = if s == 0 { d - 1 } else { s - 1 };
+            let (ta, tb) = (ring_i.tri[s], ring_i.tri[sp]);
+            let (ga, gb) = (sc.new_tri[s], sc.new_tri[sp]);
+            let g = vertex_geometry_with(
+                j,
+                &mesh.rings[j as usize],
+                |t| mesh.tris[t as usize],
+                pos,
+                |_, t| {
+                    if t == ta {
+                        ga
+                    } else if t == tb {
+                        gb
+                    } else {
+                        mesh.tri_geom[t as usize]
+                    }
+                },
+            );
+            let _ = sc.patch.push(PatchVertex {
+                index: j,
+                old: mesh.vgeom[j as usize],
+                new: g,
+            });
+        }
+    }
+
+    /// Shared path of [`Self::try_vertex_move`] and
+    /// [`Self::evaluate_vertex_move`].
+    #[inline]
+    fn vertex_trial<R: Rng + ?Sized>(&mut self, i: usize, d: &Vec3, rng: Option<&mut R>) -> (Outcome, Delta) {
+        let old = self.mesh.pos[i];
+        let new = old + d;
+        if !self.vertex_move_valid(i, &new) {
+            return (Outcome::Invalid, Delta::ZERO);
+        }
+        let mut sc = Scratch::new();
+        if !Self::vertex_move_triangles(&self.mesh, i, &new, &mut sc) {
+            return (Outcome::Invalid, Delta::ZERO);
+        }
+        let level = self.req.vertex_move;
+        if level >= GeometryLevel::MovedVertex {
+            Self::vertex_move_patch(&self.mesh, i, &new, &mut sc, level == GeometryLevel::Patch);
+        }
+        let delta = {
+            let mv = VertexMove {
+                vertex: i,
+                old_position: old,
+                new_position: new,
+                patch: &sc.patch,
+            };
+            self.terms.vertex_move(&self.mesh, &mv)
+        };
+        let dw = delta.total();
+        let Some(rng) = rng else {
+            return (if dw.is_finite() { Outcome::Rejected } else { Outcome::Forbidden }, delta);
+        };
+        if !dw.is_finite() {
+            return (Outcome::Forbidden, delta);
+        }
+        if !Self::metropolis(dw, rng) {
+            return (Outcome::Rejected, delta);
+        }
+        // Commit: complete the patch if the terms did not need all of it.
+        Self::vertex_move_patch(&self.mesh, i, &new, &mut sc, true);
+        let m = &mut self.mesh;
+        m.pos[i] = new;
+        for (s, &t) in m.rings[i].tri.iter().enumerate() {
+            m.tri_geom[t as usize] = sc.new_tri[s];
+        }
+        for pv in sc.patch.iter() {
+            m.vgeom[pv.index as usize] = pv.new;
+        }
+        self.cells.relocate(i, &new);
+        self.energy_sum += delta.energy;
+        self.work_sum += delta.work;
+        if cfg!(debug_assertions) || self.config.check_invariants {
+            self.assert_local_vertex(i);
+        }
+        (Outcome::Accepted, delta)
+    }
+
+    /// One vertex-move trial of vertex `i` by displacement `d`, with the
+    /// Metropolis decision drawn from `rng` (at most one uniform).
+    pub fn try_vertex_move<R: Rng + ?Sized>(&mut self, i: usize, d: Vec3, rng: &mut R) -> Outcome {
+        let (o, _) = self.vertex_trial(i, &d, Some(rng));
+        let s = &mut self.stats.vertex;
+        s.attempted += 1;
+        match o {
+            Outcome::Invalid => s.invalid += 1,
+            Outcome::Forbidden => s.forbidden += 1,
+            Outcome::Accepted => s.accepted += 1,
+            Outcome::Rejected => {}
+        }
+        o
+    }
+
+    /// Prices moving vertex `i` by `d` without applying it or touching any
+    /// counter.
+    pub fn evaluate_vertex_move(&mut self, i: usize, d: Vec3) -> Proposal {
+        let (o, delta) = self.vertex_trial::<NoRng>(i, &d, None);
+        Proposal {
+            valid: o != Outcome::Invalid,
+            delta: if o == Outcome::Invalid { Delta::ZERO } else { delta },
+        }
+    }
+
+    // ------------------------------------------------------------------
+    // bond flips
+    // ------------------------------------------------------------------
+
+    /// Topological validity and trial state of flipping bond `b`.
+    fn flip_prepare(&mut self, b: usize, count: bool) -> Option<FlipTrial> {
+        let mesh = &self.mesh;
+        let [i, k] = mesh.bonds[b];
+        let ri = &mesh.rings[i as usize];
+        let di = ri.len();
+        let a = ri.position(k)?;
+        let an = if a + 1 == di { 0 } else { a + 1 };
+        let ap = if a == 0 { di - 1 } else { a - 1 };
+        let m = ri.nb[an];
+        let p = ri.nb[ap];
+        let (t1, t2) = (ri.tri[a], ri.tri[ap]);
+        if m == p || mesh.rings[m as usize].position(p).is_some() {
+            return None;
+        }
+        if di <= MIN_DEGREE || mesh.rings[k as usize].len() <= MIN_DEGREE {
+            return None;
+        }
+        let c = &self.config.constraints;
+        let d2 = dist2(&mesh.pos[m as usize], &mesh.pos[p as usize]);
+        if !(d2 <= c.max_bond * c.max_bond && d2 >= c.min_bond * c.min_bond) {
+            return None;
+        }
+        if mesh.rings[m as usize].len() >= MAX_DEGREE || mesh.rings[p as usize].len() >= MAX_DEGREE {
+            if count {
+                self.stats.flip_degree_cap += 1;
+            }
+            return None;
+        }
+        let tri_a = canonical_triangle([p, k, m]);
+        let tri_b = canonical_triangle([m, i, p]);
+        let tg = |t: [u32; 3]| {
+            TriGeom::new(
+                &mesh.pos[t[0] as usize],
+                &mesh.pos[t[1] as usize],
+                &mesh.pos[t[2] as usize],
+            )
+        };
+        let (geom_a, geom_b) = (tg(tri_a), tg(tri_b));
+        if geom_a.is_degenerate() || geom_b.is_degenerate() {
+            return None;
+        }
+        // New rings (see BondFlip for the labelling).
+        let mut r_i = mesh.rings[i as usize].clone();
+        r_i.nb.remove(a);
+        r_i.tri.remove(a);
+        let mut r_k = mesh.rings[k as usize].clone();
+        let bk = r_k.position(i)?;
+        r_k.nb.remove(bk);
+        r_k.tri.remove(bk);
+        let mut r_m = mesh.rings[m as usize].clone();
+        let cm = r_m.position(i)?;
+        r_m.tri[cm] = t2;
+        r_m.nb.insert(cm + 1, p).ok()?;
+        r_m.tri.insert(cm + 1, t1).ok()?;
+        let mut r_p = mesh.rings[p as usize].clone();
+        let ep = r_p.position(k)?;
+        r_p.tri[ep] = t1;
+        r_p.nb.insert(ep + 1, m).ok()?;
+        r_p.tri.insert(ep + 1, t2).ok()?;
+        Some(FlipTrial {
+            i,
+            k,
+            m,
+            p,
+            t1,
+            t2,
+            tri_a,
+            tri_b,
+            geom_a,
+            geom_b,
+            rings: [r_i, r_k, r_m, r_p],
+        })
+    }
+
+    /// Trial geometry of the four quadrilateral vertices.
+    fn flip_patch(mesh: &Mesh, ft: &FlipTrial, sc: &mut Scratch) {
+        sc.patch.clear();
+        for (n, &v) in [ft.i, ft.k, ft.m, ft.p].iter().enumerate() {
+            let g = vertex_geometry_with(
+                v,
+                &ft.rings[n],
+                |t| {
+                    if t == ft.t1 {
+                        ft.tri_a
+                    } else if t == ft.t2 {
+                        ft.tri_b
+                    } else {
+                        mesh.tris[t as usize]
+                    }
+                },
+                |p| mesh.pos[p as usize],
+                |_, t| {
+                    if t == ft.t1 {
+                        ft.geom_a
+                    } else if t == ft.t2 {
+                        ft.geom_b
+                    } else {
+                        mesh.tri_geom[t as usize]
+                    }
+                },
+            );
+            let _ = sc.patch.push(PatchVertex {
+                index: v,
+                old: mesh.vgeom[v as usize],
+                new: g,
+            });
+        }
+    }
+
+    fn flip_trial<R: Rng + ?Sized>(&mut self, b: usize, rng: Option<&mut R>) -> (Outcome, Delta) {
+        let count = rng.is_some();
+        let Some(ft) = self.flip_prepare(b, count) else {
+            return (Outcome::Invalid, Delta::ZERO);
+        };
+        let mut sc = Scratch::new();
+        if self.req.flip >= GeometryLevel::MovedVertex {
+            Self::flip_patch(&self.mesh, &ft, &mut sc);
+        }
+        let delta = {
+            let flip = BondFlip {
+                bond: b,
+                old: [ft.i, ft.k],
+                new: [ft.m, ft.p],
+                patch: &sc.patch,
+            };
+            self.terms.bond_flip(&self.mesh, &flip)
+        };
+        let dw = delta.total();
+        let Some(rng) = rng else {
+            return (if dw.is_finite() { Outcome::Rejected } else { Outcome::Forbidden }, delta);
+        };
+        if !dw.is_finite() {
+            return (Outcome::Forbidden, delta);
+        }
+        if !Self::metropolis(dw, rng) {
+            return (Outcome::Rejected, delta);
+        }
+        if sc.patch.is_empty() {
+            Self::flip_patch(&self.mesh, &ft, &mut sc);
+        }
+        self.commit_flip(b, ft, &sc);
+        self.energy_sum += delta.energy;
+        self.work_sum += delta.work;
+        (Outcome::Accepted, delta)
+    }
+
+    /// One flip trial of bond `b` (index into [`Mesh::bonds`]).
+    pub fn try_flip<R: Rng + ?Sized>(&mut self, b: usize, rng: &mut R) -> Outcome {
+        let (o, _) = self.flip_trial(b, Some(rng));
+        let s = &mut self.stats.flip;
+        s.attempted += 1;
+        match o {
+            Outcome::Invalid => s.invalid += 1,
+            Outcome::Forbidden => s.forbidden += 1,
+            Outcome::Accepted => s.accepted += 1,
+            Outcome::Rejected => {}
+        }
+        o
+    }
+
+    /// Prices flipping bond `b` without applying it or touching a counter.
+    pub fn evaluate_flip(&mut self, b: usize) -> Proposal {
+        let (o, delta) = self.flip_trial::<NoRng>(b, None);
+        Proposal {
+            valid: o != Outcome::Invalid,
+            delta: if o == Outcome::Invalid { Delta::ZERO } else { delta },
+        }
+    }
+
+    /// Flips bond `b` unconditionally if the flip is topologically and
+    /// geometrically valid, ignoring the terms (for tests and hosts);
+    /// returns whether it did. Counters and energy sums are untouched.
+    pub fn force_flip(&mut self, b: usize) -> bool {
+        let Some(ft) = self.flip_prepare(b, false) else {
+            return false;
+        };
+        let mut sc = Scratch::new();
+        Self::flip_patch(&self.mesh, &ft, &mut sc);
+        self.commit_flip(b, ft, &sc);
+        true
+    }
+
+    fn commit_flip(&mut self, b: usize, ft: FlipTrial, sc: &Scratch) {
+        let m = &mut self.mesh;
+        let quad = [ft.i, ft.k, ft.m, ft.p];
+        let [ri, rk, rm, rp] = ft.rings;
+        m.rings[ft.i as usize] = ri;
+        m.rings[ft.k as usize] = rk;
+        m.rings[ft.m as usize] = rm;
+        m.rings[ft.p as usize] = rp;
+        m.tris[ft.t1 as usize] = ft.tri_a;
+        m.tris[ft.t2 as usize] = ft.tri_b;
+        m.tri_geom[ft.t1 as usize] = ft.geom_a;
+        m.tri_geom[ft.t2 as usize] = ft.geom_b;
+        m.bonds[b] = [ft.m.min(ft.p), ft.m.max(ft.p)];
+        for pv in sc.patch.iter() {
+            m.vgeom[pv.index as usize] = pv.new;
+        }
+        if cfg!(debug_assertions) || self.config.check_invariants {
+            self.assert_local_flip(quad);
+        }
+    }
+
+    // ------------------------------------------------------------------
+    // protein exchange
+    // ------------------------------------------------------------------
+
+    fn exchange_trial<R: Rng + ?Sized>(&mut self, b: usize, rng: Option<&mut R>) -> (Outcome, Delta) {
+        let [u, v] = self.mesh.bonds[b];
+        let (u, v) = (u as usize, v as usize);
+        if self.mesh.protein[u] == self.mesh.protein[v] {
+            return (Outcome::Invalid, Delta::ZERO);
+        }
+        let (from, to) = if self.mesh.protein[u] { (u, v) } else { (v, u) };
+        let ex = ProteinExchange {
+            from,
+            to,
+            c: self.mesh.c[from],
+        };
+        let delta = self.terms.protein_exchange(&self.mesh, &ex);
+        let dw = delta.total();
+        let Some(rng) = rng else {
+            return (if dw.is_finite() { Outcome::Rejected } else { Outcome::Forbidden }, delta);
+        };
+        if !dw.is_finite() {
+            return (Outcome::Forbidden, delta);
+        }
+        if !Self::metropolis(dw, rng) {
+            return (Outcome::Rejected, delta);
+        }
+        self.mesh.set_protein(to, Some(ex.c));
+        self.mesh.set_protein(from, None);
+        self.energy_sum += delta.energy;
+        self.work_sum += delta.work;
+        (Outcome::Accepted, delta)
+    }
+
+    /// One protein-exchange trial across bond `b`: if exactly one endpoint
+    /// carries a protein, propose moving it (label and `c`) to the other.
+    pub fn try_exchange<R: Rng + ?Sized>(&mut self, b: usize, rng: &mut R) -> Outcome {
+        let (o, _) = self.exchange_trial(b, Some(rng));
+        let s = &mut self.stats.exchange;
+        s.attempted += 1;
+        match o {
+            Outcome::Invalid => s.invalid += 1,
+            Outcome::Forbidden => s.forbidden += 1,
+            Outcome::Accepted => s.accepted += 1,
+            Outcome::Rejected => {}
+        }
+        o
+    }
+
+    /// Prices a protein exchange across bond `b` without applying it.
+    pub fn evaluate_exchange(&mut self, b: usize) -> Proposal {
+        let (o, delta) = self.exchange_trial::<NoRng>(b, None);
+        Proposal {
+            valid: o != Outcome::Invalid,
+            delta: if o == Outcome::Invalid { Delta::ZERO } else { delta },
+        }
+    }
+
+    // ------------------------------------------------------------------
+    // invariants
+    // ------------------------------------------------------------------
+
+    /// Checks every invariant: topology, bond window, minimal distance,
+    /// wall, cell-list filing and cached geometry (which must equal a
+    /// from-scratch recomputation within 1e-12; the engine keeps it exact).
+    /// O(N).
+    pub fn check_invariants(&self) -> Result<(), InvariantError> {
+        self.mesh.check_topology()?;
+        let c = &self.config.constraints;
+        let pos = self.mesh.positions();
+        for b in self.mesh.bonds() {
+            let d = libm::sqrt(dist2(&pos[b[0] as usize], &pos[b[1] as usize]));
+            if !(d >= c.min_bond && d <= c.max_bond) {
+                return Err(InvariantError::BondLength { bond: *b, length: d });
+            }
+        }
+        for (i, p) in pos.iter().enumerate() {
+            if !self.cells.is_filed_at(i, p) {
+                return Err(InvariantError::CellList(i));
+            }
+            if let Some(w) = c.wall {
+                if !(p.z >= w) {
+                    return Err(InvariantError::BelowWall { vertex: i, z: p.z });
+                }
+            }
+            let mut bad = None;
+            self.cells
+                .for_each_within(p, c.min_distance * c.min_distance, i as u32, pos, |j| bad = Some(j));
+            if let Some(j) = bad {
+                return Err(InvariantError::Overlap {
+                    a: i,
+                    b: j,
+                    distance: libm::sqrt(dist2(p, &pos[j])),
+                });
+            }
+        }
+        let dev = self.mesh.cache_deviation();
+        if !(dev <= 1e-12) {
+            return Err(InvariantError::StaleCache { deviation: dev });
+        }
+        Ok(())
+    }
+
+    fn assert_local_vertex(&self, i: usize) {
+        let m = &self.mesh;
+        for &t in m.rings[i].tri.iter() {
+            let c = m.tris[t as usize];
+            let g = TriGeom::new(&m.pos[c[0] as usize], &m.pos[c[1] as usize], &m.pos[c[2] as usize]);
+            assert!(g == m.tri_geom[t as usize], "stale triangle cache at {t} after moving {i}");
+        }
+        for v in core::iter::once(i).chain(m.rings[i].nb.iter().map(|&j| j as usize)) {
+            assert!(
+                m.vertex_geometry_from_scratch(v) == m.vgeom[v],
+                "stale vertex cache at {v} after moving {i}"
+            );
+        }
+        let c = &self.config.constraints;
+        for &j in m.rings[i].nb.iter() {
+            let d2 = dist2(&m.pos[i], &m.pos[j as usize]);
+            assert!(d2 >= c.min_bond * c.min_bond && d2 <= c.max_bond * c.max_bond);
+        }
+    }
+
+    fn assert_local_flip(&self, quad: [u32; 4]) {
+        let m = &self.mesh;
+        for &v in &quad {
+            let v = v as usize;
+            let ring = &m.rings[v];
+            let d = ring.len();
+            assert!((MIN_DEGREE..=MAX_DEGREE).contains(&d));
+            for s in 0..d {
+                let (x, y) = (ring.nb[s], ring.nb[(s + 1) % d]);
+                assert_eq!(
+                    m.tris[ring.tri[s] as usize],
+                    canonical_triangle([v as u32, x, y]),
+                    "ring/triangle mismatch at {v} after a flip"
+                );
+                let rx = &m.rings[x as usize];
+                let k = rx.position(y).expect("orientation broken after a flip");
+                assert_eq!(rx.nb[(k + 1) % rx.len()], v as u32, "orientation broken after a flip");
+            }
+            assert!(
+                m.vertex_geometry_from_scratch(v) == m.vgeom[v],
+                "stale vertex cache at {v} after a flip"
+            );
+        }
+    }
+}
+
+/// Placeholder RNG type for the evaluate-only paths (never called).
+struct NoRng;
+
+impl rand_core::TryRng for NoRng {
+    type Error = core::convert::Infallible;
+    fn try_next_u32(&mut self) -> Result<u32, Self::Error> {
+        unreachable!("evaluation paths draw no random numbers")
+    }
+    fn try_next_u64(&mut self) -> Result<u64, Self::Error> {
+        unreachable!("evaluation paths draw no random numbers")
+    }
+    fn try_fill_bytes(&mut self, _dst: &mut [u8]) -> Result<(), Self::Error> {
+        unreachable!("evaluation paths draw no random numbers")
+    }
+}

@@ -1,0 +1,230 @@
+//! Discrete differential geometry of the triangulated surface.
+//!
+//! Everything the energy terms need about the shape is computed here, once per
+//! trial move, and handed to every term (see [`crate::term`]):
+//!
+//! * per triangle ([`TriGeom`]): the outward unit normal, the three corner
+//!   cotangents and the area;
+//! * per vertex ([`VertexGeom`]): the mixed ("Voronoi", no obtuse correction)
+//!   area `A_i`, the signed discrete total curvature `C_i = C_1 + C_2` and the
+//!   outward vertex normal (the normalised, *unweighted* sum of the unit normals
+//!   of the incident triangles, MODEL.md §5.0).
+//!
+//! Cotangent formula (MODEL.md §5a), for vertex `i` with 1-ring `j`:
+//!
+//! ```text
+//! w_ij = (cot α_ij + cot β_ij) / 2
+//! h_i  = Σ_j w_ij (r_j − r_i)
+//! A_i  = ¼ Σ_j w_ij |r_j − r_i|²
+//! C_i  = σ_i |h_i| / A_i,   σ_i = +1 if h_i points into the vesicle, else −1
+//! ```
+//!
+//! so `C_i = 2/R > 0` on a sphere of radius `R`.
+//!
+//! Numerical form: a cotangent is `u·v / |u × v|` with the cross-product norm
+//! (no `sqrt(|u|²|v|² − (u·v)²)`, which cancels catastrophically for small
+//! angles), and all three cotangents of a triangle share one `1/|u × v|`.
+//! A triangle whose doubled area is not a positive finite number is reported
+//! as degenerate ([`TriGeom::is_degenerate`]); the engine rejects any move
+//! that would create one instead of pricing it.
+
+use crate::math::{norm2, Vec3};
+
+/// Geometry of one triangle, corners in the mesh's stored (canonical) order.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TriGeom {
+    /// Outward unit normal.
+    pub normal: Vec3,
+    /// Cotangent of the interior angle at each corner.
+    pub cot: [f64; 3],
+    /// Triangle area.
+    pub area: f64,
+}
+
+impl Default for TriGeom {
+    fn default() -> Self {
+        TriGeom {
+            normal: Vec3::zeros(),
+            cot: [0.0; 3],
+            area: 0.0,
+        }
+    }
+}
+
+/// Below this doubled area (in `l_min²`) a triangle counts as degenerate.
+///
+/// With the bond window `[1, 1.7]` the smallest possible triangle area is
+/// about 0.45, so this bound only ever bites on inputs that violate the
+/// window (hand-built or imported meshes) — where it turns a NaN into a
+/// clean rejection.
+pub const DEGENERATE_DOUBLE_AREA: f64 = 1e-12;
+
+impl TriGeom {
+    /// Computes the geometry of the triangle `(a, b, c)` (counter-clockwise
+    /// seen from outside).
+    #[inline]
+    pub fn new(a: &Vec3, b: &Vec3, c: &Vec3) -> TriGeom {
+        let ab = b - a;
+        let ac = c - a;
+        let bc = c - b;
+        let cross = ab.cross(&ac);
+        let len = libm::sqrt(norm2(&cross));
+        let inv = 1.0 / len;
+        TriGeom {
+            normal: cross * inv,
+            cot: [ab.dot(&ac) * inv, -ab.dot(&bc) * inv, ac.dot(&bc) * inv],
+            area: 0.5 * len,
+        }
+    }
+
+    /// True when the triangle has (numerically) no area, so that its normal
+    /// and cotangents are undefined.
+    #[inline]
+    pub fn is_degenerate(&self) -> bool {
+        !(2.0 * self.area > DEGENERATE_DOUBLE_AREA) || !self.area.is_finite()
+    }
+}
+
+/// Geometry of one vertex, derived from its incident triangles.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct VertexGeom {
+    /// Mixed (Voronoi) area `A_i` without obtuse correction; it sums to the
+    /// total area over all vertices and may be small or negative for very
+    /// obtuse 1-rings (MODEL.md §5a).
+    pub area: f64,
+    /// Signed discrete total curvature `C_i = C_1 + C_2` (`2/R` on a sphere).
+    /// The mean curvature is `C_i / 2`.
+    pub curvature: f64,
+    /// Outward unit vertex normal: the normalised unweighted sum of the unit
+    /// normals of the incident triangles.
+    pub normal: Vec3,
+}
+
+impl Default for VertexGeom {
+    fn default() -> Self {
+        VertexGeom {
+            area: 0.0,
+            curvature: 0.0,
+            normal: Vec3::zeros(),
+        }
+    }
+}
+
+/// Running sums for one vertex; see [`VertexAccumulator::add`].
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct VertexAccumulator {
+    h: Vec3,
+    area: f64,
+    normal_sum: Vec3,
+}
+
+impl VertexAccumulator {
+    #[inline]
+    pub(crate) fn new() -> Self {
+        VertexAccumulator {
+            h: Vec3::zeros(),
+            area: 0.0,
+            normal_sum: Vec3::zeros(),
+        }
+    }
+
+    /// Adds the contribution of the triangle `(v, x, y)` (CCW from outside):
+    /// `cot_x`/`cot_y` are the cotangents at `x` and `y`, i.e. opposite the
+    /// edges `(v, y)` and `(v, x)`.
+    #[inline]
+    pub(crate) fn add(&mut self, v: &Vec3, x: &Vec3, y: &Vec3, cot_x: f64, cot_y: f64, n: &Vec3) {
+        let dx = x - v;
+        let dy = y - v;
+        self.h += dx * (0.5 * cot_y) + dy * (0.5 * cot_x);
+        self.area += 0.125 * (cot_y * norm2(&dx) + cot_x * norm2(&dy));
+        self.normal_sum += n;
+    }
+
+    #[inline]
+    pub(crate) fn finish(&self) -> VertexGeom {
+        let nlen = libm::sqrt(norm2(&self.normal_sum));
+        let hlen = libm::sqrt(norm2(&self.h));
+        // h points inward on convex regions; inward is −normal_sum.
+        let sigma = if self.h.dot(&self.normal_sum) <= 0.0 {
+            1.0
+        } else {
+            -1.0
+        };
+        VertexGeom {
+            area: self.area,
+            curvature: sigma * hlen / self.area,
+            normal: self.normal_sum / nlen,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::vec3;
+
+    #[test]
+    fn equilateral_triangle() {
+        let g = TriGeom::new(
+            &vec3(0.0, 0.0, 0.0),
+            &vec3(1.0, 0.0, 0.0),
+            &vec3(0.5, libm::sqrt(3.0) / 2.0, 0.0),
+        );
+        let c = 1.0 / libm::sqrt(3.0);
+        for k in 0..3 {
+            assert!((g.cot[k] - c).abs() < 1e-15);
+        }
+        assert!((g.area - libm::sqrt(3.0) / 4.0).abs() < 1e-15);
+        assert!((g.normal - vec3(0.0, 0.0, 1.0)).norm() < 1e-15);
+        assert!(!g.is_degenerate());
+    }
+
+    #[test]
+    fn right_and_obtuse_angles() {
+        // right angle at a: cot = 0; obtuse angle at a (120°): cot = -1/sqrt(3)
+        let g = TriGeom::new(
+            &vec3(0.0, 0.0, 0.0),
+            &vec3(1.0, 0.0, 0.0),
+            &vec3(0.0, 2.0, 0.0),
+        );
+        assert!(g.cot[0].abs() < 1e-15);
+        assert!((g.cot[1] - 0.5).abs() < 1e-15); // angle at b: adjacent 1, opposite 2
+        let h = TriGeom::new(
+            &vec3(0.0, 0.0, 0.0),
+            &vec3(1.0, 0.0, 0.0),
+            &vec3(-0.5, libm::sqrt(3.0) / 2.0, 0.0),
+        );
+        assert!((h.cot[0] + 1.0 / libm::sqrt(3.0)).abs() < 1e-15);
+    }
+
+    #[test]
+    fn degenerate_triangle_is_flagged_not_nan_priced() {
+        let g = TriGeom::new(
+            &vec3(0.0, 0.0, 0.0),
+            &vec3(1.0, 0.0, 0.0),
+            &vec3(2.0, 0.0, 0.0),
+        );
+        assert!(g.is_degenerate());
+        let g = TriGeom::new(
+            &vec3(0.0, 0.0, 0.0),
+            &vec3(0.0, 0.0, 0.0),
+            &vec3(2.0, 0.0, 0.0),
+        );
+        assert!(g.is_degenerate());
+    }
+
+    #[test]
+    fn cotangents_stay_accurate_for_needle_triangles() {
+        // angle of 1e-7 rad at a: cot ≈ 1e7; the cancellation-prone formula
+        // loses about half of the digits here.
+        let eps = 1e-7;
+        let g = TriGeom::new(
+            &vec3(0.0, 0.0, 0.0),
+            &vec3(1.0, 0.0, 0.0),
+            &vec3(libm::cos(eps), libm::sin(eps), 0.0),
+        );
+        let exact = libm::cos(eps) / libm::sin(eps);
+        assert!(((g.cot[0] - exact) / exact).abs() < 1e-9);
+    }
+}

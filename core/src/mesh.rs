@@ -1,0 +1,749 @@
+//! The closed triangulated surface: positions, CCW 1-rings, triangles, bonds,
+//! protein labels and cached geometry.
+//!
+//! Storage is struct-of-arrays with `u32` indices. Every vertex's 1-ring is a
+//! fixed-capacity [`heapless::Vec`] of at most [`MAX_DEGREE`] neighbours, in
+//! counter-clockwise order seen from outside; slot `s` of vertex `v` also
+//! stores the id of the triangle `(v, ring[s], ring[s+1])`. Triangles keep
+//! their corners counter-clockwise from outside and rotated so that the
+//! smallest index comes first; bonds store `[min, max]`. These canonical
+//! forms make every cached quantity a pure function of the cyclic topology
+//! and the positions, so that a flip applied twice, a checkpoint round trip or
+//! a from-scratch recomputation reproduce the caches bit for bit.
+
+use alloc::vec::Vec;
+
+use crate::error::MeshError;
+use crate::geometry::{TriGeom, VertexAccumulator, VertexGeom};
+use crate::math::{dist2, norm2, Vec3};
+
+/// Maximal vertex degree. A bond flip that would give a vertex more
+/// neighbours is rejected (and counted, see
+/// [`crate::engine::FlipStats::degree_cap`]); a mesh with a larger degree
+/// cannot be built. At κ = 20 degrees above 12 are very rare.
+pub const MAX_DEGREE: usize = 16;
+
+/// Minimal vertex degree. Flips never take a vertex below it (a flip at a
+/// degree-3 endpoint would need its two opposite vertices to be unbonded,
+/// which they never are).
+pub const MIN_DEGREE: usize = 3;
+
+/// A neighbour list of fixed capacity.
+pub type RingVec = heapless::Vec<u32, MAX_DEGREE>;
+
+/// The 1-ring of one vertex: neighbours in CCW order seen from outside and,
+/// in the same slots, the ids of the triangles `(v, nb[s], nb[s+1])`.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct Ring {
+    /// Neighbour vertex indices, CCW.
+    pub nb: RingVec,
+    /// `tri[s]` is the triangle `(v, nb[s], nb[(s+1) % len])`.
+    pub tri: RingVec,
+}
+
+impl Ring {
+    /// Number of neighbours.
+    #[inline]
+    pub fn len(&self) -> usize {
+        self.nb.len()
+    }
+
+    /// True if the ring has no neighbours (never the case in a valid mesh).
+    #[inline]
+    pub fn is_empty(&self) -> bool {
+        self.nb.is_empty()
+    }
+
+    /// Slot of neighbour `j`, if present.
+    #[inline]
+    pub fn position(&self, j: u32) -> Option<usize> {
+        self.nb.iter().position(|&x| x == j)
+    }
+
+    /// Slot of the smallest neighbour index: sums over a ring start there so
+    /// that a rotated but cyclically equal ring gives identical bits.
+    #[inline]
+    pub(crate) fn canonical_start(&self) -> usize {
+        let mut best = 0;
+        for s in 1..self.nb.len() {
+            if self.nb[s] < self.nb[best] {
+                best = s;
+            }
+        }
+        best
+    }
+}
+
+/// Rotates a triangle's corners so that the smallest index comes first,
+/// keeping the cyclic order.
+#[inline]
+pub fn canonical_triangle(t: [u32; 3]) -> [u32; 3] {
+    if t[0] <= t[1] && t[0] <= t[2] {
+        t
+    } else if t[1] <= t[0] && t[1] <= t[2] {
+        [t[1], t[2], t[0]]
+    } else {
+        [t[2], t[0], t[1]]
+    }
+}
+
+/// Position of vertex `v` among the corners of `t`.
+#[inline]
+pub(crate) fn corner_of(t: &[u32; 3], v: u32) -> usize {
+    if t[0] == v {
+        0
+    } else if t[1] == v {
+        1
+    } else {
+        2
+    }
+}
+
+/// A closed, oriented, triangulated surface of sphere topology with protein
+/// labels and cached geometry.
+///
+/// Build one with [`crate::builder`] or [`Mesh::from_triangles`].
+#[derive(Clone, Debug)]
+pub struct Mesh {
+    pub(crate) pos: Vec<Vec3>,
+    pub(crate) rings: Vec<Ring>,
+    pub(crate) tris: Vec<[u32; 3]>,
+    pub(crate) bonds: Vec<[u32; 2]>,
+    pub(crate) protein: Vec<bool>,
+    pub(crate) c: Vec<f64>,
+    pub(crate) tri_geom: Vec<TriGeom>,
+    pub(crate) vgeom: Vec<VertexGeom>,
+}
+
+/// The plain data of a mesh (what a snapshot or checkpoint stores); caches
+/// are rebuilt from it.
+#[derive(Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct MeshData {
+    /// Vertex positions.
+    pub positions: Vec<[f64; 3]>,
+    /// 1-rings (order matters for bit-exact continuation).
+    pub rings: Vec<Ring>,
+    /// Triangles, CCW from outside, canonical rotation.
+    pub triangles: Vec<[u32; 3]>,
+    /// Bonds `[min, max]`; their order fixes which bond a random draw picks.
+    pub bonds: Vec<[u32; 2]>,
+    /// Protein flag per vertex.
+    pub protein: Vec<bool>,
+    /// Spontaneous curvature `c_i` per vertex (`c0` on proteins, else 0).
+    pub spontaneous_curvature: Vec<f64>,
+}
+
+impl Mesh {
+    /// Builds a mesh from positions and triangles.
+    ///
+    /// The triangles must form a closed orientable 2-manifold of sphere
+    /// topology (every edge shared by exactly two triangles with opposite
+    /// directions, every vertex link a single cycle, `V − E + F = 2`) with
+    /// vertex degrees in `[3, MAX_DEGREE]`. Their common orientation may be
+    /// either way: if the enclosed volume comes out negative, all triangles
+    /// are reversed so that normals point outward. All vertices start without
+    /// protein.
+    pub fn from_triangles(positions: &[Vec3], triangles: &[[u32; 3]]) -> Result<Mesh, MeshError> {
+        let n = positions.len();
+        if n < 4 {
+            return Err(MeshError::TooFewVertices(n));
+        }
+        for (i, p) in positions.iter().enumerate() {
+            if !(p.x.is_finite() && p.y.is_finite() && p.z.is_finite()) {
+                return Err(MeshError::NonFinitePosition(i));
+            }
+        }
+        let mut tris: Vec<[u32; 3]> = Vec::with_capacity(triangles.len());
+        for (t, tri) in triangles.iter().enumerate() {
+            if tri.iter().any(|&v| v as usize >= n) {
+                return Err(MeshError::IndexOutOfRange { triangle: t });
+            }
+            if tri[0] == tri[1] || tri[1] == tri[2] || tri[0] == tri[2] {
+                return Err(MeshError::RepeatedCorner { triangle: t });
+            }
+            tris.push(*tri);
+        }
+        // Orientation from the signed volume.
+        let mut vol6 = 0.0;
+        for t in &tris {
+            let (a, b, c) = (&positions[t[0] as usize], &positions[t[1] as usize], &positions[t[2] as usize]);
+            vol6 += a.dot(&b.cross(c));
+        }
+        if vol6 < 0.0 {
+            for t in tris.iter_mut() {
+                t.swap(1, 2);
+            }
+        }
+        for t in tris.iter_mut() {
+            *t = canonical_triangle(*t);
+        }
+        // Directed edge -> triangle, via sorting (construction only).
+        let mut directed: Vec<(u32, u32, u32)> = Vec::with_capacity(3 * tris.len());
+        for (ti, t) in tris.iter().enumerate() {
+            for k in 0..3 {
+                directed.push((t[k], t[(k + 1) % 3], ti as u32));
+            }
+        }
+        directed.sort_unstable();
+        for w in directed.windows(2) {
+            if w[0].0 == w[1].0 && w[0].1 == w[1].1 {
+                return Err(MeshError::NonManifoldEdge(w[0].0, w[0].1));
+            }
+        }
+        let find = |a: u32, b: u32| -> Option<u32> {
+            directed
+                .binary_search_by(|e| (e.0, e.1).cmp(&(a, b)))
+                .ok()
+                .map(|k| directed[k].2)
+        };
+        for &(a, b, _) in &directed {
+            if find(b, a).is_none() {
+                return Err(MeshError::OpenEdge(a, b));
+            }
+        }
+        // Rings: for vertex v, the triangle (v, x, y) links x -> y.
+        let mut start = alloc::vec![usize::MAX; n];
+        for (k, e) in directed.iter().enumerate() {
+            if start[e.0 as usize] == usize::MAX {
+                start[e.0 as usize] = k;
+            }
+        }
+        let mut rings: Vec<Ring> = Vec::with_capacity(n);
+        for v in 0..n as u32 {
+            let s0 = start[v as usize];
+            if s0 == usize::MAX {
+                return Err(MeshError::IsolatedVertex(v as usize));
+            }
+            let mut count = 0;
+            while s0 + count < directed.len() && directed[s0 + count].0 == v {
+                count += 1;
+            }
+            if count > MAX_DEGREE {
+                return Err(MeshError::DegreeTooHigh { vertex: v as usize, degree: count });
+            }
+            if count < MIN_DEGREE {
+                return Err(MeshError::DegreeTooLow { vertex: v as usize, degree: count });
+            }
+            let mut ring = Ring::default();
+            let first = directed[s0].1;
+            let mut x = first;
+            loop {
+                let t = find(v, x).ok_or(MeshError::OpenEdge(v, x))?;
+                let tri = tris[t as usize];
+                let q = corner_of(&tri, v);
+                let y = tri[(q + 2) % 3];
+                if ring.nb.push(x).is_err() || ring.tri.push(t).is_err() {
+                    return Err(MeshError::NonManifoldVertex(v as usize));
+                }
+                x = y;
+                if x == first {
+                    break;
+                }
+            }
+            if ring.len() != count {
+                return Err(MeshError::NonManifoldVertex(v as usize));
+            }
+            rings.push(ring);
+        }
+        let mut bonds: Vec<[u32; 2]> = directed
+            .iter()
+            .filter(|e| e.0 < e.1)
+            .map(|e| [e.0, e.1])
+            .collect();
+        bonds.sort_unstable();
+        let (v, e, f) = (n as i64, bonds.len() as i64, tris.len() as i64);
+        if v - e + f != 2 {
+            return Err(MeshError::NotSphere { euler: v - e + f });
+        }
+        let mut mesh = Mesh {
+            pos: positions.to_vec(),
+            rings,
+            tris,
+            bonds,
+            protein: alloc::vec![false; n],
+            c: alloc::vec![0.0; n],
+            tri_geom: Vec::new(),
+            vgeom: Vec::new(),
+        };
+        mesh.refresh_geometry();
+        Ok(mesh)
+    }
+
+    /// Rebuilds a mesh from its plain data, checking its topology.
+    pub fn from_data(data: MeshData) -> Result<Mesh, MeshError> {
+        let n = data.positions.len();
+        if data.rings.len() != n || data.protein.len() != n || data.spontaneous_curvature.len() != n {
+            return Err(MeshError::LengthMismatch);
+        }
+        let mut mesh = Mesh {
+            pos: data.positions.iter().map(|p| Vec3::new(p[0], p[1], p[2])).collect(),
+            rings: data.rings,
+            tris: data.triangles,
+            bonds: data.bonds,
+            protein: data.protein,
+            c: data.spontaneous_curvature,
+            tri_geom: Vec::new(),
+            vgeom: Vec::new(),
+        };
+        for (i, p) in mesh.pos.iter().enumerate() {
+            if !(p.x.is_finite() && p.y.is_finite() && p.z.is_finite()) {
+                return Err(MeshError::NonFinitePosition(i));
+            }
+        }
+        for (i, &c) in mesh.c.iter().enumerate() {
+            if !c.is_finite() {
+                return Err(MeshError::NonFiniteCurvature(i));
+            }
+        }
+        mesh.check_topology()?;
+        mesh.refresh_geometry();
+        Ok(mesh)
+    }
+
+    /// The plain data of this mesh (for snapshots and checkpoints).
+    pub fn to_data(&self) -> MeshData {
+        MeshData {
+            positions: self.pos.iter().map(|p| [p.x, p.y, p.z]).collect(),
+            rings: self.rings.clone(),
+            triangles: self.tris.clone(),
+            bonds: self.bonds.clone(),
+            protein: self.protein.clone(),
+            spontaneous_curvature: self.c.clone(),
+        }
+    }
+
+    /// Number of vertices `N`.
+    #[inline]
+    pub fn n_vertices(&self) -> usize {
+        self.pos.len()
+    }
+
+    /// Number of bonds `N_b = 3(N − 2)`.
+    #[inline]
+    pub fn n_bonds(&self) -> usize {
+        self.bonds.len()
+    }
+
+    /// Number of triangles `N_t = 2(N − 2)`.
+    #[inline]
+    pub fn n_triangles(&self) -> usize {
+        self.tris.len()
+    }
+
+    /// Position of vertex `i`.
+    #[inline]
+    pub fn position(&self, i: usize) -> Vec3 {
+        self.pos[i]
+    }
+
+    /// All positions, indexed by vertex (borrowed, no copy).
+    #[inline]
+    pub fn positions(&self) -> &[Vec3] {
+        &self.pos
+    }
+
+    /// The 1-ring of vertex `i` (CCW neighbours and triangle ids).
+    #[inline]
+    pub fn ring(&self, i: usize) -> &Ring {
+        &self.rings[i]
+    }
+
+    /// Neighbours of vertex `i` in CCW order seen from outside.
+    #[inline]
+    pub fn neighbours(&self, i: usize) -> &[u32] {
+        &self.rings[i].nb
+    }
+
+    /// Degree (number of neighbours) of vertex `i`.
+    #[inline]
+    pub fn degree(&self, i: usize) -> usize {
+        self.rings[i].len()
+    }
+
+    /// Corners of triangle `t`, CCW seen from outside, smallest index first.
+    #[inline]
+    pub fn triangle(&self, t: usize) -> [u32; 3] {
+        self.tris[t]
+    }
+
+    /// All triangles.
+    #[inline]
+    pub fn triangles(&self) -> &[[u32; 3]] {
+        &self.tris
+    }
+
+    /// Bond `b` as `[min, max]`.
+    #[inline]
+    pub fn bond(&self, b: usize) -> [u32; 2] {
+        self.bonds[b]
+    }
+
+    /// All bonds.
+    #[inline]
+    pub fn bonds(&self) -> &[[u32; 2]] {
+        &self.bonds
+    }
+
+    /// True if vertex `i` carries a protein.
+    #[inline]
+    pub fn is_protein(&self, i: usize) -> bool {
+        self.protein[i]
+    }
+
+    /// Protein flags, indexed by vertex.
+    #[inline]
+    pub fn protein_flags(&self) -> &[bool] {
+        &self.protein
+    }
+
+    /// Spontaneous curvature `c_i` of vertex `i` (`c0` on proteins, else 0).
+    #[inline]
+    pub fn spontaneous_curvature(&self, i: usize) -> f64 {
+        self.c[i]
+    }
+
+    /// Number of protein vertices `N_c`.
+    pub fn n_proteins(&self) -> usize {
+        self.protein.iter().filter(|&&p| p).count()
+    }
+
+    /// Cached geometry of vertex `i` (always equal to a from-scratch
+    /// recomputation from the current positions and topology).
+    #[inline]
+    pub fn vertex_geometry(&self, i: usize) -> &VertexGeom {
+        &self.vgeom[i]
+    }
+
+    /// Cached geometry of triangle `t`.
+    #[inline]
+    pub fn triangle_geometry(&self, t: usize) -> &TriGeom {
+        &self.tri_geom[t]
+    }
+
+    /// True if `i` and `j` are bonded.
+    #[inline]
+    pub fn are_bonded(&self, i: usize, j: usize) -> bool {
+        self.rings[i].position(j as u32).is_some()
+    }
+
+    /// Marks vertex `i` as a protein vertex with spontaneous curvature `c`,
+    /// or (with `None`) as bare membrane with `c = 0`.
+    pub fn set_protein(&mut self, i: usize, c: Option<f64>) {
+        match c {
+            Some(c) => {
+                self.protein[i] = true;
+                self.c[i] = c;
+            }
+            None => {
+                self.protein[i] = false;
+                self.c[i] = 0.0;
+            }
+        }
+    }
+
+    /// Removes every protein.
+    pub fn clear_proteins(&mut self) {
+        for i in 0..self.n_vertices() {
+            self.set_protein(i, None);
+        }
+    }
+
+    /// Places `count` proteins with spontaneous curvature `c0` on distinct
+    /// vertices chosen uniformly at random among the bare ones (draw an index
+    /// uniformly in `[0, N)`, redraw if it already carries a protein —
+    /// MODEL.md §2.2).
+    pub fn place_random_proteins<R: rand_core::Rng + ?Sized>(
+        &mut self,
+        count: usize,
+        c0: f64,
+        rng: &mut R,
+    ) -> Result<(), MeshError> {
+        let free = self.n_vertices() - self.n_proteins();
+        if count > free {
+            return Err(MeshError::TooManyProteins { requested: count, free });
+        }
+        let mut placed = 0;
+        while placed < count {
+            let i = crate::math::uniform_index(rng, self.n_vertices());
+            if !self.protein[i] {
+                self.set_protein(i, Some(c0));
+                placed += 1;
+            }
+        }
+        Ok(())
+    }
+
+    /// Replaces every position (e.g. from a host simulator) and refreshes all
+    /// caches. The caller is responsible for the positions satisfying the
+    /// engine's constraints; [`crate::Engine::set_positions`] checks them.
+    pub fn set_positions_unchecked(&mut self, positions: &[Vec3]) {
+        assert_eq!(positions.len(), self.pos.len(), "position count mismatch");
+        self.pos.copy_from_slice(positions);
+        self.refresh_geometry();
+    }
+
+    /// Translates every vertex by `d` and refreshes all caches (recomputed,
+    /// because translation changes the rounding of edge vectors).
+    pub fn translate(&mut self, d: &Vec3) {
+        for p in self.pos.iter_mut() {
+            *p += d;
+        }
+        self.refresh_geometry();
+    }
+
+    /// Rotates every vertex by `angle` (radians, counter-clockwise seen from
+    /// +z) about the vertical axis through `(cx, cy)`, and refreshes caches.
+    pub fn rotate_about_z(&mut self, angle: f64, cx: f64, cy: f64) {
+        let (s, c) = libm::sincos(angle);
+        for p in self.pos.iter_mut() {
+            let x = p.x - cx;
+            let y = p.y - cy;
+            p.x = cx + c * x - s * y;
+            p.y = cy + s * x + c * y;
+        }
+        self.refresh_geometry();
+    }
+
+    /// Recomputes every cached triangle and vertex quantity from scratch.
+    pub fn refresh_geometry(&mut self) {
+        self.tri_geom = self
+            .tris
+            .iter()
+            .map(|t| TriGeom::new(&self.pos[t[0] as usize], &self.pos[t[1] as usize], &self.pos[t[2] as usize]))
+            .collect();
+        self.vgeom = (0..self.n_vertices()).map(|v| self.compute_vertex_geometry(v)).collect();
+    }
+
+    /// Geometry of vertex `v` from the cached triangle geometry.
+    #[inline]
+    pub(crate) fn compute_vertex_geometry(&self, v: usize) -> VertexGeom {
+        vertex_geometry_with(
+            v as u32,
+            &self.rings[v],
+            |t| self.tris[t as usize],
+            |p| self.pos[p as usize],
+            |_, t| self.tri_geom[t as usize],
+        )
+    }
+
+    /// Geometry of vertex `v` recomputed from positions only (no cache), for
+    /// consistency checks.
+    pub fn vertex_geometry_from_scratch(&self, v: usize) -> VertexGeom {
+        vertex_geometry_with(
+            v as u32,
+            &self.rings[v],
+            |t| self.tris[t as usize],
+            |p| self.pos[p as usize],
+            |_, t| {
+                let c = self.tris[t as usize];
+                TriGeom::new(&self.pos[c[0] as usize], &self.pos[c[1] as usize], &self.pos[c[2] as usize])
+            },
+        )
+    }
+
+    /// Total surface area `Σ_t A_t`.
+    pub fn total_area(&self) -> f64 {
+        self.tri_geom.iter().map(|g| g.area).sum()
+    }
+
+    /// Enclosed volume `⅙ Σ_t r_a · (r_b × r_c)` (positive for outward
+    /// orientation).
+    pub fn volume(&self) -> f64 {
+        let mut v6 = 0.0;
+        for t in &self.tris {
+            let (a, b, c) = (&self.pos[t[0] as usize], &self.pos[t[1] as usize], &self.pos[t[2] as usize]);
+            v6 += a.dot(&b.cross(c));
+        }
+        v6 / 6.0
+    }
+
+    /// Unweighted centre of mass `(1/N) Σ_i r_i`.
+    pub fn center_of_mass(&self) -> Vec3 {
+        let mut s = Vec3::zeros();
+        for p in &self.pos {
+            s += p;
+        }
+        s / self.n_vertices() as f64
+    }
+
+    /// Lowest vertex height `min_i z_i`.
+    pub fn min_z(&self) -> f64 {
+        self.pos.iter().map(|p| p.z).fold(f64::INFINITY, f64::min)
+    }
+
+    /// Checks the combinatorial invariants: ring/triangle/bond consistency,
+    /// orientation, degrees, canonical forms and `V − E + F = 2`.
+    pub fn check_topology(&self) -> Result<(), MeshError> {
+        let n = self.n_vertices();
+        let nt = self.tris.len();
+        if self.rings.len() != n {
+            return Err(MeshError::LengthMismatch);
+        }
+        let mut tri_seen = alloc::vec![0u8; nt];
+        let mut directed = 0usize;
+        for v in 0..n {
+            let ring = &self.rings[v];
+            let d = ring.len();
+            if ring.tri.len() != d {
+                return Err(MeshError::RingCorrupt(v));
+            }
+            if d < MIN_DEGREE {
+                return Err(MeshError::DegreeTooLow { vertex: v, degree: d });
+            }
+            for s in 0..d {
+                let x = ring.nb[s];
+                let y = ring.nb[(s + 1) % d];
+                if x as usize >= n || x as usize == v {
+                    return Err(MeshError::RingCorrupt(v));
+                }
+                // no repeated neighbours
+                if ring.nb[..s].contains(&x) {
+                    return Err(MeshError::RingCorrupt(v));
+                }
+                let t = ring.tri[s] as usize;
+                if t >= nt || self.tris[t] != canonical_triangle([v as u32, x, y]) {
+                    return Err(MeshError::TriangleMismatch { vertex: v, slot: s });
+                }
+                tri_seen[t] += 1;
+                // orientation: in ring(x), y is followed by v  (triangle (x, y, v))
+                let rx = &self.rings[x as usize];
+                match rx.position(y) {
+                    Some(k) if rx.nb[(k + 1) % rx.len()] == v as u32 => {}
+                    _ => return Err(MeshError::OrientationMismatch { vertex: v, slot: s }),
+                }
+                directed += 1;
+            }
+        }
+        if tri_seen.iter().any(|&c| c != 3) {
+            return Err(MeshError::TriangleCount);
+        }
+        if directed != 2 * self.bonds.len() {
+            return Err(MeshError::BondListMismatch);
+        }
+        let mut sorted = self.bonds.clone();
+        sorted.sort_unstable();
+        for w in sorted.windows(2) {
+            if w[0] == w[1] {
+                return Err(MeshError::BondListMismatch);
+            }
+        }
+        for b in &self.bonds {
+            if b[0] >= b[1] || b[1] as usize >= n || !self.are_bonded(b[0] as usize, b[1] as usize) {
+                return Err(MeshError::BondListMismatch);
+            }
+        }
+        let euler = n as i64 - self.bonds.len() as i64 + nt as i64;
+        if euler != 2 {
+            return Err(MeshError::NotSphere { euler });
+        }
+        Ok(())
+    }
+
+    /// Largest deviation between the cached geometry and a from-scratch
+    /// recomputation, over all triangles and vertices (0 when caches are
+    /// exact, which the engine maintains bit for bit).
+    pub fn cache_deviation(&self) -> f64 {
+        let mut worst: f64 = 0.0;
+        for (t, c) in self.tris.iter().enumerate() {
+            let g = TriGeom::new(&self.pos[c[0] as usize], &self.pos[c[1] as usize], &self.pos[c[2] as usize]);
+            let h = &self.tri_geom[t];
+            worst = worst.max(norm2(&(g.normal - h.normal)));
+            worst = worst.max((g.area - h.area).abs());
+            for k in 0..3 {
+                worst = worst.max((g.cot[k] - h.cot[k]).abs());
+            }
+        }
+        for v in 0..self.n_vertices() {
+            let g = self.vertex_geometry_from_scratch(v);
+            let h = &self.vgeom[v];
+            worst = worst.max((g.area - h.area).abs());
+            worst = worst.max((g.curvature - h.curvature).abs());
+            worst = worst.max(norm2(&(g.normal - h.normal)));
+        }
+        worst
+    }
+
+    /// True if both meshes describe the same state: equal positions, labels
+    /// and cyclic rings, the same sets of triangles and bonds, and bitwise
+    /// equal vertex geometry. Ring rotation and triangle/bond ids may differ.
+    pub fn same_state(&self, other: &Mesh) -> bool {
+        if self.n_vertices() != other.n_vertices()
+            || self.pos != other.pos
+            || self.protein != other.protein
+            || self.c.iter().zip(&other.c).any(|(a, b)| a.to_bits() != b.to_bits())
+        {
+            return false;
+        }
+        for v in 0..self.n_vertices() {
+            let (a, b) = (&self.rings[v].nb, &other.rings[v].nb);
+            if a.len() != b.len() {
+                return false;
+            }
+            let d = a.len();
+            let Some(off) = b.iter().position(|&x| x == a[0]) else {
+                return false;
+            };
+            if (0..d).any(|s| a[s] != b[(s + off) % d]) {
+                return false;
+            }
+            let (g, h) = (&self.vgeom[v], &other.vgeom[v]);
+            if g.area.to_bits() != h.area.to_bits()
+                || g.curvature.to_bits() != h.curvature.to_bits()
+                || g.normal != h.normal
+            {
+                return false;
+            }
+        }
+        let mut t1 = self.tris.clone();
+        let mut t2 = other.tris.clone();
+        t1.sort_unstable();
+        t2.sort_unstable();
+        let mut b1 = self.bonds.clone();
+        let mut b2 = other.bonds.clone();
+        b1.sort_unstable();
+        b2.sort_unstable();
+        t1 == t2 && b1 == b2
+    }
+
+    /// Minimal distance between bonded vertices and maximal bond length.
+    pub fn bond_length_range(&self) -> (f64, f64) {
+        let mut lo = f64::INFINITY;
+        let mut hi: f64 = 0.0;
+        for b in &self.bonds {
+            let d = libm::sqrt(dist2(&self.pos[b[0] as usize], &self.pos[b[1] as usize]));
+            lo = lo.min(d);
+            hi = hi.max(d);
+        }
+        (lo, hi)
+    }
+}
+
+/// Sums the geometry of vertex `v` over the triangles of `ring`, with
+/// caller-supplied lookups for triangle corners, positions and triangle
+/// geometry (so trial states can override a few entries without copying).
+/// The sum starts at the smallest neighbour, making the result independent
+/// of the ring's rotation.
+#[inline(always)]
+pub(crate) fn vertex_geometry_with<C, P, G>(v: u32, ring: &Ring, corners: C, pos: P, geom: G) -> VertexGeom
+where
+    C: Fn(u32) -> [u32; 3],
+    P: Fn(u32) -> Vec3,
+    G: Fn(usize, u32) -> TriGeom,
+{
+    let d = ring.len();
+    let s0 = ring.canonical_start();
+    let pv = pos(v);
+    let mut acc = VertexAccumulator::new();
+    for k in 0..d {
+        let s = if s0 + k >= d { s0 + k - d } else { s0 + k };
+        let t = ring.tri[s];
+        let c = corners(t);
+        let q = corner_of(&c, v);
+        let (qx, qy) = ((q + 1) % 3, (q + 2) % 3);
+        let g = geom(s, t);
+        acc.add(&pv, &pos(c[qx]), &pos(c[qy]), g.cot[qx], g.cot[qy], &g.normal);
+    }
+    acc.finish()
+}

@@ -1,0 +1,500 @@
+//! The [`EnergyTerm`] protocol: how a term prices a proposed move from the
+//! affected neighbourhood only.
+//!
+//! For every trial the engine checks the hard constraints first, then
+//! computes the geometry of the affected patch **once** — at the level the
+//! configured terms ask for through [`EnergyTerm::requirements`] — and hands
+//! the same [`VertexMove`], [`BondFlip`] or [`ProteinExchange`] to every
+//! term. Each term returns a [`Delta`]: a conservative energy change
+//! (`energy`) and/or non-conservative work (`work`), both in `k_BT`. The
+//! engine accepts with probability `min(1, exp(−(energy + work)))`.
+//!
+//! A term reports an impossible configuration (say, a curvature that cannot
+//! be evaluated) with [`Delta::FORBIDDEN`]; any non-finite total is rejected,
+//! never priced.
+//!
+//! Terms compose: `Option<T>` (an absent term, costs one branch), tuples of
+//! up to eight terms (static dispatch), `&T`, `Box<dyn EnergyTerm>` and
+//! `Vec<T>` (dynamic lists) all implement the trait.
+//!
+//! # Writing a term
+//!
+//! ```
+//! use minicell_core::{Delta, EnergyTerm, Mesh, Requirements, VertexMove};
+//!
+//! /// Gravity-like potential U = g Σ_i z_i.
+//! struct Gravity { g: f64 }
+//!
+//! impl EnergyTerm for Gravity {
+//!     fn requirements(&self) -> Requirements {
+//!         // positions only: no patch geometry needed for vertex moves, flips unaffected
+//!         Requirements::NONE
+//!     }
+//!     fn vertex_move(&self, _mesh: &Mesh, mv: &VertexMove<'_>) -> Delta {
+//!         Delta::energy(self.g * (mv.new_position.z - mv.old_position.z))
+//!     }
+//!     fn total(&self, mesh: &Mesh) -> Option<f64> {
+//!         Some(self.g * mesh.positions().iter().map(|p| p.z).sum::<f64>())
+//!     }
+//! }
+//!
+//! let mesh = minicell_core::builder::dipyramid(3).unwrap();
+//! assert!(Gravity { g: 1.0 }.total(&mesh).unwrap().abs() < 1e-9);
+//! ```
+
+use core::ops::{Add, AddAssign};
+
+use crate::geometry::VertexGeom;
+use crate::mesh::Mesh;
+use crate::math::Vec3;
+
+/// How much patch geometry a term needs to price a move.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub enum GeometryLevel {
+    /// Positions and topology only ([`VertexMove::patch`] and
+    /// [`BondFlip::patch`] are empty).
+    #[default]
+    None,
+    /// The trial geometry of the moved vertex itself ([`VertexMove::patch`]
+    /// holds exactly one entry: the moved vertex). For flips this is the same
+    /// as [`GeometryLevel::Patch`].
+    MovedVertex,
+    /// The trial geometry of every vertex whose geometry changes: the moved
+    /// vertex and its 1-ring, or the four vertices of a flipped quadrilateral.
+    Patch,
+}
+
+/// What a term needs from the engine for each move type.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub struct Requirements {
+    /// Geometry level for vertex moves.
+    pub vertex_move: GeometryLevel,
+    /// Geometry level for bond flips.
+    pub flip: GeometryLevel,
+}
+
+impl Requirements {
+    /// Needs nothing beyond positions and topology.
+    pub const NONE: Requirements = Requirements {
+        vertex_move: GeometryLevel::None,
+        flip: GeometryLevel::None,
+    };
+
+    /// The larger requirement of both, per move type.
+    #[inline]
+    pub fn max(self, other: Requirements) -> Requirements {
+        Requirements {
+            vertex_move: self.vertex_move.max(other.vertex_move),
+            flip: self.flip.max(other.flip),
+        }
+    }
+}
+
+/// The price of a trial move, in `k_BT`.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct Delta {
+    /// Change of the conservative energy (a state function: bending, binding,
+    /// adhesion, …).
+    pub energy: f64,
+    /// Non-conservative work of the move (active force, shear), which enters
+    /// the acceptance exactly like an energy change (MODEL.md §4.3).
+    pub work: f64,
+}
+
+impl Delta {
+    /// No change.
+    pub const ZERO: Delta = Delta { energy: 0.0, work: 0.0 };
+    /// A configuration the term cannot accept (always rejected).
+    pub const FORBIDDEN: Delta = Delta {
+        energy: f64::INFINITY,
+        work: 0.0,
+    };
+
+    /// A conservative energy change.
+    #[inline]
+    pub const fn energy(e: f64) -> Delta {
+        Delta { energy: e, work: 0.0 }
+    }
+
+    /// A non-conservative work contribution.
+    #[inline]
+    pub const fn work(w: f64) -> Delta {
+        Delta { energy: 0.0, work: w }
+    }
+
+    /// `energy + work`: the quantity the Metropolis test uses.
+    #[inline]
+    pub fn total(&self) -> f64 {
+        self.energy + self.work
+    }
+}
+
+impl Add for Delta {
+    type Output = Delta;
+    #[inline]
+    fn add(self, o: Delta) -> Delta {
+        Delta {
+            energy: self.energy + o.energy,
+            work: self.work + o.work,
+        }
+    }
+}
+
+impl AddAssign for Delta {
+    #[inline]
+    fn add_assign(&mut self, o: Delta) {
+        self.energy += o.energy;
+        self.work += o.work;
+    }
+}
+
+/// Old and trial geometry of one vertex of a patch.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PatchVertex {
+    /// Vertex index.
+    pub index: u32,
+    /// Geometry before the move (the cached value).
+    pub old: VertexGeom,
+    /// Geometry in the trial state.
+    pub new: VertexGeom,
+}
+
+/// A proposed displacement of one vertex, as handed to the terms.
+///
+/// The mesh passed alongside is still in the *old* state.
+#[derive(Clone, Copy, Debug)]
+pub struct VertexMove<'a> {
+    /// The moved vertex.
+    pub vertex: usize,
+    /// Its position before the move.
+    pub old_position: Vec3,
+    /// Its trial position.
+    pub new_position: Vec3,
+    /// Old and trial geometry of the affected vertices: empty at
+    /// [`GeometryLevel::None`], the moved vertex only at
+    /// [`GeometryLevel::MovedVertex`], and the moved vertex followed by its
+    /// 1-ring (in ring order) at [`GeometryLevel::Patch`].
+    pub patch: &'a [PatchVertex],
+}
+
+impl VertexMove<'_> {
+    /// The displacement `δr = r' − r`.
+    #[inline]
+    pub fn displacement(&self) -> Vec3 {
+        self.new_position - self.old_position
+    }
+}
+
+/// A proposed bond flip `(i, k) → (m, p)`, as handed to the terms.
+///
+/// The quadrilateral is `i → p → k → m` (CCW from outside); the old
+/// triangles are `(i, p, k)` and `(i, k, m)`, the new ones `(p, k, m)` and
+/// `(m, i, p)`. The mesh passed alongside is still in the old state.
+#[derive(Clone, Copy, Debug)]
+pub struct BondFlip<'a> {
+    /// Index of the bond in [`Mesh::bonds`] (it keeps its slot).
+    pub bond: usize,
+    /// Endpoints of the removed bond `[i, k]`.
+    pub old: [u32; 2],
+    /// Endpoints of the new bond `[m, p]`.
+    pub new: [u32; 2],
+    /// Old and trial geometry of `i, k, m, p` (in that order) at
+    /// [`GeometryLevel::MovedVertex`] or above; empty otherwise.
+    pub patch: &'a [PatchVertex],
+}
+
+/// A proposed exchange of the protein label and spontaneous curvature
+/// between two bonded vertices, one protein and one bare. Nothing moves.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ProteinExchange {
+    /// The protein vertex that becomes bare.
+    pub from: usize,
+    /// The bare vertex that receives the protein.
+    pub to: usize,
+    /// The spontaneous curvature that moves with the protein.
+    pub c: f64,
+}
+
+/// An energy or work term: prices proposed moves locally.
+///
+/// Required: [`requirements`](EnergyTerm::requirements) and
+/// [`vertex_move`](EnergyTerm::vertex_move). Terms that are affected by bond
+/// flips or protein exchanges override [`bond_flip`](EnergyTerm::bond_flip)
+/// and [`protein_exchange`](EnergyTerm::protein_exchange). Conservative terms
+/// report their global total through [`total`](EnergyTerm::total), which
+/// tests compare against the summed local deltas; work terms return `None`.
+///
+/// A term must be a pure function of the mesh and the proposal: the engine
+/// may evaluate a proposal and discard it.
+pub trait EnergyTerm {
+    /// A short name for reports (defaults to the type name).
+    fn name(&self) -> &'static str {
+        core::any::type_name::<Self>()
+    }
+
+    /// The patch geometry this term needs.
+    fn requirements(&self) -> Requirements;
+
+    /// Price of a vertex move.
+    fn vertex_move(&self, mesh: &Mesh, mv: &VertexMove<'_>) -> Delta;
+
+    /// Price of a bond flip (default: unaffected).
+    fn bond_flip(&self, _mesh: &Mesh, _flip: &BondFlip<'_>) -> Delta {
+        Delta::ZERO
+    }
+
+    /// Price of a protein exchange (default: unaffected).
+    fn protein_exchange(&self, _mesh: &Mesh, _ex: &ProteinExchange) -> Delta {
+        Delta::ZERO
+    }
+
+    /// Global total of a conservative term, computed from scratch; `None`
+    /// for work terms (which have no state function).
+    fn total(&self, _mesh: &Mesh) -> Option<f64> {
+        None
+    }
+
+    /// Calls `f(name, total)` for every conservative term inside this one
+    /// (a composite visits its members).
+    fn for_each_total(&self, mesh: &Mesh, f: &mut dyn FnMut(&'static str, f64)) {
+        if let Some(t) = self.total(mesh) {
+            f(self.name(), t);
+        }
+    }
+}
+
+impl<T: EnergyTerm + ?Sized> EnergyTerm for &T {
+    fn name(&self) -> &'static str {
+        (**self).name()
+    }
+    fn requirements(&self) -> Requirements {
+        (**self).requirements()
+    }
+    #[inline]
+    fn vertex_move(&self, mesh: &Mesh, mv: &VertexMove<'_>) -> Delta {
+        (**self).vertex_move(mesh, mv)
+    }
+    #[inline]
+    fn bond_flip(&self, mesh: &Mesh, flip: &BondFlip<'_>) -> Delta {
+        (**self).bond_flip(mesh, flip)
+    }
+    #[inline]
+    fn protein_exchange(&self, mesh: &Mesh, ex: &ProteinExchange) -> Delta {
+        (**self).protein_exchange(mesh, ex)
+    }
+    fn total(&self, mesh: &Mesh) -> Option<f64> {
+        (**self).total(mesh)
+    }
+    fn for_each_total(&self, mesh: &Mesh, f: &mut dyn FnMut(&'static str, f64)) {
+        (**self).for_each_total(mesh, f)
+    }
+}
+
+impl<T: EnergyTerm + ?Sized> EnergyTerm for alloc::boxed::Box<T> {
+    fn name(&self) -> &'static str {
+        (**self).name()
+    }
+    fn requirements(&self) -> Requirements {
+        (**self).requirements()
+    }
+    #[inline]
+    fn vertex_move(&self, mesh: &Mesh, mv: &VertexMove<'_>) -> Delta {
+        (**self).vertex_move(mesh, mv)
+    }
+    #[inline]
+    fn bond_flip(&self, mesh: &Mesh, flip: &BondFlip<'_>) -> Delta {
+        (**self).bond_flip(mesh, flip)
+    }
+    #[inline]
+    fn protein_exchange(&self, mesh: &Mesh, ex: &ProteinExchange) -> Delta {
+        (**self).protein_exchange(mesh, ex)
+    }
+    fn total(&self, mesh: &Mesh) -> Option<f64> {
+        (**self).total(mesh)
+    }
+    fn for_each_total(&self, mesh: &Mesh, f: &mut dyn FnMut(&'static str, f64)) {
+        (**self).for_each_total(mesh, f)
+    }
+}
+
+/// An absent term (`None`) needs nothing and prices everything at zero.
+impl<T: EnergyTerm> EnergyTerm for Option<T> {
+    fn name(&self) -> &'static str {
+        match self {
+            Some(t) => t.name(),
+            None => "none",
+        }
+    }
+    fn requirements(&self) -> Requirements {
+        match self {
+            Some(t) => t.requirements(),
+            None => Requirements::NONE,
+        }
+    }
+    #[inline]
+    fn vertex_move(&self, mesh: &Mesh, mv: &VertexMove<'_>) -> Delta {
+        match self {
+            Some(t) => t.vertex_move(mesh, mv),
+            None => Delta::ZERO,
+        }
+    }
+    #[inline]
+    fn bond_flip(&self, mesh: &Mesh, flip: &BondFlip<'_>) -> Delta {
+        match self {
+            Some(t) => t.bond_flip(mesh, flip),
+            None => Delta::ZERO,
+        }
+    }
+    #[inline]
+    fn protein_exchange(&self, mesh: &Mesh, ex: &ProteinExchange) -> Delta {
+        match self {
+            Some(t) => t.protein_exchange(mesh, ex),
+            None => Delta::ZERO,
+        }
+    }
+    fn total(&self, mesh: &Mesh) -> Option<f64> {
+        self.as_ref().and_then(|t| t.total(mesh))
+    }
+    fn for_each_total(&self, mesh: &Mesh, f: &mut dyn FnMut(&'static str, f64)) {
+        if let Some(t) = self {
+            t.for_each_total(mesh, f)
+        }
+    }
+}
+
+/// A list of terms (e.g. `Vec<Box<dyn EnergyTerm>>`) is their sum.
+impl<T: EnergyTerm> EnergyTerm for alloc::vec::Vec<T> {
+    fn name(&self) -> &'static str {
+        "list"
+    }
+    fn requirements(&self) -> Requirements {
+        self.iter().fold(Requirements::NONE, |r, t| r.max(t.requirements()))
+    }
+    #[inline]
+    fn vertex_move(&self, mesh: &Mesh, mv: &VertexMove<'_>) -> Delta {
+        self.iter().fold(Delta::ZERO, |d, t| d + t.vertex_move(mesh, mv))
+    }
+    #[inline]
+    fn bond_flip(&self, mesh: &Mesh, flip: &BondFlip<'_>) -> Delta {
+        self.iter().fold(Delta::ZERO, |d, t| d + t.bond_flip(mesh, flip))
+    }
+    #[inline]
+    fn protein_exchange(&self, mesh: &Mesh, ex: &ProteinExchange) -> Delta {
+        self.iter().fold(Delta::ZERO, |d, t| d + t.protein_exchange(mesh, ex))
+    }
+    fn total(&self, mesh: &Mesh) -> Option<f64> {
+        sum_totals(self.iter().map(|t| t.total(mesh)))
+    }
+    fn for_each_total(&self, mesh: &Mesh, f: &mut dyn FnMut(&'static str, f64)) {
+        for t in self {
+            t.for_each_total(mesh, f);
+        }
+    }
+}
+
+/// `None` if every item is `None`, otherwise the sum of the `Some`s.
+fn sum_totals<I: Iterator<Item = Option<f64>>>(it: I) -> Option<f64> {
+    it.fold(None, |acc, t| match (acc, t) {
+        (None, t) => t,
+        (a, None) => a,
+        (Some(a), Some(b)) => Some(a + b),
+    })
+}
+
+/// No terms at all: every valid move is accepted.
+impl EnergyTerm for () {
+    fn name(&self) -> &'static str {
+        "no terms"
+    }
+    fn requirements(&self) -> Requirements {
+        Requirements::NONE
+    }
+    #[inline]
+    fn vertex_move(&self, _mesh: &Mesh, _mv: &VertexMove<'_>) -> Delta {
+        Delta::ZERO
+    }
+}
+
+macro_rules! tuple_term {
+    ($($name:ident . $idx:tt),+) => {
+        /// A tuple of terms is their sum (static dispatch).
+        impl<$($name: EnergyTerm),+> EnergyTerm for ($($name,)+) {
+            fn name(&self) -> &'static str {
+                "tuple"
+            }
+            fn requirements(&self) -> Requirements {
+                Requirements::NONE $(.max(self.$idx.requirements()))+
+            }
+            #[inline]
+            fn vertex_move(&self, mesh: &Mesh, mv: &VertexMove<'_>) -> Delta {
+                Delta::ZERO $(+ self.$idx.vertex_move(mesh, mv))+
+            }
+            #[inline]
+            fn bond_flip(&self, mesh: &Mesh, flip: &BondFlip<'_>) -> Delta {
+                Delta::ZERO $(+ self.$idx.bond_flip(mesh, flip))+
+            }
+            #[inline]
+            fn protein_exchange(&self, mesh: &Mesh, ex: &ProteinExchange) -> Delta {
+                Delta::ZERO $(+ self.$idx.protein_exchange(mesh, ex))+
+            }
+            fn total(&self, mesh: &Mesh) -> Option<f64> {
+                sum_totals([$(self.$idx.total(mesh)),+].into_iter())
+            }
+            fn for_each_total(&self, mesh: &Mesh, f: &mut dyn FnMut(&'static str, f64)) {
+                $(self.$idx.for_each_total(mesh, f);)+
+            }
+        }
+    };
+}
+
+tuple_term!(A.0);
+tuple_term!(A.0, B.1);
+tuple_term!(A.0, B.1, C.2);
+tuple_term!(A.0, B.1, C.2, D.3);
+tuple_term!(A.0, B.1, C.2, D.3, E.4);
+tuple_term!(A.0, B.1, C.2, D.3, E.4, F.5);
+tuple_term!(A.0, B.1, C.2, D.3, E.4, F.5, G.6);
+tuple_term!(A.0, B.1, C.2, D.3, E.4, F.5, G.6, H.7);
+
+/// A vertex-move-only term from a closure `f(mesh, move) -> Delta` — the
+/// simplest possible plugin.
+///
+/// ```
+/// use minicell_core::{Delta, EnergyTerm, FnTerm, GeometryLevel};
+/// let push_up = FnTerm::new(GeometryLevel::None, |_, mv| Delta::work(-0.1 * mv.displacement().z));
+/// assert_eq!(push_up.requirements().vertex_move, GeometryLevel::None);
+/// ```
+pub struct FnTerm<F> {
+    level: GeometryLevel,
+    f: F,
+}
+
+impl<F> FnTerm<F>
+where
+    F: Fn(&Mesh, &VertexMove<'_>) -> Delta,
+{
+    /// Wraps `f`, which needs vertex-move geometry at `level`.
+    pub fn new(level: GeometryLevel, f: F) -> Self {
+        FnTerm { level, f }
+    }
+}
+
+impl<F> EnergyTerm for FnTerm<F>
+where
+    F: Fn(&Mesh, &VertexMove<'_>) -> Delta,
+{
+    fn name(&self) -> &'static str {
+        "closure"
+    }
+    fn requirements(&self) -> Requirements {
+        Requirements {
+            vertex_move: self.level,
+            flip: GeometryLevel::None,
+        }
+    }
+    #[inline]
+    fn vertex_move(&self, mesh: &Mesh, mv: &VertexMove<'_>) -> Delta {
+        (self.f)(mesh, mv)
+    }
+}
