@@ -56,10 +56,10 @@ pub use engine::{
 };
 pub use error::{InvariantError, MeshError, ParamError};
 pub use geometry::{TriGeom, VertexGeom};
-pub use math::Vec3;
+pub use math::{vec3, Vec3};
 pub use mesh::{Mesh, MeshData, Ring, MAX_DEGREE, MIN_DEGREE};
 pub use term::{
-    BondFlip, Delta, EnergyTerm, FnTerm, GeometryLevel, PatchVertex, ProteinExchange, Requirements, VertexMove,
+    BondFlip, Delta, EnergyTerm, FnTerm, GeometryLevel, NormalTiming, PatchVertex, ProteinExchange, Requirements, VertexMove,
 };
 pub use rand_core;
 pub use nalgebra;

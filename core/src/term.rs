@@ -186,6 +186,41 @@ impl VertexMove<'_> {
     }
 }
 
+/// Which normal a work term uses for the moved vertex (MODEL.md §11 #7).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub enum NormalTiming {
+    /// The normal of the trial geometry, after the displacement (the
+    /// reference's choice and the default).
+    #[default]
+    PostMove,
+    /// The cached normal of the current geometry, before the displacement.
+    PreMove,
+}
+
+impl NormalTiming {
+    /// The geometry level a work term needs for this choice.
+    #[inline]
+    pub fn level(self) -> GeometryLevel {
+        match self {
+            NormalTiming::PostMove => GeometryLevel::MovedVertex,
+            NormalTiming::PreMove => GeometryLevel::None,
+        }
+    }
+
+    /// The outward normal of the moved vertex under this choice.
+    ///
+    /// With [`NormalTiming::PostMove`] the move must carry at least
+    /// [`GeometryLevel::MovedVertex`] geometry (which [`Self::level`] asks for).
+    #[inline]
+    pub fn normal(self, mesh: &Mesh, mv: &VertexMove<'_>) -> Vec3 {
+        match self {
+            NormalTiming::PostMove => mv.patch[0].new.normal,
+            NormalTiming::PreMove => mesh.vertex_geometry(mv.vertex).normal,
+        }
+    }
+}
+
 /// A proposed bond flip `(i, k) → (m, p)`, as handed to the terms.
 ///
 /// The quadrilateral is `i → p → k → m` (CCW from outside); the old
