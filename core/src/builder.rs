@@ -110,7 +110,11 @@ fn triangles_from_neighbours(pos: &[Vec3], nb: &[Vec<u32>]) -> Vec<[u32; 3]> {
     let mut tris = Vec::new();
     for (v, list) in nb.iter().enumerate() {
         let r = pos[v] / norm(&pos[v]);
-        let helper = if r.x.abs() < 0.9 { vec3(1.0, 0.0, 0.0) } else { vec3(0.0, 1.0, 0.0) };
+        let helper = if r.x.abs() < 0.9 {
+            vec3(1.0, 0.0, 0.0)
+        } else {
+            vec3(0.0, 1.0, 0.0)
+        };
         let e1 = {
             let t = helper - r * r.dot(&helper);
             t / norm(&t)

@@ -168,17 +168,29 @@ mod tests {
     fn finds_exactly_the_pairs_a_brute_force_finds() {
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(7);
         let mut pts: Vec<Vec3> = (0..400)
-            .map(|_| vec3(uniform(&mut rng) * 8.0 - 4.0, uniform(&mut rng) * 8.0 + 1e3, uniform(&mut rng) * 8.0 - 4.0))
+            .map(|_| {
+                vec3(
+                    uniform(&mut rng) * 8.0 - 4.0,
+                    uniform(&mut rng) * 8.0 + 1e3,
+                    uniform(&mut rng) * 8.0 - 4.0,
+                )
+            })
             .collect();
         let mut cl = CellList::new(&pts, 1.0);
         for step in 0..2000 {
             let i = step % pts.len();
-            let q = vec3(uniform(&mut rng) * 8.0 - 4.0, uniform(&mut rng) * 8.0 + 1e3, uniform(&mut rng) * 8.0 - 4.0);
+            let q = vec3(
+                uniform(&mut rng) * 8.0 - 4.0,
+                uniform(&mut rng) * 8.0 + 1e3,
+                uniform(&mut rng) * 8.0 - 4.0,
+            );
             let brute = pts.iter().enumerate().any(|(j, p)| j != i && dist2(&q, p) <= 1.0);
             assert_eq!(cl.any_within(&q, 1.0, i as u32, &pts), brute);
             let mut found = Vec::new();
             cl.for_each_within(&q, 1.0, i as u32, &pts, |j| found.push(j));
-            let mut expect: Vec<usize> = (0..pts.len()).filter(|&j| j != i && dist2(&q, &pts[j]) <= 1.0).collect();
+            let mut expect: Vec<usize> = (0..pts.len())
+                .filter(|&j| j != i && dist2(&q, &pts[j]) <= 1.0)
+                .collect();
             found.sort_unstable();
             expect.sort_unstable();
             assert_eq!(found, expect);

@@ -713,7 +713,14 @@ impl<T: EnergyTerm> Engine<T> {
         };
         let dw = delta.total();
         let Some(rng) = rng else {
-            return (if dw.is_finite() { Outcome::Rejected } else { Outcome::Forbidden }, delta);
+            return (
+                if dw.is_finite() {
+                    Outcome::Rejected
+                } else {
+                    Outcome::Forbidden
+                },
+                delta,
+            );
         };
         if !dw.is_finite() {
             return (Outcome::Forbidden, delta);
@@ -899,7 +906,14 @@ impl<T: EnergyTerm> Engine<T> {
         };
         let dw = delta.total();
         let Some(rng) = rng else {
-            return (if dw.is_finite() { Outcome::Rejected } else { Outcome::Forbidden }, delta);
+            return (
+                if dw.is_finite() {
+                    Outcome::Rejected
+                } else {
+                    Outcome::Forbidden
+                },
+                delta,
+            );
         };
         if !dw.is_finite() {
             return (Outcome::Forbidden, delta);
@@ -992,7 +1006,14 @@ impl<T: EnergyTerm> Engine<T> {
         let delta = self.terms.protein_exchange(&self.mesh, &ex);
         let dw = delta.total();
         let Some(rng) = rng else {
-            return (if dw.is_finite() { Outcome::Rejected } else { Outcome::Forbidden }, delta);
+            return (
+                if dw.is_finite() {
+                    Outcome::Rejected
+                } else {
+                    Outcome::Forbidden
+                },
+                delta,
+            );
         };
         if !dw.is_finite() {
             return (Outcome::Forbidden, delta);
@@ -1081,7 +1102,10 @@ impl<T: EnergyTerm> Engine<T> {
         for &t in m.rings[i].tri.iter() {
             let c = m.tris[t as usize];
             let g = TriGeom::new(&m.pos[c[0] as usize], &m.pos[c[1] as usize], &m.pos[c[2] as usize]);
-            assert!(g == m.tri_geom[t as usize], "stale triangle cache at {t} after moving {i}");
+            assert!(
+                g == m.tri_geom[t as usize],
+                "stale triangle cache at {t} after moving {i}"
+            );
         }
         for v in core::iter::once(i).chain(m.rings[i].nb.iter().map(|&j| j as usize)) {
             assert!(

@@ -93,7 +93,10 @@ impl fmt::Display for MeshError {
                 f,
                 "edge {a}->{b} occurs in two triangles: the surface is non-manifold or inconsistently oriented"
             ),
-            OpenEdge(a, b) => write!(f, "edge {a}-{b} belongs to only one triangle: the surface is not closed"),
+            OpenEdge(a, b) => write!(
+                f,
+                "edge {a}-{b} belongs to only one triangle: the surface is not closed"
+            ),
             IsolatedVertex(i) => write!(f, "vertex {i} belongs to no triangle"),
             NonManifoldVertex(i) => write!(f, "the triangles around vertex {i} do not form a single fan"),
             DegreeTooHigh { vertex, degree } => write!(
@@ -113,12 +116,18 @@ impl fmt::Display for MeshError {
                 write!(f, "ring slot {slot} of vertex {vertex} names the wrong triangle")
             }
             OrientationMismatch { vertex, slot } => {
-                write!(f, "ring slot {slot} of vertex {vertex} disagrees with its neighbour's orientation")
+                write!(
+                    f,
+                    "ring slot {slot} of vertex {vertex} disagrees with its neighbour's orientation"
+                )
             }
             TriangleCount => write!(f, "a triangle is not referenced by exactly its three corners"),
             BondListMismatch => write!(f, "the bond list does not match the 1-rings"),
             TooManyProteins { requested, free } => {
-                write!(f, "{requested} proteins requested but only {free} bare vertices are available")
+                write!(
+                    f,
+                    "{requested} proteins requested but only {free} bare vertices are available"
+                )
             }
         }
     }
@@ -139,7 +148,11 @@ pub struct ParamError {
 
 impl fmt::Display for ParamError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{} = {} is out of range (allowed: {})", self.name, self.value, self.allowed)
+        write!(
+            f,
+            "{} = {} is out of range (allowed: {})",
+            self.name, self.value, self.allowed
+        )
     }
 }
 
@@ -187,10 +200,17 @@ impl fmt::Display for InvariantError {
         match self {
             InvariantError::Topology(e) => write!(f, "topology: {e}"),
             InvariantError::BondLength { bond, length } => {
-                write!(f, "bond {}-{} has length {length}, outside the bond window", bond[0], bond[1])
+                write!(
+                    f,
+                    "bond {}-{} has length {length}, outside the bond window",
+                    bond[0], bond[1]
+                )
             }
             InvariantError::Overlap { a, b, distance } => {
-                write!(f, "vertices {a} and {b} are {distance} apart, closer than the minimal distance")
+                write!(
+                    f,
+                    "vertices {a} and {b} are {distance} apart, closer than the minimal distance"
+                )
             }
             InvariantError::BelowWall { vertex, z } => write!(f, "vertex {vertex} at z = {z} is below the wall"),
             InvariantError::StaleCache { deviation } => {

@@ -146,11 +146,7 @@ impl VertexAccumulator {
         let nlen = libm::sqrt(norm2(&self.normal_sum));
         let hlen = libm::sqrt(norm2(&self.h));
         // h points inward on convex regions; inward is −normal_sum.
-        let sigma = if self.h.dot(&self.normal_sum) <= 0.0 {
-            1.0
-        } else {
-            -1.0
-        };
+        let sigma = if self.h.dot(&self.normal_sum) <= 0.0 { 1.0 } else { -1.0 };
         VertexGeom {
             area: self.area,
             curvature: sigma * hlen / self.area,
@@ -183,11 +179,7 @@ mod tests {
     #[test]
     fn right_and_obtuse_angles() {
         // right angle at a: cot = 0; obtuse angle at a (120°): cot = -1/sqrt(3)
-        let g = TriGeom::new(
-            &vec3(0.0, 0.0, 0.0),
-            &vec3(1.0, 0.0, 0.0),
-            &vec3(0.0, 2.0, 0.0),
-        );
+        let g = TriGeom::new(&vec3(0.0, 0.0, 0.0), &vec3(1.0, 0.0, 0.0), &vec3(0.0, 2.0, 0.0));
         assert!(g.cot[0].abs() < 1e-15);
         assert!((g.cot[1] - 0.5).abs() < 1e-15); // angle at b: adjacent 1, opposite 2
         let h = TriGeom::new(
@@ -200,17 +192,9 @@ mod tests {
 
     #[test]
     fn degenerate_triangle_is_flagged_not_nan_priced() {
-        let g = TriGeom::new(
-            &vec3(0.0, 0.0, 0.0),
-            &vec3(1.0, 0.0, 0.0),
-            &vec3(2.0, 0.0, 0.0),
-        );
+        let g = TriGeom::new(&vec3(0.0, 0.0, 0.0), &vec3(1.0, 0.0, 0.0), &vec3(2.0, 0.0, 0.0));
         assert!(g.is_degenerate());
-        let g = TriGeom::new(
-            &vec3(0.0, 0.0, 0.0),
-            &vec3(0.0, 0.0, 0.0),
-            &vec3(2.0, 0.0, 0.0),
-        );
+        let g = TriGeom::new(&vec3(0.0, 0.0, 0.0), &vec3(0.0, 0.0, 0.0), &vec3(2.0, 0.0, 0.0));
         assert!(g.is_degenerate());
     }
 

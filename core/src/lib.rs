@@ -58,8 +58,9 @@ pub use error::{InvariantError, MeshError, ParamError};
 pub use geometry::{TriGeom, VertexGeom};
 pub use math::{vec3, Vec3};
 pub use mesh::{Mesh, MeshData, Ring, MAX_DEGREE, MIN_DEGREE};
-pub use term::{
-    BondFlip, Delta, EnergyTerm, FnTerm, GeometryLevel, NormalTiming, PatchVertex, ProteinExchange, Requirements, VertexMove,
-};
-pub use rand_core;
 pub use nalgebra;
+pub use rand_core;
+pub use term::{
+    BondFlip, Delta, EnergyTerm, FnTerm, GeometryLevel, NormalTiming, PatchVertex, ProteinExchange, Requirements,
+    VertexMove,
+};

@@ -87,10 +87,7 @@ mod tests {
             counts[uniform_index(&mut rng, k)] += 1;
         }
         let expected = n as f64 / k as f64;
-        let chi2: f64 = counts
-            .iter()
-            .map(|&c| (c as f64 - expected).powi(2) / expected)
-            .sum();
+        let chi2: f64 = counts.iter().map(|&c| (c as f64 - expected).powi(2) / expected).sum();
         // 6 degrees of freedom: P(chi2 > 22.5) ~ 1e-3
         assert!(chi2 < 22.5, "chi2 {chi2} counts {counts:?}");
     }

@@ -168,7 +168,11 @@ impl Mesh {
         // Orientation from the signed volume.
         let mut vol6 = 0.0;
         for t in &tris {
-            let (a, b, c) = (&positions[t[0] as usize], &positions[t[1] as usize], &positions[t[2] as usize]);
+            let (a, b, c) = (
+                &positions[t[0] as usize],
+                &positions[t[1] as usize],
+                &positions[t[2] as usize],
+            );
             vol6 += a.dot(&b.cross(c));
         }
         if vol6 < 0.0 {
@@ -221,10 +225,16 @@ impl Mesh {
                 count += 1;
             }
             if count > MAX_DEGREE {
-                return Err(MeshError::DegreeTooHigh { vertex: v as usize, degree: count });
+                return Err(MeshError::DegreeTooHigh {
+                    vertex: v as usize,
+                    degree: count,
+                });
             }
             if count < MIN_DEGREE {
-                return Err(MeshError::DegreeTooLow { vertex: v as usize, degree: count });
+                return Err(MeshError::DegreeTooLow {
+                    vertex: v as usize,
+                    degree: count,
+                });
             }
             let mut ring = Ring::default();
             let first = directed[s0].1;
@@ -247,11 +257,7 @@ impl Mesh {
             }
             rings.push(ring);
         }
-        let mut bonds: Vec<[u32; 2]> = directed
-            .iter()
-            .filter(|e| e.0 < e.1)
-            .map(|e| [e.0, e.1])
-            .collect();
+        let mut bonds: Vec<[u32; 2]> = directed.iter().filter(|e| e.0 < e.1).map(|e| [e.0, e.1]).collect();
         bonds.sort_unstable();
         let (v, e, f) = (n as i64, bonds.len() as i64, tris.len() as i64);
         if v - e + f != 2 {
@@ -511,9 +517,17 @@ impl Mesh {
         self.tri_geom = self
             .tris
             .iter()
-            .map(|t| TriGeom::new(&self.pos[t[0] as usize], &self.pos[t[1] as usize], &self.pos[t[2] as usize]))
+            .map(|t| {
+                TriGeom::new(
+                    &self.pos[t[0] as usize],
+                    &self.pos[t[1] as usize],
+                    &self.pos[t[2] as usize],
+                )
+            })
             .collect();
-        self.vgeom = (0..self.n_vertices()).map(|v| self.compute_vertex_geometry(v)).collect();
+        self.vgeom = (0..self.n_vertices())
+            .map(|v| self.compute_vertex_geometry(v))
+            .collect();
     }
 
     /// Geometry of vertex `v` from the cached triangle geometry.
@@ -538,7 +552,11 @@ impl Mesh {
             |p| self.pos[p as usize],
             |_, t| {
                 let c = self.tris[t as usize];
-                TriGeom::new(&self.pos[c[0] as usize], &self.pos[c[1] as usize], &self.pos[c[2] as usize])
+                TriGeom::new(
+                    &self.pos[c[0] as usize],
+                    &self.pos[c[1] as usize],
+                    &self.pos[c[2] as usize],
+                )
             },
         )
     }
@@ -553,7 +571,11 @@ impl Mesh {
     pub fn volume(&self) -> f64 {
         let mut v6 = 0.0;
         for t in &self.tris {
-            let (a, b, c) = (&self.pos[t[0] as usize], &self.pos[t[1] as usize], &self.pos[t[2] as usize]);
+            let (a, b, c) = (
+                &self.pos[t[0] as usize],
+                &self.pos[t[1] as usize],
+                &self.pos[t[2] as usize],
+            );
             v6 += a.dot(&b.cross(c));
         }
         v6 / 6.0
@@ -647,7 +669,11 @@ impl Mesh {
     pub fn cache_deviation(&self) -> f64 {
         let mut worst: f64 = 0.0;
         for (t, c) in self.tris.iter().enumerate() {
-            let g = TriGeom::new(&self.pos[c[0] as usize], &self.pos[c[1] as usize], &self.pos[c[2] as usize]);
+            let g = TriGeom::new(
+                &self.pos[c[0] as usize],
+                &self.pos[c[1] as usize],
+                &self.pos[c[2] as usize],
+            );
             let h = &self.tri_geom[t];
             worst = worst.max(norm2(&(g.normal - h.normal)));
             worst = worst.max((g.area - h.area).abs());

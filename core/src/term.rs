@@ -45,8 +45,8 @@
 use core::ops::{Add, AddAssign};
 
 use crate::geometry::VertexGeom;
-use crate::mesh::Mesh;
 use crate::math::Vec3;
+use crate::mesh::Mesh;
 
 /// How much patch geometry a term needs to price a move.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Default)]

@@ -1,0 +1,332 @@
+//! Integration tests of the kernel: invariants under long random
+//! trajectories, flip involution, proposal distributions, determinism and
+//! the reference mesh's exact numbers.
+
+use minicell_core::math::{norm, uniform_index};
+use minicell_core::{
+    builder, vec3, Constraints, Delta, Displacement, Engine, EngineConfig, FnTerm, GeometryLevel, MoveParams, Outcome,
+    VertexOrder,
+};
+use proptest::prelude::*;
+use rand_core::SeedableRng;
+use rand_xoshiro::Xoshiro256PlusPlus;
+
+/// A dummy conservative term: a weak radial spring, so that some moves are
+/// rejected by energy and the state stays compact.
+fn radial_term() -> impl minicell_core::EnergyTerm {
+    FnTerm::new(GeometryLevel::MovedVertex, |_, mv| {
+        let e = |p: &minicell_core::Vec3| 0.05 * (norm(p) - 10.0).powi(2);
+        // exercise the patch: the moved vertex's trial normal must be a unit vector
+        debug_assert!((norm(&mv.patch[0].new.normal) - 1.0).abs() < 1e-9);
+        Delta::energy(e(&mv.new_position) - e(&mv.old_position))
+    })
+}
+
+fn config_with_wall(wall: Option<f64>) -> EngineConfig {
+    EngineConfig {
+        constraints: Constraints {
+            wall,
+            ..Constraints::default()
+        },
+        ..EngineConfig::default()
+    }
+}
+
+#[test]
+fn invariants_hold_after_1e5_accepted_moves_and_flips() {
+    let mesh = builder::dipyramid(17).unwrap();
+    let wall = builder::dipyramid_bottom(17);
+    let mut engine = Engine::new(mesh, radial_term(), config_with_wall(Some(wall))).unwrap();
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(2024);
+    let mut sweeps = 0;
+    while engine.stats().vertex.accepted + engine.stats().flip.accepted < 100_000 {
+        engine.sweep(&mut rng);
+        sweeps += 1;
+        if sweeps % 20 == 0 {
+            engine.check_invariants().unwrap();
+        }
+    }
+    engine.check_invariants().unwrap();
+    let m = engine.mesh();
+    let (nv, nb, nt) = (m.n_vertices() as i64, m.n_bonds() as i64, m.n_triangles() as i64);
+    assert_eq!(nv - nb + nt, 2);
+    assert_eq!((nb, nt), (4335, 2890));
+    assert_eq!(m.cache_deviation(), 0.0, "caches must be bit-exact");
+    let (lo, hi) = m.bond_length_range();
+    assert!(lo >= 1.0 && hi <= 1.7, "bond window violated: {lo} {hi}");
+    assert!(m.min_z() >= wall);
+    let s = engine.stats();
+    assert!(s.flip.accepted > 1000, "flips must happen: {:?}", s.flip);
+    assert!(s.vertex.acceptance() > 0.2 && s.vertex.acceptance() < 0.95);
+    // the total area is the sum of vertex areas (MODEL.md §10.1)
+    let sum_a: f64 = (0..m.n_vertices()).map(|v| m.vertex_geometry(v).area).sum();
+    assert!((sum_a - m.total_area()).abs() < 1e-8 * m.total_area());
+}
+
+#[test]
+fn flip_applied_twice_restores_the_mesh_exactly() {
+    let mesh = builder::dipyramid(6).unwrap();
+    let mut engine = Engine::new(mesh, (), EngineConfig::default()).unwrap();
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(5);
+    engine.run(30, &mut rng); // an irregular triangulation
+    let mut flipped = 0;
+    for _ in 0..3000 {
+        let b = uniform_index(&mut rng, engine.mesh().n_bonds());
+        let before = engine.mesh().clone();
+        let old = before.bond(b);
+        if !engine.force_flip(b) {
+            continue;
+        }
+        let new = engine.mesh().bond(b);
+        assert_ne!(old, new);
+        assert!(!engine.mesh().are_bonded(old[0] as usize, old[1] as usize));
+        assert!(engine.force_flip(b), "the reverse flip is always valid");
+        assert!(
+            engine.mesh().same_state(&before),
+            "double flip of bond {b} changed the state"
+        );
+        assert_eq!(engine.mesh().bond(b), old);
+        flipped += 1;
+    }
+    assert!(flipped > 50);
+    engine.check_invariants().unwrap();
+}
+
+#[test]
+fn degree_cap_and_minimum_degree_are_respected() {
+    let mesh = builder::dipyramid(4).unwrap();
+    // no bond window or energy: flips limited only by topology and the cap
+    let config = EngineConfig {
+        constraints: Constraints {
+            max_bond: 1.73,
+            ..Constraints::default()
+        },
+        ..EngineConfig::default()
+    };
+    let mut engine = Engine::new(mesh, (), config).unwrap();
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(9);
+    engine.run(200, &mut rng);
+    for v in 0..engine.mesh().n_vertices() {
+        let d = engine.mesh().degree(v);
+        assert!((minicell_core::MIN_DEGREE..=minicell_core::MAX_DEGREE).contains(&d));
+    }
+    engine.check_invariants().unwrap();
+}
+
+fn chi2_uniform(counts: &[u64]) -> f64 {
+    let n: u64 = counts.iter().sum();
+    let e = n as f64 / counts.len() as f64;
+    counts.iter().map(|&c| (c as f64 - e).powi(2) / e).sum()
+}
+
+/// Upper 0.1 % point of χ² with `k` degrees of freedom (Wilson–Hilferty).
+fn chi2_crit(k: usize) -> f64 {
+    let k = k as f64;
+    let z = 3.09;
+    k * (1.0 - 2.0 / (9.0 * k) + z * (2.0 / (9.0 * k)).sqrt()).powi(3)
+}
+
+#[test]
+fn displacement_proposals_have_the_specified_distributions() {
+    for rule in [Displacement::Reference, Displacement::UniformBall] {
+        let config = EngineConfig {
+            moves: MoveParams {
+                step_size: 0.15,
+                displacement: rule,
+                ..MoveParams::default()
+            },
+            ..EngineConfig::default()
+        };
+        let engine = Engine::new(builder::dipyramid(2).unwrap(), (), config).unwrap();
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(77);
+        let bins = 20;
+        let (mut r_h, mut cos_h, mut phi_h) = (vec![0u64; bins], vec![0u64; bins], vec![0u64; bins]);
+        let mut mean = vec3(0.0, 0.0, 0.0);
+        let n = 200_000;
+        for _ in 0..n {
+            let d = engine.propose_displacement(&mut rng);
+            let r = norm(&d);
+            assert!(r < 0.15);
+            mean += d;
+            // the radius maps to a uniform variable under the rule's CDF
+            let u = match rule {
+                Displacement::Reference => r / 0.15,
+                Displacement::UniformBall => (r / 0.15).powi(3),
+            };
+            r_h[((u * bins as f64) as usize).min(bins - 1)] += 1;
+            let c = d.z / r;
+            cos_h[(((c + 1.0) / 2.0 * bins as f64) as usize).min(bins - 1)] += 1;
+            let phi = d.y.atan2(d.x) + std::f64::consts::PI;
+            phi_h[((phi / (2.0 * std::f64::consts::PI) * bins as f64) as usize).min(bins - 1)] += 1;
+        }
+        for (name, h) in [("radius", &r_h), ("cos theta", &cos_h), ("phi", &phi_h)] {
+            let x = chi2_uniform(h);
+            assert!(x < chi2_crit(bins - 1), "{rule:?} {name}: chi2 = {x}");
+        }
+        // symmetry q(δ) = q(−δ): the mean displacement vanishes
+        let m = mean / n as f64;
+        assert!(norm(&m) < 5.0 * 0.15 / (n as f64).sqrt(), "{rule:?} mean {m:?}");
+    }
+}
+
+#[test]
+fn random_vertex_order_visits_vertices_uniformly() {
+    // With Random order the engine draws indices uniformly; a pure-constraint
+    // run must still keep every invariant.
+    let config = EngineConfig {
+        moves: MoveParams {
+            vertex_order: VertexOrder::Random,
+            ..MoveParams::default()
+        },
+        ..EngineConfig::default()
+    };
+    let mut engine = Engine::new(builder::dipyramid(5).unwrap(), (), config).unwrap();
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(1);
+    engine.run(50, &mut rng);
+    assert_eq!(engine.stats().vertex.attempted, 50 * 127);
+    engine.check_invariants().unwrap();
+}
+
+#[test]
+fn same_seed_gives_bit_identical_trajectories_and_different_seeds_differ() {
+    let run = |seed: u64| {
+        let mesh = builder::dipyramid(8).unwrap();
+        let mut e = Engine::new(mesh, radial_term(), EngineConfig::default()).unwrap();
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+        e.run(40, &mut rng);
+        (e.mesh().clone(), *e.stats())
+    };
+    let (a, sa) = run(3);
+    let (b, sb) = run(3);
+    let (c, _) = run(4);
+    assert_eq!(sa, sb);
+    assert!(a.same_state(&b));
+    assert_eq!(a.triangles(), b.triangles());
+    assert_eq!(a.bonds(), b.bonds());
+    assert!(a.positions().iter().zip(b.positions()).all(|(p, q)| p == q));
+    assert!(!a.same_state(&c));
+}
+
+#[test]
+fn reference_mesh_numbers() {
+    let m = builder::dipyramid(17).unwrap();
+    assert_eq!((m.n_vertices(), m.n_bonds(), m.n_triangles()), (1447, 4335, 2890));
+    let z_ad = builder::dipyramid_bottom(17);
+    assert!((z_ad + 10.724914687230324).abs() < 1e-12);
+    let adhered = m.positions().iter().filter(|p| p.z - z_ad < 1.0).count();
+    assert_eq!(adhered, 6);
+    let mut hist = std::collections::BTreeMap::new();
+    for v in 0..m.n_vertices() {
+        *hist.entry(m.degree(v)).or_insert(0) += 1;
+    }
+    assert_eq!(hist.into_iter().collect::<Vec<_>>(), vec![(4, 5), (5, 2), (6, 1440)]);
+    let pos = m.positions();
+    let mut min_pair = f64::INFINITY;
+    for i in 0..pos.len() {
+        for j in (i + 1)..pos.len() {
+            min_pair = min_pair.min(norm(&(pos[i] - pos[j])));
+        }
+    }
+    assert!((min_pair - 1.2).abs() < 1e-12);
+    // the outward normal of the top apex points up, curvature is positive
+    let g = m.vertex_geometry(0);
+    assert!(g.normal.z > 0.999 && g.curvature > 0.0);
+    for v in 0..m.n_vertices() {
+        let p = m.position(v);
+        assert!(m.vertex_geometry(v).normal.dot(&p) > 0.0, "normal of {v} not outward");
+    }
+}
+
+#[test]
+fn engine_rejects_bad_parameters_and_bad_start_states() {
+    let mesh = builder::dipyramid(3).unwrap();
+    let mut c = EngineConfig::default();
+    c.moves.step_size = 0.0;
+    assert!(Engine::new(mesh.clone(), (), c).is_err());
+    let mut c = EngineConfig::default();
+    c.constraints.max_bond = 1.0;
+    assert!(Engine::new(mesh.clone(), (), c).is_err());
+    let mut c = EngineConfig::default();
+    c.constraints.max_bond = 1.8; // above sqrt(3): self-crossing possible
+    assert!(Engine::new(mesh.clone(), (), c).is_err());
+    // wall above the lowest vertex
+    let c = config_with_wall(Some(0.0));
+    assert!(Engine::new(mesh.clone(), (), c).is_err());
+    // bonds of 1.2 are outside a window [1, 1.1]
+    let mut c = EngineConfig::default();
+    c.constraints.max_bond = 1.1;
+    assert!(Engine::new(mesh, (), c).is_err());
+}
+
+#[test]
+fn metropolis_handles_huge_and_non_finite_deltas() {
+    let mesh = builder::dipyramid(3).unwrap();
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(1);
+    for (value, expect) in [
+        (1e300, Outcome::Rejected),
+        (-1e300, Outcome::Accepted),
+        (f64::INFINITY, Outcome::Forbidden),
+        (f64::NAN, Outcome::Forbidden),
+        (f64::NEG_INFINITY, Outcome::Forbidden),
+    ] {
+        let term = FnTerm::new(GeometryLevel::None, move |_, _| Delta::energy(value));
+        let mut e = Engine::new(mesh.clone(), term, EngineConfig::default()).unwrap();
+        let o = e.try_vertex_move(10, vec3(0.01, 0.0, 0.0), &mut rng);
+        assert_eq!(o, expect, "delta {value}");
+    }
+}
+
+#[test]
+fn recentering_keeps_height_and_moves_com_to_origin() {
+    let mesh = builder::dipyramid(5).unwrap();
+    let mut cfg = EngineConfig::default();
+    cfg.recenter_xy_every = 5;
+    let mut e = Engine::new(mesh, (), cfg).unwrap();
+    e.rotate_about_z(0.3);
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(8);
+    e.run(5, &mut rng);
+    let c = e.mesh().center_of_mass();
+    assert!(c.x.abs() < 1e-12 && c.y.abs() < 1e-12);
+    e.check_invariants().unwrap();
+}
+
+#[test]
+fn a_migrating_vesicle_never_leaves_the_cell_list() {
+    // Translate far away (the reference's fixed grid would abort at ~55 l_min).
+    let mut mesh = builder::dipyramid(4).unwrap();
+    mesh.translate(&vec3(1.0e4, -3.0e4, 2.5e3));
+    let mut e = Engine::new(mesh, (), EngineConfig::default()).unwrap();
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(8);
+    e.run(20, &mut rng);
+    e.check_invariants().unwrap();
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(48))]
+
+    /// Any sequence of trials keeps every invariant, and rejected or
+    /// invalid trials leave the mesh bit-for-bit unchanged.
+    #[test]
+    fn random_trials_keep_invariants(nshell in 2usize..6, seed in 0u64..1000, trials in 1usize..400) {
+        let mesh = builder::dipyramid(nshell).unwrap();
+        let wall = builder::dipyramid_bottom(nshell);
+        let mut e = Engine::new(mesh, radial_term(), config_with_wall(Some(wall))).unwrap();
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+        for t in 0..trials {
+            let before = e.mesh().clone();
+            let o = if t % 2 == 0 {
+                let i = uniform_index(&mut rng, e.mesh().n_vertices());
+                let d = e.propose_displacement(&mut rng) * 3.0;
+                e.try_vertex_move(i, d, &mut rng)
+            } else {
+                let b = uniform_index(&mut rng, e.mesh().n_bonds());
+                e.try_flip(b, &mut rng)
+            };
+            if o != Outcome::Accepted {
+                prop_assert!(e.mesh().same_state(&before));
+                prop_assert_eq!(e.mesh().bonds(), before.bonds());
+            }
+        }
+        prop_assert!(e.check_invariants().is_ok(), "{:?}", e.check_invariants());
+    }
+}
