@@ -334,6 +334,8 @@ pub struct Engine<T> {
     sweeps: u64,
     energy_sum: f64,
     work_sum: f64,
+    /// Reused trial buffers (kept here so no trial initialises them).
+    scratch: Scratch,
 }
 
 impl<T: EnergyTerm> Engine<T> {
@@ -353,6 +355,7 @@ impl<T: EnergyTerm> Engine<T> {
             sweeps: 0,
             energy_sum: 0.0,
             work_sum: 0.0,
+            scratch: Scratch::new(),
         };
         e.check_invariants()?;
         Ok(e)
@@ -413,6 +416,7 @@ impl<T: EnergyTerm> Engine<T> {
             sweeps: self.sweeps,
             energy_sum: self.energy_sum,
             work_sum: self.work_sum,
+            scratch: self.scratch,
         }
     }
 
@@ -640,14 +644,13 @@ impl<T: EnergyTerm> Engine<T> {
     /// Trial geometry of the moved vertex (`upto_ring == false`) or of the
     /// whole patch, appended to `sc.patch` from entry `sc.patch.len()` on.
     #[inline]
-    fn vertex_move_patch(mesh: &Mesh, i: usize, new: &Vec3, sc: &mut Scratch, upto_ring: bool) {
+    fn vertex_move_patch(mesh: &Mesh, i: usize, sc: &mut Scratch, upto_ring: bool) {
         let iu = i as u32;
         let ring_i = &mesh.rings[i];
         let d = ring_i.len();
-        let pos = |v: u32| if v == iu { *new } else { mesh.pos[v as usize] };
         if sc.patch.is_empty() {
             let new_tri = &sc.new_tri;
-            let g = vertex_geometry_with(iu, ring_i, |t| mesh.tris[t as usize], pos, |s, _| new_tri[s]);
+            let g = vertex_geometry_with(iu, ring_i, |t| mesh.tris[t as usize], |s, _| &new_tri[s]);
             let _ = sc.patch.push(PatchVertex {
                 index: iu,
                 old: mesh.vgeom[i],
@@ -661,19 +664,18 @@ impl<T: EnergyTerm> Engine<T> {
             let j = ring_i.nb[s];
             let sp = if s == 0 { d - 1 } else { s - 1 };
             let (ta, tb) = (ring_i.tri[s], ring_i.tri[sp]);
-            let (ga, gb) = (sc.new_tri[s], sc.new_tri[sp]);
+            let (ga, gb) = (&sc.new_tri[s], &sc.new_tri[sp]);
             let g = vertex_geometry_with(
                 j,
                 &mesh.rings[j as usize],
                 |t| mesh.tris[t as usize],
-                pos,
                 |_, t| {
                     if t == ta {
                         ga
                     } else if t == tb {
                         gb
                     } else {
-                        mesh.tri_geom[t as usize]
+                        &mesh.tri_geom[t as usize]
                     }
                 },
             );
@@ -694,13 +696,14 @@ impl<T: EnergyTerm> Engine<T> {
         if !self.vertex_move_valid(i, &new) {
             return (Outcome::Invalid, Delta::ZERO);
         }
-        let mut sc = Scratch::new();
-        if !Self::vertex_move_triangles(&self.mesh, i, &new, &mut sc) {
+        let sc = &mut self.scratch;
+        sc.patch.clear();
+        if !Self::vertex_move_triangles(&self.mesh, i, &new, sc) {
             return (Outcome::Invalid, Delta::ZERO);
         }
         let level = self.req.vertex_move;
         if level >= GeometryLevel::MovedVertex {
-            Self::vertex_move_patch(&self.mesh, i, &new, &mut sc, level == GeometryLevel::Patch);
+            Self::vertex_move_patch(&self.mesh, i, sc, level == GeometryLevel::Patch);
         }
         let delta = {
             let mv = VertexMove {
@@ -729,7 +732,7 @@ impl<T: EnergyTerm> Engine<T> {
             return (Outcome::Rejected, delta);
         }
         // Commit: complete the patch if the terms did not need all of it.
-        Self::vertex_move_patch(&self.mesh, i, &new, &mut sc, true);
+        Self::vertex_move_patch(&self.mesh, i, sc, true);
         let m = &mut self.mesh;
         m.pos[i] = new;
         for (s, &t) in m.rings[i].tri.iter().enumerate() {
@@ -788,15 +791,16 @@ impl<T: EnergyTerm> Engine<T> {
         let m = ri.nb[an];
         let p = ri.nb[ap];
         let (t1, t2) = (ri.tri[a], ri.tri[ap]);
+        // Most flips fail on the new bond's length: test it first.
+        let c = &self.config.constraints;
+        let d2 = dist2(&mesh.pos[m as usize], &mesh.pos[p as usize]);
+        if !(d2 <= c.max_bond * c.max_bond && d2 >= c.min_bond * c.min_bond) {
+            return None;
+        }
         if m == p || mesh.rings[m as usize].position(p).is_some() {
             return None;
         }
         if di <= MIN_DEGREE || mesh.rings[k as usize].len() <= MIN_DEGREE {
-            return None;
-        }
-        let c = &self.config.constraints;
-        let d2 = dist2(&mesh.pos[m as usize], &mesh.pos[p as usize]);
-        if !(d2 <= c.max_bond * c.max_bond && d2 >= c.min_bond * c.min_bond) {
             return None;
         }
         if mesh.rings[m as usize].len() >= MAX_DEGREE || mesh.rings[p as usize].len() >= MAX_DEGREE {
@@ -867,14 +871,13 @@ impl<T: EnergyTerm> Engine<T> {
                         mesh.tris[t as usize]
                     }
                 },
-                |p| mesh.pos[p as usize],
                 |_, t| {
                     if t == ft.t1 {
-                        ft.geom_a
+                        &ft.geom_a
                     } else if t == ft.t2 {
-                        ft.geom_b
+                        &ft.geom_b
                     } else {
-                        mesh.tri_geom[t as usize]
+                        &mesh.tri_geom[t as usize]
                     }
                 },
             );
@@ -891,16 +894,16 @@ impl<T: EnergyTerm> Engine<T> {
         let Some(ft) = self.flip_prepare(b, count) else {
             return (Outcome::Invalid, Delta::ZERO);
         };
-        let mut sc = Scratch::new();
+        self.scratch.patch.clear();
         if self.req.flip >= GeometryLevel::MovedVertex {
-            Self::flip_patch(&self.mesh, &ft, &mut sc);
+            Self::flip_patch(&self.mesh, &ft, &mut self.scratch);
         }
         let delta = {
             let flip = BondFlip {
                 bond: b,
                 old: [ft.i, ft.k],
                 new: [ft.m, ft.p],
-                patch: &sc.patch,
+                patch: &self.scratch.patch,
             };
             self.terms.bond_flip(&self.mesh, &flip)
         };
@@ -921,10 +924,10 @@ impl<T: EnergyTerm> Engine<T> {
         if !Self::metropolis(dw, rng) {
             return (Outcome::Rejected, delta);
         }
-        if sc.patch.is_empty() {
-            Self::flip_patch(&self.mesh, &ft, &mut sc);
+        if self.scratch.patch.is_empty() {
+            Self::flip_patch(&self.mesh, &ft, &mut self.scratch);
         }
-        self.commit_flip(b, ft, &sc);
+        self.commit_flip(b, ft);
         self.energy_sum += delta.energy;
         self.work_sum += delta.work;
         (Outcome::Accepted, delta)
@@ -960,14 +963,14 @@ impl<T: EnergyTerm> Engine<T> {
         let Some(ft) = self.flip_prepare(b, false) else {
             return false;
         };
-        let mut sc = Scratch::new();
-        Self::flip_patch(&self.mesh, &ft, &mut sc);
-        self.commit_flip(b, ft, &sc);
+        Self::flip_patch(&self.mesh, &ft, &mut self.scratch);
+        self.commit_flip(b, ft);
         true
     }
 
-    fn commit_flip(&mut self, b: usize, ft: FlipTrial, sc: &Scratch) {
+    fn commit_flip(&mut self, b: usize, ft: FlipTrial) {
         let m = &mut self.mesh;
+        let sc = &self.scratch;
         let quad = [ft.i, ft.k, ft.m, ft.p];
         let [ri, rk, rm, rp] = ft.rings;
         m.rings[ft.i as usize] = ri;

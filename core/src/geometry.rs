@@ -31,6 +31,10 @@
 use crate::math::{norm2, Vec3};
 
 /// Geometry of one triangle, corners in the mesh's stored (canonical) order.
+///
+/// Besides the normal, cotangents and area it holds each corner's share of
+/// the vertex sums (`h_i` and `A_i` of the cotangent formula), so that
+/// re-summing a vertex after a move only adds cached numbers.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TriGeom {
     /// Outward unit normal.
@@ -39,6 +43,12 @@ pub struct TriGeom {
     pub cot: [f64; 3],
     /// Triangle area.
     pub area: f64,
+    /// Contribution of this triangle to `h` of each corner vertex:
+    /// `½ (cot_y (r_x − r_v) + cot_x (r_y − r_v))` for corner `v` followed by `x, y`.
+    pub corner_h: [Vec3; 3],
+    /// Contribution to the mixed area of each corner vertex:
+    /// `⅛ (cot_y |r_x − r_v|² + cot_x |r_y − r_v|²)`.
+    pub corner_area: [f64; 3],
 }
 
 impl Default for TriGeom {
@@ -47,6 +57,8 @@ impl Default for TriGeom {
             normal: Vec3::zeros(),
             cot: [0.0; 3],
             area: 0.0,
+            corner_h: [Vec3::zeros(); 3],
+            corner_area: [0.0; 3],
         }
     }
 }
@@ -70,10 +82,24 @@ impl TriGeom {
         let cross = ab.cross(&ac);
         let len = libm::sqrt(norm2(&cross));
         let inv = 1.0 / len;
+        let cot_a = ab.dot(&ac) * inv;
+        let cot_b = -ab.dot(&bc) * inv;
+        let cot_c = ac.dot(&bc) * inv;
+        let (lab, lac, lbc) = (norm2(&ab), norm2(&ac), norm2(&bc));
         TriGeom {
             normal: cross * inv,
-            cot: [ab.dot(&ac) * inv, -ab.dot(&bc) * inv, ac.dot(&bc) * inv],
+            cot: [cot_a, cot_b, cot_c],
             area: 0.5 * len,
+            corner_h: [
+                (ab * cot_c + ac * cot_b) * 0.5,
+                (bc * cot_a - ab * cot_c) * 0.5,
+                (ac * cot_b + bc * cot_a) * -0.5,
+            ],
+            corner_area: [
+                0.125 * (cot_c * lab + cot_b * lac),
+                0.125 * (cot_a * lbc + cot_c * lab),
+                0.125 * (cot_b * lac + cot_a * lbc),
+            ],
         }
     }
 
@@ -129,16 +155,12 @@ impl VertexAccumulator {
         }
     }
 
-    /// Adds the contribution of the triangle `(v, x, y)` (CCW from outside):
-    /// `cot_x`/`cot_y` are the cotangents at `x` and `y`, i.e. opposite the
-    /// edges `(v, y)` and `(v, x)`.
-    #[inline]
-    pub(crate) fn add(&mut self, v: &Vec3, x: &Vec3, y: &Vec3, cot_x: f64, cot_y: f64, n: &Vec3) {
-        let dx = x - v;
-        let dy = y - v;
-        self.h += dx * (0.5 * cot_y) + dy * (0.5 * cot_x);
-        self.area += 0.125 * (cot_y * norm2(&dx) + cot_x * norm2(&dy));
-        self.normal_sum += n;
+    /// Adds the contribution of triangle `g` to its corner `q`.
+    #[inline(always)]
+    pub(crate) fn add(&mut self, g: &TriGeom, q: usize) {
+        self.h += g.corner_h[q];
+        self.area += g.corner_area[q];
+        self.normal_sum += g.normal;
     }
 
     #[inline]
@@ -159,6 +181,16 @@ impl VertexAccumulator {
 mod tests {
     use super::*;
     use crate::math::vec3;
+
+    #[test]
+    fn corner_contributions_sum_to_the_triangle_area() {
+        let g = TriGeom::new(&vec3(0.1, 0.0, 0.3), &vec3(1.3, 0.2, 0.0), &vec3(0.4, 1.1, -0.2));
+        let s: f64 = g.corner_area.iter().sum();
+        assert!((s - g.area).abs() < 1e-15);
+        // Σ_corners h = 0 for a single triangle (translation invariance)
+        let h = g.corner_h[0] + g.corner_h[1] + g.corner_h[2];
+        assert!(h.norm() < 1e-15);
+    }
 
     #[test]
     fn equilateral_triangle() {

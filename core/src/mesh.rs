@@ -537,28 +537,24 @@ impl Mesh {
             v as u32,
             &self.rings[v],
             |t| self.tris[t as usize],
-            |p| self.pos[p as usize],
-            |_, t| self.tri_geom[t as usize],
+            |_, t| &self.tri_geom[t as usize],
         )
     }
 
     /// Geometry of vertex `v` recomputed from positions only (no cache), for
     /// consistency checks.
     pub fn vertex_geometry_from_scratch(&self, v: usize) -> VertexGeom {
-        vertex_geometry_with(
-            v as u32,
-            &self.rings[v],
-            |t| self.tris[t as usize],
-            |p| self.pos[p as usize],
-            |_, t| {
-                let c = self.tris[t as usize];
-                TriGeom::new(
-                    &self.pos[c[0] as usize],
-                    &self.pos[c[1] as usize],
-                    &self.pos[c[2] as usize],
-                )
-            },
-        )
+        let ring = &self.rings[v];
+        let mut fresh: heapless::Vec<TriGeom, MAX_DEGREE> = heapless::Vec::new();
+        for &t in ring.tri.iter() {
+            let c = self.tris[t as usize];
+            let _ = fresh.push(TriGeom::new(
+                &self.pos[c[0] as usize],
+                &self.pos[c[1] as usize],
+                &self.pos[c[2] as usize],
+            ));
+        }
+        vertex_geometry_with(v as u32, ring, |t| self.tris[t as usize], |s, _| &fresh[s])
     }
 
     /// Total surface area `Σ_t A_t`.
@@ -747,29 +743,25 @@ impl Mesh {
 }
 
 /// Sums the geometry of vertex `v` over the triangles of `ring`, with
-/// caller-supplied lookups for triangle corners, positions and triangle
-/// geometry (so trial states can override a few entries without copying).
-/// The sum starts at the smallest neighbour, making the result independent
-/// of the ring's rotation.
+/// caller-supplied lookups for triangle corners and triangle geometry (so
+/// trial states can override a few entries without copying). The sum starts
+/// at the smallest neighbour, making the result independent of the ring's
+/// rotation.
 #[inline(always)]
-pub(crate) fn vertex_geometry_with<C, P, G>(v: u32, ring: &Ring, corners: C, pos: P, geom: G) -> VertexGeom
+pub(crate) fn vertex_geometry_with<'a, C, G>(v: u32, ring: &Ring, corners: C, geom: G) -> VertexGeom
 where
     C: Fn(u32) -> [u32; 3],
-    P: Fn(u32) -> Vec3,
-    G: Fn(usize, u32) -> TriGeom,
+    G: Fn(usize, u32) -> &'a TriGeom,
 {
     let d = ring.len();
     let s0 = ring.canonical_start();
-    let pv = pos(v);
     let mut acc = VertexAccumulator::new();
     for k in 0..d {
         let s = if s0 + k >= d { s0 + k - d } else { s0 + k };
         let t = ring.tri[s];
         let c = corners(t);
-        let q = corner_of(&c, v);
-        let (qx, qy) = ((q + 1) % 3, (q + 2) % 3);
-        let g = geom(s, t);
-        acc.add(&pv, &pos(c[qx]), &pos(c[qy]), g.cot[qx], g.cot[qy], &g.normal);
+        let q = (c[1] == v) as usize + 2 * (c[2] == v) as usize;
+        acc.add(geom(s, t), q);
     }
     acc.finish()
 }
