@@ -279,7 +279,8 @@ impl From<InvariantError> for EngineError {
     }
 }
 
-/// Fixed-capacity scratch space for one trial (lives on the stack).
+/// Fixed-capacity scratch space for one trial, reused by every trial.
+#[derive(Clone)]
 struct Scratch {
     new_tri: heapless::Vec<TriGeom, MAX_DEGREE>,
     patch: heapless::Vec<PatchVertex, { MAX_DEGREE + 1 }>,
@@ -324,6 +325,7 @@ struct FlipTrial {
 /// assert_eq!(engine.sweeps(), 10);
 /// assert!(engine.check_invariants().is_ok());
 /// ```
+#[derive(Clone)]
 pub struct Engine<T> {
     mesh: Mesh,
     cells: CellList,
@@ -590,6 +592,7 @@ impl<T: EnergyTerm> Engine<T> {
         if !dw.is_finite() {
             return false;
         }
+
         if dw <= 0.0 {
             return true;
         }
@@ -690,7 +693,13 @@ impl<T: EnergyTerm> Engine<T> {
     /// Shared path of [`Self::try_vertex_move`] and
     /// [`Self::evaluate_vertex_move`].
     #[inline]
-    fn vertex_trial<R: Rng + ?Sized>(&mut self, i: usize, d: &Vec3, rng: Option<&mut R>) -> (Outcome, Delta) {
+    fn vertex_trial<R: Rng + ?Sized>(
+        &mut self,
+        i: usize,
+        d: &Vec3,
+        rng: Option<&mut R>,
+        force: bool,
+    ) -> (Outcome, Delta) {
         let old = self.mesh.pos[i];
         let new = old + d;
         if !self.vertex_move_valid(i, &new) {
@@ -715,20 +724,14 @@ impl<T: EnergyTerm> Engine<T> {
             self.terms.vertex_move(&self.mesh, &mv)
         };
         let dw = delta.total();
-        let Some(rng) = rng else {
-            return (
-                if dw.is_finite() {
-                    Outcome::Rejected
-                } else {
-                    Outcome::Forbidden
-                },
-                delta,
-            );
-        };
         if !dw.is_finite() {
             return (Outcome::Forbidden, delta);
         }
-        if !Self::metropolis(dw, rng) {
+        let accept = match rng {
+            Some(rng) => Self::metropolis(dw, rng),
+            None => force,
+        };
+        if !accept {
             return (Outcome::Rejected, delta);
         }
         // Commit: complete the patch if the terms did not need all of it.
@@ -753,7 +756,7 @@ impl<T: EnergyTerm> Engine<T> {
     /// One vertex-move trial of vertex `i` by displacement `d`, with the
     /// Metropolis decision drawn from `rng` (at most one uniform).
     pub fn try_vertex_move<R: Rng + ?Sized>(&mut self, i: usize, d: Vec3, rng: &mut R) -> Outcome {
-        let (o, _) = self.vertex_trial(i, &d, Some(rng));
+        let (o, _) = self.vertex_trial(i, &d, Some(rng), false);
         let s = &mut self.stats.vertex;
         s.attempted += 1;
         match o {
@@ -765,10 +768,17 @@ impl<T: EnergyTerm> Engine<T> {
         o
     }
 
+    /// Moves vertex `i` by `d` if the move satisfies every hard constraint,
+    /// whatever the terms say (for tests and hosts); returns whether it did.
+    /// Counters are untouched; the energy sums do include the move's price.
+    pub fn force_vertex_move(&mut self, i: usize, d: Vec3) -> bool {
+        self.vertex_trial::<NoRng>(i, &d, None, true).0 == Outcome::Accepted
+    }
+
     /// Prices moving vertex `i` by `d` without applying it or touching any
     /// counter.
     pub fn evaluate_vertex_move(&mut self, i: usize, d: Vec3) -> Proposal {
-        let (o, delta) = self.vertex_trial::<NoRng>(i, &d, None);
+        let (o, delta) = self.vertex_trial::<NoRng>(i, &d, None, false);
         Proposal {
             valid: o != Outcome::Invalid,
             delta: if o == Outcome::Invalid { Delta::ZERO } else { delta },
