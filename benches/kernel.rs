@@ -115,5 +115,11 @@ fn scaling(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, trials, scenes, scaling);
+// criterion_group! generates an undocumented public function.
+#[allow(missing_docs)]
+mod groups {
+    use super::*;
+    criterion_group!(benches, trials, scenes, scaling);
+}
+use groups::benches;
 criterion_main!(benches);

@@ -273,7 +273,7 @@ mod tests {
         assert!((bottom + 10.724914687230324).abs() < 1e-12);
         assert_eq!(dipyramid_bottom(17), bottom);
         assert!((m.total_area() - 1802.0256601946917).abs() < 1e-8);
-        assert!((m.volume() - 5119.3154841777659).abs() < 1e-7);
+        assert!((m.volume() - 5_119.315_484_177_766).abs() < 1e-7);
         let s: f64 = (0..m.n_vertices()).map(|v| m.vertex_geometry(v).area).sum();
         assert!((s - m.total_area()).abs() < 1e-9);
     }

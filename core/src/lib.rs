@@ -34,6 +34,13 @@
 //! ```
 #![no_std]
 #![deny(missing_docs)]
+// Catch accidental `std::` paths in the kernel (the std-using tests and
+// runner are not subject to these).
+#![warn(
+    clippy::std_instead_of_core,
+    clippy::std_instead_of_alloc,
+    clippy::alloc_instead_of_core
+)]
 #![cfg_attr(docsrs, feature(doc_cfg))]
 #![doc(test(attr(deny(warnings))))]
 

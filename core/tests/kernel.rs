@@ -279,8 +279,10 @@ fn metropolis_handles_huge_and_non_finite_deltas() {
 #[test]
 fn recentering_keeps_height_and_moves_com_to_origin() {
     let mesh = builder::dipyramid(5).unwrap();
-    let mut cfg = EngineConfig::default();
-    cfg.recenter_xy_every = 5;
+    let cfg = EngineConfig {
+        recenter_xy_every: 5,
+        ..EngineConfig::default()
+    };
     let mut e = Engine::new(mesh, (), cfg).unwrap();
     e.rotate_about_z(0.3);
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(8);
