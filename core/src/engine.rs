@@ -653,7 +653,7 @@ impl<T: EnergyTerm> Engine<T> {
         let d = ring_i.len();
         if sc.patch.is_empty() {
             let new_tri = &sc.new_tri;
-            let g = vertex_geometry_with(iu, ring_i, |t| mesh.tris[t as usize], |s, _| &new_tri[s]);
+            let g = vertex_geometry_with(ring_i, |s, _| &new_tri[s]);
             let _ = sc.patch.push(PatchVertex {
                 index: iu,
                 old: mesh.vgeom[i],
@@ -668,20 +668,15 @@ impl<T: EnergyTerm> Engine<T> {
             let sp = if s == 0 { d - 1 } else { s - 1 };
             let (ta, tb) = (ring_i.tri[s], ring_i.tri[sp]);
             let (ga, gb) = (&sc.new_tri[s], &sc.new_tri[sp]);
-            let g = vertex_geometry_with(
-                j,
-                &mesh.rings[j as usize],
-                |t| mesh.tris[t as usize],
-                |_, t| {
-                    if t == ta {
-                        ga
-                    } else if t == tb {
-                        gb
-                    } else {
-                        &mesh.tri_geom[t as usize]
-                    }
-                },
-            );
+            let g = vertex_geometry_with(&mesh.rings[j as usize], |_, t| {
+                if t == ta {
+                    ga
+                } else if t == tb {
+                    gb
+                } else {
+                    &mesh.tri_geom[t as usize]
+                }
+            });
             let _ = sc.patch.push(PatchVertex {
                 index: j,
                 old: mesh.vgeom[j as usize],
@@ -850,6 +845,19 @@ impl<T: EnergyTerm> Engine<T> {
         r_p.tri[ep] = t1;
         r_p.nb.insert(ep + 1, m).ok()?;
         r_p.tri.insert(ep + 1, t2).ok()?;
+        let corners = |t: u32| {
+            if t == t1 {
+                tri_a
+            } else if t == t2 {
+                tri_b
+            } else {
+                mesh.tris[t as usize]
+            }
+        };
+        r_i.normalize(i, corners);
+        r_k.normalize(k, corners);
+        r_m.normalize(m, corners);
+        r_p.normalize(p, corners);
         Some(FlipTrial {
             i,
             k,
@@ -869,28 +877,15 @@ impl<T: EnergyTerm> Engine<T> {
     fn flip_patch(mesh: &Mesh, ft: &FlipTrial, sc: &mut Scratch) {
         sc.patch.clear();
         for (n, &v) in [ft.i, ft.k, ft.m, ft.p].iter().enumerate() {
-            let g = vertex_geometry_with(
-                v,
-                &ft.rings[n],
-                |t| {
-                    if t == ft.t1 {
-                        ft.tri_a
-                    } else if t == ft.t2 {
-                        ft.tri_b
-                    } else {
-                        mesh.tris[t as usize]
-                    }
-                },
-                |_, t| {
-                    if t == ft.t1 {
-                        &ft.geom_a
-                    } else if t == ft.t2 {
-                        &ft.geom_b
-                    } else {
-                        &mesh.tri_geom[t as usize]
-                    }
-                },
-            );
+            let g = vertex_geometry_with(&ft.rings[n], |_, t| {
+                if t == ft.t1 {
+                    &ft.geom_a
+                } else if t == ft.t2 {
+                    &ft.geom_b
+                } else {
+                    &mesh.tri_geom[t as usize]
+                }
+            });
             let _ = sc.patch.push(PatchVertex {
                 index: v,
                 old: mesh.vgeom[v as usize],

@@ -33,6 +33,9 @@ pub type RingVec = heapless::Vec<u32, MAX_DEGREE>;
 
 /// The 1-ring of one vertex: neighbours in CCW order seen from outside and,
 /// in the same slots, the ids of the triangles `(v, nb[s], nb[s+1])`.
+///
+/// Rings are kept rotated so that the smallest neighbour comes first: every
+/// sum over a ring then runs in one canonical order.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Ring {
@@ -40,6 +43,10 @@ pub struct Ring {
     pub nb: RingVec,
     /// `tri[s]` is the triangle `(v, nb[s], nb[(s+1) % len])`.
     pub tri: RingVec,
+    /// Derived: the position of the ring's own vertex among the corners of
+    /// `tri[s]` (rebuilt on load, so not stored).
+    #[cfg_attr(feature = "serde", serde(skip))]
+    pub(crate) corner: heapless::Vec<u8, MAX_DEGREE>,
 }
 
 impl Ring {
@@ -61,17 +68,25 @@ impl Ring {
         self.nb.iter().position(|&x| x == j)
     }
 
-    /// Slot of the smallest neighbour index: sums over a ring start there so
-    /// that a rotated but cyclically equal ring gives identical bits.
+    /// Rotates the ring (keeping its cyclic order) so that the smallest
+    /// neighbour comes first, then rebuilds the corner indices of vertex `v`
+    /// from `corners` (the corner list of a triangle id).
     #[inline]
-    pub(crate) fn canonical_start(&self) -> usize {
+    pub(crate) fn normalize<C: Fn(u32) -> [u32; 3]>(&mut self, v: u32, corners: C) {
         let mut best = 0;
         for s in 1..self.nb.len() {
             if self.nb[s] < self.nb[best] {
                 best = s;
             }
         }
-        best
+        if best != 0 {
+            self.nb.rotate_left(best);
+            self.tri.rotate_left(best);
+        }
+        self.corner.clear();
+        for &t in self.tri.iter() {
+            let _ = self.corner.push(corner_of(&corners(t), v) as u8);
+        }
     }
 }
 
@@ -255,6 +270,7 @@ impl Mesh {
             if ring.len() != count {
                 return Err(MeshError::NonManifoldVertex(v as usize));
             }
+            ring.normalize(v, |t| tris[t as usize]);
             rings.push(ring);
         }
         let mut bonds: Vec<[u32; 2]> = directed.iter().filter(|e| e.0 < e.1).map(|e| [e.0, e.1]).collect();
@@ -302,6 +318,14 @@ impl Mesh {
             if !c.is_finite() {
                 return Err(MeshError::NonFiniteCurvature(i));
             }
+        }
+        let nt = mesh.tris.len();
+        for (v, ring) in mesh.rings.iter_mut().enumerate() {
+            if ring.tri.len() != ring.nb.len() || ring.tri.iter().any(|&t| t as usize >= nt) {
+                return Err(MeshError::RingCorrupt(v));
+            }
+            let tris = &mesh.tris;
+            ring.normalize(v as u32, |t| tris[t as usize]);
         }
         mesh.check_topology()?;
         mesh.refresh_geometry();
@@ -533,12 +557,7 @@ impl Mesh {
     /// Geometry of vertex `v` from the cached triangle geometry.
     #[inline]
     pub(crate) fn compute_vertex_geometry(&self, v: usize) -> VertexGeom {
-        vertex_geometry_with(
-            v as u32,
-            &self.rings[v],
-            |t| self.tris[t as usize],
-            |_, t| &self.tri_geom[t as usize],
-        )
+        vertex_geometry_with(&self.rings[v], |_, t| &self.tri_geom[t as usize])
     }
 
     /// Geometry of vertex `v` recomputed from positions only (no cache), for
@@ -554,7 +573,7 @@ impl Mesh {
                 &self.pos[c[2] as usize],
             ));
         }
-        vertex_geometry_with(v as u32, ring, |t| self.tris[t as usize], |s, _| &fresh[s])
+        vertex_geometry_with(ring, |s, _| &fresh[s])
     }
 
     /// Total surface area `Σ_t A_t`.
@@ -604,7 +623,10 @@ impl Mesh {
         for v in 0..n {
             let ring = &self.rings[v];
             let d = ring.len();
-            if ring.tri.len() != d {
+            if ring.tri.len() != d || ring.corner.len() != d {
+                return Err(MeshError::RingCorrupt(v));
+            }
+            if ring.nb.iter().any(|&x| x < ring.nb[0]) {
                 return Err(MeshError::RingCorrupt(v));
             }
             if d < MIN_DEGREE {
@@ -622,6 +644,9 @@ impl Mesh {
                 }
                 let t = ring.tri[s] as usize;
                 if t >= nt || self.tris[t] != canonical_triangle([v as u32, x, y]) {
+                    return Err(MeshError::TriangleMismatch { vertex: v, slot: s });
+                }
+                if self.tris[t][ring.corner[s] as usize] != v as u32 {
                     return Err(MeshError::TriangleMismatch { vertex: v, slot: s });
                 }
                 tri_seen[t] += 1;
@@ -742,26 +767,18 @@ impl Mesh {
     }
 }
 
-/// Sums the geometry of vertex `v` over the triangles of `ring`, with
-/// caller-supplied lookups for triangle corners and triangle geometry (so
-/// trial states can override a few entries without copying). The sum starts
-/// at the smallest neighbour, making the result independent of the ring's
-/// rotation.
+/// Sums the geometry of a vertex over the triangles of its (normalised)
+/// `ring`, with a caller-supplied lookup of triangle geometry by slot and id
+/// (so trial states can override a few entries without copying). Rings are
+/// rotated canonically, so the sum always runs in the same order.
 #[inline(always)]
-pub(crate) fn vertex_geometry_with<'a, C, G>(v: u32, ring: &Ring, corners: C, geom: G) -> VertexGeom
+pub(crate) fn vertex_geometry_with<'a, G>(ring: &Ring, geom: G) -> VertexGeom
 where
-    C: Fn(u32) -> [u32; 3],
     G: Fn(usize, u32) -> &'a TriGeom,
 {
-    let d = ring.len();
-    let s0 = ring.canonical_start();
     let mut acc = VertexAccumulator::new();
-    for k in 0..d {
-        let s = if s0 + k >= d { s0 + k - d } else { s0 + k };
-        let t = ring.tri[s];
-        let c = corners(t);
-        let q = (c[1] == v) as usize + 2 * (c[2] == v) as usize;
-        acc.add(geom(s, t), q);
+    for (s, (&t, &q)) in ring.tri.iter().zip(ring.corner.iter()).enumerate() {
+        acc.add(geom(s, t), q as usize);
     }
     acc.finish()
 }
