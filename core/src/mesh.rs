@@ -19,7 +19,7 @@ use crate::math::{dist2, norm2, Vec3};
 
 /// Maximal vertex degree. A bond flip that would give a vertex more
 /// neighbours is rejected (and counted, see
-/// [`crate::engine::FlipStats::degree_cap`]); a mesh with a larger degree
+/// [`crate::engine::Stats::flip_degree_cap`]); a mesh with a larger degree
 /// cannot be built. At κ = 20 degrees above 12 are very rare.
 pub const MAX_DEGREE: usize = 16;
 

@@ -5,15 +5,39 @@
 //! move `δr` of a protein vertex the work entering the Metropolis test is
 //!
 //! ```text
-//! ΔW_F = −F n̂_out(trial) · δr
+//! ΔW_F = −F n̂_out(trial) · δr          (protein vertices; 0 elsewhere)
 //! ```
 //!
-//! with the unweighted unit-face-normal vertex normal of the **post-move**
-//! geometry by default ([`NormalTiming::PostMove`], the reference's choice;
-//! [`NormalTiming::PreMove`] as an option). Moving a protein outward lowers
-//! `ΔW`. Non-protein vertices: 0. The field `F n̂(shape)` is not a
-//! gradient, so this is a **work** term: it has a delta but no global total.
-//! Units: `F` in `k_BT / l_min` (paper: 0.5 – 3).
+//! * `n̂_out` is the outward vertex normal of MODEL.md §5.0: the normalised,
+//!   **unweighted** sum of the unit normals of the incident triangles (not
+//!   area- or angle-weighted), evaluated on the **post-move** geometry by
+//!   default ([`NormalTiming::PostMove`], the reference's choice, which is
+//!   why the term asks for [`GeometryLevel::MovedVertex`]);
+//!   [`NormalTiming::PreMove`] uses the cached pre-move normal (and needs no
+//!   geometry).
+//! * Sign: moving a protein outward along its normal lowers `ΔW`: the force
+//!   `F n̂_out` pushes the membrane outward. (The reference computes the
+//!   inward normal and returns `+F n̂_in · δr` — identical.)
+//! * The field `F n̂(shape)` is not a gradient, so this is a **work** term:
+//!   [`Delta::work`] only, no global total ([`EnergyTerm::total`] is
+//!   `None`). In particular a move `δ` followed by `−δ` does not cost zero:
+//!   with the post-move normal the two works sum to
+//!   `−F (n̂(r′) − n̂(r)) · δ` (MODEL.md §10.4), which is O(s²); with the
+//!   pre-move normal to `+F (n̂(r′) − n̂(r)) · δ`.
+//! * Flips and protein exchanges move nothing and cost no work. The label
+//!   decides: after an exchange the force acts on the new protein vertex.
+//! * Units: `F` in `k_BT / l_min` (paper: 0.5 – 3); work in `k_BT`.
+//!
+//! ## Validation (tests in `tests/`)
+//!
+//! Against an independent evaluation of `−F n̂ · δr` with the normal
+//! recomputed from the positions of the moved mesh (proptest, 256 cases,
+//! both timings, `F` up to 10, to 1e-13); the forward-then-back remainder
+//! against its formula (256 cases) and its O(s²) scaling; zero work for
+//! tangential moves on a flat patch (dipyramid faces) and `∓F δ` for moves
+//! along its normal; the apexes moved along the axis (`ΔW_F = −F δ`
+//! outward, `+F δ` inward); outward orientation of the normals; zero price
+//! of flips and exchanges; the total-force bookkeeping.
 //!
 //! ```
 //! use minicell_active_force::ActiveForce;
@@ -27,6 +51,7 @@
 //! ```
 #![no_std]
 #![deny(missing_docs)]
+#![warn(clippy::std_instead_of_core, clippy::std_instead_of_alloc, clippy::alloc_instead_of_core)]
 
 pub use minicell_core::NormalTiming;
 use minicell_core::{Delta, EnergyTerm, GeometryLevel, Mesh, ParamError, Requirements, Vec3, VertexMove};
@@ -112,5 +137,29 @@ impl EnergyTerm for ActiveForce {
         }
         let n = self.timing.normal(mesh, mv);
         Delta::work(-self.force * n.dot(&mv.displacement()))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parameters_are_validated() {
+        assert!(ActiveForce::new(-1.0).is_err());
+        assert!(ActiveForce::new(f64::NAN).is_err());
+        assert!(ActiveForce::new(f64::INFINITY).is_err());
+        assert_eq!(ActiveForce::new(2.0).unwrap().force(), 2.0);
+    }
+
+    #[test]
+    fn normal_timing_sets_the_geometry_level() {
+        let f = ActiveForce::new(2.0).unwrap();
+        assert_eq!(f.normal_timing(), NormalTiming::PostMove);
+        assert_eq!(f.requirements().vertex_move, GeometryLevel::MovedVertex);
+        let g = f.with_normal(NormalTiming::PreMove);
+        assert_eq!(g.normal_timing(), NormalTiming::PreMove);
+        assert_eq!(g.requirements().vertex_move, GeometryLevel::None);
+        assert_eq!(g.requirements().flip, GeometryLevel::None);
     }
 }

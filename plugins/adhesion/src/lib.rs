@@ -4,17 +4,42 @@
 //! (MODEL.md §5d, §3.3; the reference's per-vertex rule, §11 #3, #4):
 //!
 //! ```text
-//! W_ad = −E_ad · #{i : 0 ≤ z_i − z_ad < δz}
+//! W_ad  = −E_ad · N_ad,        N_ad = #{i : 0 ≤ z_i − z_ad < δz}
+//! ΔW_ad = −E_ad ([0 ≤ z_i' − z_ad < δz] − [0 ≤ z_i − z_ad < δz])
 //! ```
 //!
-//! Every vertex counts (proteins and bare membrane alike), without area
-//! weighting, so only the moved vertex of a vertex move changes `W_ad`;
-//! flips and exchanges never do. A trial position below the plane
-//! (`z' < z_ad`) is forbidden (the hard wall; the engine's
-//! [`minicell_core::Constraints::wall`] normally rejects it first).
-//! Units: `E_ad` in `k_BT` per adhered vertex (paper: 0.5 – 3), `δz` in
-//! `l_min` (paper: 1), `z_ad` the plane's height (paper: the bottom apex
-//! of the initial dipyramid, −10.724914687230324 for `nshell = 17`).
+//! * **Per vertex, not per area**: every vertex in the band counts once
+//!   (proteins and bare membrane alike); vertex areas, flips and neighbour
+//!   moves do not affect `W_ad`. (The paper writes an area integral but
+//!   defines it node-wise; the reference counts vertices. The mean vertex
+//!   area of the initial mesh is `A/N ≈ 1.25`.)
+//! * The band is half open: the plane itself (`z = z_ad`) counts, the upper
+//!   edge (`z − z_ad = δz`) does not — the reference's strict `<`.
+//! * Hard wall: a trial position below the plane (`z' < z_ad`) is
+//!   **forbidden** ([`Delta::FORBIDDEN`]). The engine's
+//!   [`minicell_core::Constraints::wall`] (set it to `z_ad`) normally
+//!   rejects such a move first, as an invalid trial; the term's own check
+//!   keeps the rule when the engine has no wall.
+//! * Units: `E_ad` in `k_BT` per adhered vertex (paper: 0.5 – 3), `δz` in
+//!   `l_min` (paper: 1), `z_ad` the plane's height in `l_min` (paper: the
+//!   bottom apex of the initial dipyramid, −10.724914687230324 for
+//!   `nshell = 17`; [`minicell_core::builder::dipyramid_bottom`]).
+//!
+//! Locality: only the moved vertex of a vertex move matters, so the term
+//! needs no geometry ([`Requirements::NONE`]); flips and protein exchanges
+//! are free.
+//!
+//! ## Validation (tests in `tests/`)
+//!
+//! The initial dipyramid of every `nshell` has `N_ad = 6` (the apex and
+//! the lowest ring, 0.631 above the plane; the next ring is at 1.262); a
+//! mesh pressed flat into the band has `W_ad = −E_ad N` (and a stretched one
+//! the same: no area weighting); band edges and signs by hand;
+//! invariance under horizontal translations and rotations about z;
+//! local-vs-global (proptest, 1024 cases for vertex moves aimed at the band
+//! edges, `E_ad` up to 20, `δz ∈ [0.2, 4]`, with and without the engine
+//! wall; 128 cases for flips and exchanges); the running sum of a
+//! 10⁴-move accepted trajectory.
 //!
 //! ```
 //! use minicell_adhesion::Adhesion;
@@ -26,6 +51,7 @@
 //! ```
 #![no_std]
 #![deny(missing_docs)]
+#![warn(clippy::std_instead_of_core, clippy::std_instead_of_alloc, clippy::alloc_instead_of_core)]
 
 use minicell_core::{Delta, EnergyTerm, Mesh, ParamError, Requirements, VertexMove};
 
@@ -122,5 +148,25 @@ impl EnergyTerm for Adhesion {
 
     fn total(&self, mesh: &Mesh) -> Option<f64> {
         Some(-self.strength * self.adhered_count(mesh) as f64)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn band_is_half_open() {
+        let t = Adhesion::new(1.0, -2.0, 0.5).unwrap();
+        assert!(t.is_adhered(-2.0));
+        assert!(t.is_adhered(-1.75));
+        assert!(!t.is_adhered(-1.5));
+        assert!(!t.is_adhered(-2.25));
+        assert_eq!((t.strength(), t.z_ad(), t.cutoff()), (1.0, -2.0, 0.5));
+    }
+
+    #[test]
+    fn needs_no_geometry() {
+        assert_eq!(Adhesion::new(1.0, 0.0, 1.0).unwrap().requirements(), Requirements::NONE);
     }
 }

@@ -7,11 +7,45 @@
 //! W_d = −w · #{bonds (i, j) : i and j both protein vertices}
 //! ```
 //!
-//! "Neighbouring" means bonded on the mesh. Vertex moves never change `W_d`
-//! (bond lengths vary within the window but the bond set does not); bond
-//! flips change it through the removed and the created bond only; a protein
-//! exchange through the bonds of its two vertices. `w` is in `k_BT` per
-//! bonded protein pair (paper: 1).
+//! * "Neighbouring" means **bonded on the mesh** (not within a distance):
+//!   this is the paper's `−Σ w H(r_0 − r_ij)` with "`r_ij < r_0`" replaced
+//!   by "`i`, `j` nearest neighbours on the mesh", which is what produced
+//!   the paper's results.
+//! * A vertex is a protein vertex by its label ([`Mesh::is_protein`]); the
+//!   value of its spontaneous curvature plays no role here.
+//! * Units: `w` in `k_BT` per bonded protein pair (paper: 1). `w > 0`
+//!   attracts; a negative `w` makes proteins repel.
+//!
+//! ## Locality
+//!
+//! Vertex moves never change `W_d` (bond lengths vary within the window,
+//! the bond set does not): their price is exactly zero, and the term needs
+//! no geometry ([`Requirements::NONE`]). A flip `(i, k) → (m, p)` changes
+//! it through the removed and the created bond only:
+//! `ΔW_d = −w ([m, p both proteins] − [i, k both proteins])`. A protein
+//! exchange `from → to` (a bonded protein/bare pair) changes the bonds of
+//! its two vertices: `ΔW_d = −w (n_to − n_from)`, with `n_v` the protein
+//! neighbours of `v` other than the exchange partner.
+//!
+//! ## Protein exchange: kinetics, not equilibrium
+//!
+//! The optional exchange move (`MoveParams::exchanges_per_vertex`, off by
+//! default) is a symmetric proposal priced by every term it changes
+//! (bending and binding), so it leaves the equilibrium distribution
+//! `∝ exp(−W_b − W_d − W_ad)` unchanged; it only makes clusters form and
+//! reorganise faster per MC sweep, i.e. it changes the MC-time kinetics.
+//! `N_c` is conserved.
+//!
+//! ## Validation (tests in `tests/`)
+//!
+//! Hand-made patches (the apex and its 5-ring: `−10 w`; a face vertex and
+//! its hexagon: `−12 w`; a triangle: `−3 w`; all vertices: `−w N_b`); the
+//! mean over 4000 random placements of `N_c` proteins against the exact
+//! `N_b N_c (N_c − 1) / (N (N − 1))` (5.08 for `N_c = 50`, 20.5 for
+//! `N_c = 100` on the nshell-17 dipyramid; within 4 standard errors);
+//! local-vs-global (proptest, 256 cases each) for vertex moves, flips and
+//! exchanges with `w ∈ [−10, 10]`; the running sum of a 10⁴-move accepted
+//! trajectory (exact for `w = 1`).
 //!
 //! ```
 //! use minicell_binding::{protein_bond_count, Binding};
@@ -25,6 +59,7 @@
 //! ```
 #![no_std]
 #![deny(missing_docs)]
+#![warn(clippy::std_instead_of_core, clippy::std_instead_of_alloc, clippy::alloc_instead_of_core)]
 
 use minicell_core::{BondFlip, Delta, EnergyTerm, Mesh, ParamError, ProteinExchange, Requirements, VertexMove};
 
@@ -102,5 +137,33 @@ impl EnergyTerm for Binding {
 
     fn total(&self, mesh: &Mesh) -> Option<f64> {
         Some(-self.w * protein_bond_count(mesh) as f64)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use minicell_core::builder;
+
+    #[test]
+    fn parameters_are_validated() {
+        assert!(Binding::new(f64::NAN).is_err());
+        assert!(Binding::new(f64::INFINITY).is_err());
+        assert_eq!(Binding::new(-2.0).unwrap().w(), -2.0);
+    }
+
+    #[test]
+    fn needs_no_geometry() {
+        assert_eq!(Binding::new(1.0).unwrap().requirements(), Requirements::NONE);
+    }
+
+    #[test]
+    fn protein_neighbours_skips_the_partner() {
+        let mut m = builder::dipyramid(3).unwrap();
+        let ring: [usize; 2] = [m.neighbours(0)[0] as usize, m.neighbours(0)[1] as usize];
+        m.set_protein(ring[0], Some(1.0));
+        m.set_protein(ring[1], Some(1.0));
+        assert_eq!(protein_neighbours(&m, 0, usize::MAX), 2);
+        assert_eq!(protein_neighbours(&m, 0, ring[0]), 1);
     }
 }

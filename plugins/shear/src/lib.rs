@@ -8,13 +8,41 @@
 //! ΔW_s   = −F_sh_i · δr
 //! ```
 //!
-//! for a trial move of **every** vertex, with `n̂` the outward vertex normal
-//! of the post-move geometry (default, [`NormalTiming::PostMove`]) and `z'`
-//! the trial height (MODEL.md §11 #8, #9). `v̂` is the horizontal far-field
-//! flow direction, normalised here for any angle (§11 #10); reverse the flow
-//! through `v̂`, not through the sign of `a`. Units: `a` in `k_BT/l_min²`
-//! (paper: 0.005 – 0.012), `b` in `k_BT/l_min` (paper: 0). A **work** term:
-//! no global total.
+//! for a trial move of **every** vertex (protein or not).
+//!
+//! * `n̂` is the outward vertex normal of MODEL.md §5.0 (unweighted sum of
+//!   unit face normals) of the **post-move** geometry by default
+//!   ([`NormalTiming::PostMove`], MODEL.md §11 #7), or the cached pre-move
+//!   one ([`NormalTiming::PreMove`]). `t_i` does not depend on the sign of
+//!   `n̂`; it is tangential (`t · n̂ = 0`) and vanishes where the normal is
+//!   parallel to the flow.
+//! * The magnitude uses the **trial** height `z'` (§11 #9): the force is
+//!   zero on the substrate (`z' = z_ad`, with `b = 0`) and grows linearly
+//!   with height (a linear far-field profile), always pointing downstream
+//!   along `+t` because `z ≥ z_ad` and `a, b ≥ 0`.
+//! * `v̂` is the horizontal far-field flow direction, normalised here for any
+//!   angle (§11 #10; the reference mis-normalises oblique flows). Reverse
+//!   the flow through `v̂`, not through the sign of `a`: `a < 0` and `b < 0`
+//!   are rejected.
+//! * A **work** term ([`Delta::work`] only, no global total): the force is
+//!   not a gradient. A move `δ` followed by `−δ` leaves the O(s²) remainder
+//!   `−(F_sh(z', n̂_fwd) − F_sh(z, n̂_back)) · δ`. Flips and exchanges are
+//!   free.
+//! * Units: `a` in `k_BT / l_min²` (paper: 0.005 – 0.012), `b` in
+//!   `k_BT / l_min` (paper: 0), heights in `l_min` from `z_ad`; work in `k_BT`.
+//!
+//! ## Validation (tests in `tests/`)
+//!
+//! Against an independent evaluation with the normal recomputed from the
+//! moved mesh (proptest, 256 cases, both timings, any flow angle, `a` up to
+//! 0.1, `b` up to 1, to 1e-14); exactly zero work for moves ending at
+//! `z' = z_ad`; the forward-then-back remainder against its formula and its
+//! O(s²) scaling; `t · n̂ = 0`, `|t| = sin∠(v̂, n̂)`; invariance under a joint
+//! rotation of configuration and flow about z; zero work for moves along
+//! the normal of a flat patch; a hand-computed tangential move on a
+//! dipyramid face (`−a h cos 36° δ`); a rigid translation of a regular
+//! octahedron (`−4 a R δ` along the flow, 0 across it); zero price of
+//! flips and exchanges.
 //!
 //! ```
 //! use minicell_core::{builder, vec3, EnergyTerm};
@@ -28,6 +56,7 @@
 //! ```
 #![no_std]
 #![deny(missing_docs)]
+#![warn(clippy::std_instead_of_core, clippy::std_instead_of_alloc, clippy::alloc_instead_of_core)]
 
 pub use minicell_core::NormalTiming;
 use minicell_core::{Delta, EnergyTerm, GeometryLevel, Mesh, ParamError, Requirements, Vec3, VertexMove};
@@ -172,5 +201,30 @@ impl EnergyTerm for Shear {
         let n = self.timing.normal(mesh, mv);
         let f = self.force_at(mv.new_position.z, &n);
         Delta::work(-f.dot(&mv.displacement()))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn normal_timing_sets_the_geometry_level() {
+        let s = Shear::new(0.01, 0.0, Vec3::new(1.0, 0.0, 0.0), -1.0).unwrap();
+        assert_eq!(s.requirements().vertex_move, GeometryLevel::MovedVertex);
+        assert_eq!(s.requirements().flip, GeometryLevel::None);
+        let p = s.with_normal(NormalTiming::PreMove);
+        assert_eq!(p.requirements().vertex_move, GeometryLevel::None);
+        assert_eq!((p.rate(), p.offset(), p.z_ad()), (0.01, 0.0, -1.0));
+    }
+
+    #[test]
+    fn force_is_tangential_and_scales_with_height() {
+        let s = Shear::new(0.5, 0.25, Vec3::new(0.0, 3.0, 0.0), 1.0).unwrap();
+        let n = Vec3::new(0.6, 0.0, 0.8);
+        let f = s.force_at(3.0, &n);
+        assert!(f.dot(&n).abs() < 1e-15);
+        // t = ŷ (ŷ ⟂ n), magnitude a (3 − 1) + b = 1.25
+        assert!((f - Vec3::new(0.0, 1.25, 0.0)).norm() < 1e-15);
     }
 }

@@ -1,0 +1,160 @@
+//! Helpers shared by the integration tests of a plugin crate: random valid
+//! meshes, applying a priced move to a copy, the local-vs-global tolerance.
+//! (Each plugin crate carries its own copy: plugins never depend on each
+//! other, not even for tests.)
+#![allow(dead_code)]
+
+use minicell_core::rand_core::SeedableRng;
+use minicell_core::{builder, vec3, Engine, EngineConfig, Mesh, Vec3};
+use rand_xoshiro::Xoshiro256PlusPlus;
+
+/// Proptest configuration: `cases` cases, failures persisted next to the
+/// test file (`tests/<name>.proptest-regressions`).
+pub fn cases(cases: u32) -> proptest::test_runner::Config {
+    proptest::test_runner::Config {
+        cases,
+        failure_persistence: Some(Box::new(proptest::test_runner::FileFailurePersistence::WithSource(
+            "proptest-regressions",
+        ))),
+        ..proptest::test_runner::Config::default()
+    }
+}
+
+/// A seeded RNG.
+pub fn rng(seed: u64) -> Xoshiro256PlusPlus {
+    Xoshiro256PlusPlus::seed_from_u64(seed)
+}
+
+/// The dipyramid of `nshell`, relaxed by `sweeps` sweeps in which every
+/// valid move and flip is accepted (no terms): an irregular but valid mesh
+/// (bond window, self-avoidance), with many obtuse triangles.
+pub fn relaxed_dipyramid(nshell: usize, sweeps: u64, seed: u64) -> Mesh {
+    let mesh = builder::dipyramid(nshell).unwrap();
+    if sweeps == 0 {
+        return mesh;
+    }
+    let mut e = Engine::new(mesh, (), EngineConfig::default()).unwrap();
+    e.run(sweeps, &mut rng(seed));
+    e.check_invariants().unwrap();
+    e.mesh().clone()
+}
+
+/// Puts `count` proteins with curvature `c0` on random vertices.
+pub fn with_proteins(mut mesh: Mesh, count: usize, c0: f64, seed: u64) -> Mesh {
+    let count = count.min(mesh.n_vertices());
+    mesh.place_random_proteins(count, c0, &mut rng(seed ^ 0x9e37_79b9_7f4a_7c15))
+        .unwrap();
+    mesh
+}
+
+/// A copy of `mesh` with vertex `i` displaced by `d`, caches rebuilt from
+/// scratch.
+pub fn moved(mesh: &Mesh, i: usize, d: Vec3) -> Mesh {
+    let mut pos = mesh.positions().to_vec();
+    pos[i] += d;
+    let mut m = mesh.clone();
+    m.set_positions_unchecked(&pos);
+    m
+}
+
+/// A copy of `mesh` with every cache recomputed from scratch.
+pub fn fresh(mesh: &Mesh) -> Mesh {
+    let mut m = mesh.clone();
+    m.refresh_geometry();
+    m
+}
+
+/// A copy with the protein of `from` moved to `to`.
+pub fn exchanged(mesh: &Mesh, from: usize, to: usize) -> Mesh {
+    let mut m = mesh.clone();
+    let c = m.spontaneous_curvature(from);
+    m.set_protein(to, Some(c));
+    m.set_protein(from, None);
+    m
+}
+
+/// The first vertex `i ≥ start` (cyclically) for which moving by `d` is
+/// valid, with the engine's price.
+pub fn first_valid_move<T: minicell_core::EnergyTerm>(
+    e: &mut Engine<T>,
+    start: usize,
+    d: Vec3,
+) -> Option<(usize, minicell_core::Delta)> {
+    let n = e.mesh().n_vertices();
+    (0..n).map(|k| (start + k) % n).find_map(|i| {
+        let p = e.evaluate_vertex_move(i, d);
+        p.valid.then_some((i, p.delta))
+    })
+}
+
+/// The first bond `b ≥ start` (cyclically) whose flip is valid.
+pub fn first_valid_flip<T: minicell_core::EnergyTerm>(
+    e: &mut Engine<T>,
+    start: usize,
+) -> Option<(usize, minicell_core::Delta)> {
+    let nb = e.mesh().n_bonds();
+    (0..nb).map(|k| (start + k) % nb).find_map(|b| {
+        let p = e.evaluate_flip(b);
+        p.valid.then_some((b, p.delta))
+    })
+}
+
+/// The first bond `b ≥ start` (cyclically) joining a protein and a bare
+/// vertex, with the exchange's price.
+pub fn first_valid_exchange<T: minicell_core::EnergyTerm>(
+    e: &mut Engine<T>,
+    start: usize,
+) -> Option<(usize, minicell_core::Delta)> {
+    let nb = e.mesh().n_bonds();
+    (0..nb).map(|k| (start + k) % nb).find_map(|b| {
+        let p = e.evaluate_exchange(b);
+        p.valid.then_some((b, p.delta))
+    })
+}
+
+/// The mesh after flipping bond `b` (through a scratch engine's `force_flip`).
+pub fn flipped(mesh: &Mesh, b: usize) -> Mesh {
+    let mut e = Engine::new(mesh.clone(), (), EngineConfig::default()).unwrap();
+    assert!(e.force_flip(b), "flip of bond {b} was valid when priced");
+    e.mesh().clone()
+}
+
+/// Tolerance of the local-vs-global comparison: relative 1e-10, absolute
+/// 1e-9 near zero.
+pub fn tol(global: f64) -> f64 {
+    (1e-10 * global.abs()).max(1e-9)
+}
+
+/// A proper rotation from three angles (z–y–z Euler).
+pub fn rotation(a: f64, b: f64, c: f64) -> [[f64; 3]; 3] {
+    let rz = |t: f64| [[t.cos(), -t.sin(), 0.0], [t.sin(), t.cos(), 0.0], [0.0, 0.0, 1.0]];
+    let ry = |t: f64| [[t.cos(), 0.0, t.sin()], [0.0, 1.0, 0.0], [-t.sin(), 0.0, t.cos()]];
+    let mul = |x: [[f64; 3]; 3], y: [[f64; 3]; 3]| {
+        let mut r = [[0.0; 3]; 3];
+        for i in 0..3 {
+            for j in 0..3 {
+                r[i][j] = (0..3).map(|k| x[i][k] * y[k][j]).sum();
+            }
+        }
+        r
+    };
+    mul(rz(a), mul(ry(b), rz(c)))
+}
+
+/// Applies `x ↦ R x + t` to every vertex.
+pub fn rigid_motion(mesh: &Mesh, r: [[f64; 3]; 3], t: Vec3) -> Mesh {
+    let pos: Vec<Vec3> = mesh
+        .positions()
+        .iter()
+        .map(|p| {
+            vec3(
+                r[0][0] * p.x + r[0][1] * p.y + r[0][2] * p.z,
+                r[1][0] * p.x + r[1][1] * p.y + r[1][2] * p.z,
+                r[2][0] * p.x + r[2][1] * p.y + r[2][2] * p.z,
+            ) + t
+        })
+        .collect();
+    let mut m = mesh.clone();
+    m.set_positions_unchecked(&pos);
+    m
+}
