@@ -36,7 +36,7 @@ pub type RingVec = heapless::Vec<u32, MAX_DEGREE>;
 ///
 /// Rings are kept rotated so that the smallest neighbour comes first: every
 /// sum over a ring then runs in one canonical order.
-#[derive(Clone, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Debug, Default)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Ring {
     /// Neighbour vertex indices, CCW.
@@ -48,6 +48,16 @@ pub struct Ring {
     #[cfg_attr(feature = "serde", serde(skip))]
     pub(crate) corner: heapless::Vec<u8, MAX_DEGREE>,
 }
+
+/// Equality of the stored data (`nb`, `tri`); the derived corner cache is
+/// ignored, so a ring read back from a checkpoint equals the original.
+impl PartialEq for Ring {
+    fn eq(&self, other: &Ring) -> bool {
+        self.nb == other.nb && self.tri == other.tri
+    }
+}
+
+impl Eq for Ring {}
 
 impl Ring {
     /// Number of neighbours.

@@ -1,0 +1,113 @@
+//! `minicell check SCENE`: validate a scene and describe what a run would
+//! build, without writing anything.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use minicell::{EnergyTerm, Engine};
+use rand_core::SeedableRng;
+use rand_xoshiro::Xoshiro256PlusPlus;
+
+use crate::error::{Error, Result};
+use crate::run;
+use crate::scene::{self, MeshSource, Orient, ProteinSource};
+
+/// Validates `path` completely (scene, mesh, proteins, substrate, every
+/// stage's terms, the engine's constraints on the initial state) and returns
+/// the report.
+pub fn check(path: &Path) -> Result<String> {
+    let mut sc = scene::load(path)?;
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(sc.seed);
+    let mesh = run::initial_mesh(&mut sc, &mut rng)?;
+    let stage_terms = run::validate_stages(&sc)?;
+    let n = mesh.n_vertices();
+    let (bmin, bmax) = mesh.bond_length_range();
+    let mut out = String::new();
+    let w = &mut out;
+    let _ = writeln!(w, "scene {} is valid", path.display());
+    if !sc.description.is_empty() {
+        let _ = writeln!(w, "  {}", sc.description);
+    }
+    let _ = writeln!(w, "seed: {}", sc.seed);
+    let _ = match &sc.mesh {
+        MeshSource::Dipyramid { nshell } => writeln!(w, "mesh: dipyramid nshell = {nshell}"),
+        MeshSource::Vtu { path } => writeln!(w, "mesh: {path}"),
+    };
+    let _ = writeln!(
+        w,
+        "  {n} vertices, {} bonds, {} triangles; bond lengths {bmin:.4} .. {bmax:.4}; area {:.3}, volume {:.3}",
+        mesh.n_bonds(),
+        mesh.n_triangles(),
+        mesh.total_area(),
+        mesh.volume()
+    );
+    let _ = match sc.proteins {
+        ProteinSource::Random { count, c0 } => writeln!(
+            w,
+            "proteins: {count} random vertices ({:.3} %), c0 = {c0}",
+            100.0 * count as f64 / n as f64
+        ),
+        ProteinSource::FromInput => writeln!(w, "proteins: {} from the input file", mesh.n_proteins()),
+    };
+    let z = sc.substrate_height.unwrap_or(0.0);
+    let _ = writeln!(
+        w,
+        "substrate: z_ad = {z}{}; wall {}",
+        if sc.wall { "" } else { " (unused)" },
+        if sc.wall { "on (z >= z_ad)" } else { "off" }
+    );
+    let m = &sc.moves;
+    let _ = writeln!(
+        w,
+        "moves: step_size = {}, max_bond_length = {}, flips/vertex = {}, protein exchanges/vertex = {}, order = {}, displacement = {}",
+        m.step_size,
+        m.max_bond_length,
+        m.flips_per_vertex,
+        m.protein_exchanges_per_vertex,
+        if m.random_order { "random" } else { "sequential" },
+        if m.uniform_ball { "uniform-ball" } else { "reference" }
+    );
+    let _ = writeln!(
+        w,
+        "output: a frame every {} sweeps ({} τ), a snapshot every {} frame(s); {} sweeps in all ({} τ)",
+        sc.frame_sweeps,
+        sc.frame_sweeps as f64 / scene::SWEEPS_PER_TAU as f64,
+        sc.snapshot_every,
+        sc.total_sweeps(),
+        sc.total_sweeps() as f64 / scene::SWEEPS_PER_TAU as f64
+    );
+    let config = run::engine_config(&sc, false);
+    let mut engine = Engine::new(mesh, (None, None, None, None, None), config)
+        .map_err(|e| Error::input(format!("{}: {e}", path.display())))?;
+    for (k, (s, t)) in sc.stages.iter().zip(stage_terms).enumerate() {
+        let _ = writeln!(
+            w,
+            "stage {k} \"{}\": {} sweeps, CoM x-y {}{}",
+            s.name,
+            s.sweeps,
+            if s.fix_com_xy {
+                "fixed (re-centred every frame)"
+            } else {
+                "free"
+            },
+            match s.orient {
+                Orient::None => "",
+                Orient::Polarity => ", rotate polarity to +x at start",
+                Orient::BodyAxis => ", rotate body axis to x at start",
+            }
+        );
+        let note = (s.physics.shear_on() && s.physics.shear_direction.is_relative())
+            .then(|| format!("{} (resolved when the stage starts)", s.physics.shear_direction));
+        w.push_str(&crate::terms::describe(&t, note.as_deref()));
+        let req = t.requirements();
+        engine.with_terms_mut(|x| *x = t);
+        let _ = writeln!(
+            w,
+            "  engine geometry per trial: vertex moves {:?}, flips {:?} (engine: {:?})",
+            req.vertex_move,
+            req.flip,
+            engine.requirements()
+        );
+    }
+    Ok(out)
+}

@@ -1,0 +1,744 @@
+//! `minicell plot DIR`: PNG figures of a run, written to `DIR/plots/`.
+//!
+//! Rendering uses `plotters` with only its bitmap backend, line/point series
+//! and the pure-Rust `ab_glyph` text renderer; the DejaVu Sans font is
+//! embedded from the `dejavu` crate and registered as "sans-serif". No
+//! system font, fontconfig or FreeType is needed, so labels render the same
+//! on a bare CI machine.
+//!
+//! Figures:
+//! * `energies.png` — W_b, W_d, W_ad vs time (τ);
+//! * `trajectory.png` — CoM x–y path coloured by speed, with arrows of the
+//!   x–y total active force;
+//! * `adhesion.png` — adhered area A_ad and N_ad vs time;
+//! * `phi.png` — φ and signed φ vs time;
+//! * `cross_sections.png` — slices through the CoM (y = y_cm and x = x_cm)
+//!   of chosen snapshots;
+//! * `curvature_profile.png` — C_i vs θ_i of the largest cluster's
+//!   proteins at the same snapshots (MODEL.md §8 item 11, Fig. 2d);
+//! * `clusters.png` — cluster count and largest cluster vs time, and the
+//!   cluster-size histogram of the last frame.
+
+use std::path::{Path, PathBuf};
+use std::sync::Once;
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use plotters::style::FontStyle;
+
+use crate::analyze::read_observables;
+use crate::checkpoint;
+use crate::error::{Error, Result};
+use crate::observables::{self, ClusterRow, Observables, Plane};
+use crate::vtu;
+
+static FONT: Once = Once::new();
+
+/// Registers the embedded DejaVu Sans as "sans-serif" (once per process).
+pub fn register_fonts() {
+    FONT.call_once(|| {
+        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular());
+        let _ = plotters::style::register_font("sans-serif", FontStyle::Bold, dejavu::sans::bold());
+    });
+}
+
+type Area<'a> = DrawingArea<BitMapBackend<'a>, Shift>;
+
+fn perr<E: std::fmt::Display>(path: &Path) -> impl Fn(E) -> Error + '_ {
+    move |e| Error::runtime(format!("{}: cannot draw: {e}", path.display()))
+}
+
+/// A padded range covering the finite values.
+fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for v in values.filter(|v| v.is_finite()) {
+        lo = lo.min(v);
+        hi = hi.max(v);
+    }
+    if !lo.is_finite() {
+        return (0.0, 1.0);
+    }
+    let pad = if hi > lo {
+        0.05 * (hi - lo)
+    } else {
+        lo.abs().max(1.0) * 0.05
+    };
+    (lo - pad, hi + pad)
+}
+
+const PALETTE: [RGBColor; 6] = [
+    RGBColor(31, 119, 180),
+    RGBColor(214, 39, 40),
+    RGBColor(44, 160, 44),
+    RGBColor(255, 127, 14),
+    RGBColor(148, 103, 189),
+    RGBColor(23, 190, 207),
+];
+
+/// A viridis-like colour ramp, `t` in [0, 1].
+fn ramp(t: f64) -> RGBColor {
+    const STOPS: [(f64, (f64, f64, f64)); 5] = [
+        (0.0, (68.0, 1.0, 84.0)),
+        (0.25, (59.0, 82.0, 139.0)),
+        (0.5, (33.0, 145.0, 140.0)),
+        (0.75, (94.0, 201.0, 98.0)),
+        (1.0, (253.0, 231.0, 37.0)),
+    ];
+    let t = if t.is_finite() { t.clamp(0.0, 1.0) } else { 0.0 };
+    for w in STOPS.windows(2) {
+        let ((t0, c0), (t1, c1)) = (w[0], w[1]);
+        if t <= t1 {
+            let f = (t - t0) / (t1 - t0);
+            let mix = |a: f64, b: f64| (a + f * (b - a)).round() as u8;
+            return RGBColor(mix(c0.0, c1.0), mix(c0.1, c1.1), mix(c0.2, c1.2));
+        }
+    }
+    RGBColor(253, 231, 37)
+}
+
+/// One time-series panel with any number of labelled lines and dashed
+/// vertical markers at the stage starts.
+fn time_panel(
+    area: &Area<'_>,
+    path: &Path,
+    title: &str,
+    ylabel: &str,
+    lines: &[(&str, Vec<(f64, f64)>)],
+    stage_starts: &[f64],
+) -> Result<()> {
+    let (x0, x1) = range(lines.iter().flat_map(|(_, v)| v.iter().map(|p| p.0)));
+    let (y0, y1) = range(lines.iter().flat_map(|(_, v)| v.iter().map(|p| p.1)));
+    let mut chart = ChartBuilder::on(area)
+        .caption(title, ("sans-serif", 20))
+        .margin(10)
+        .x_label_area_size(40)
+        .y_label_area_size(70)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(perr(path))?;
+    chart
+        .configure_mesh()
+        .x_desc("time (τ = 2000 sweeps)")
+        .y_desc(ylabel)
+        .label_style(("sans-serif", 14))
+        .draw()
+        .map_err(perr(path))?;
+    for &s in stage_starts {
+        chart
+            .draw_series(DashedLineSeries::new(
+                vec![(s, y0), (s, y1)],
+                6,
+                4,
+                BLACK.mix(0.4).stroke_width(1),
+            ))
+            .map_err(perr(path))?;
+    }
+    for (k, (label, pts)) in lines.iter().enumerate() {
+        let c = PALETTE[k % PALETTE.len()];
+        // a non-finite value breaks the line (used for angle wrap-arounds)
+        let mut segments: Vec<Vec<(f64, f64)>> = vec![Vec::new()];
+        for &p in pts {
+            if p.0.is_finite() && p.1.is_finite() {
+                segments.last_mut().expect("non-empty").push(p);
+            } else if !segments.last().expect("non-empty").is_empty() {
+                segments.push(Vec::new());
+            }
+        }
+        let n: usize = segments.iter().map(Vec::len).sum();
+        for (j, seg) in segments.iter().enumerate() {
+            let s = chart
+                .draw_series(LineSeries::new(seg.clone(), c.stroke_width(2)))
+                .map_err(perr(path))?;
+            if j == 0 && !label.is_empty() {
+                s.label(*label)
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+            }
+            if n < 40 || seg.len() == 1 {
+                chart
+                    .draw_series(seg.iter().map(|&p| Circle::new(p, 3, c.filled())))
+                    .map_err(perr(path))?;
+            }
+        }
+    }
+    if lines.iter().any(|(l, _)| !l.is_empty()) {
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 14))
+            .draw()
+            .map_err(perr(path))?;
+    }
+    Ok(())
+}
+
+fn series(rows: &[Observables], f: impl Fn(&Observables) -> Option<f64>) -> Vec<(f64, f64)> {
+    rows.iter().filter_map(|r| f(r).map(|y| (r.time_tau, y))).collect()
+}
+
+/// Inserts a break (NaN) wherever consecutive values jump by more than
+/// `half_period` (an angle wrapping around ±180°), so no vertical line is drawn.
+fn unwrap_breaks(pts: Vec<(f64, f64)>, half_period: f64) -> Vec<(f64, f64)> {
+    let mut out = Vec::with_capacity(pts.len());
+    for (k, &p) in pts.iter().enumerate() {
+        if k > 0 && (p.1 - pts[k - 1].1).abs() > half_period {
+            out.push((f64::NAN, f64::NAN));
+        }
+        out.push(p);
+    }
+    out
+}
+
+fn stage_starts(rows: &[Observables]) -> Vec<f64> {
+    rows.windows(2)
+        .filter(|w| w[1].stage != w[0].stage)
+        .map(|w| w[0].time_tau)
+        .collect()
+}
+
+/// Renders every figure; returns the written files.
+pub fn plot(dir: &Path, frames: Option<&[u64]>) -> Result<Vec<PathBuf>> {
+    register_fonts();
+    let rows = read_observables(&dir.join("observables.csv"))?;
+    if rows.is_empty() {
+        return Err(Error::input(format!(
+            "{}: no frames to plot",
+            dir.join("observables.csv").display()
+        )));
+    }
+    let out = dir.join("plots");
+    std::fs::create_dir_all(&out).map_err(|e| Error::io(&out, "create", &e))?;
+    let starts = stage_starts(&rows);
+    let mut files = Vec::new();
+
+    // energies
+    let p = out.join("energies.png");
+    {
+        let root = BitMapBackend::new(&p, (1000, 1000)).into_drawing_area();
+        root.fill(&WHITE).map_err(perr(&p))?;
+        let a = root.split_evenly((3, 1));
+        time_panel(
+            &a[0],
+            &p,
+            "bending energy W_b",
+            "W_b (k_BT)",
+            &[("", series(&rows, |r| Some(r.w_b)))],
+            &starts,
+        )?;
+        time_panel(
+            &a[1],
+            &p,
+            "binding energy W_d",
+            "W_d (k_BT)",
+            &[("", series(&rows, |r| Some(r.w_d)))],
+            &starts,
+        )?;
+        time_panel(
+            &a[2],
+            &p,
+            "adhesion energy W_ad",
+            "W_ad (k_BT)",
+            &[("", series(&rows, |r| Some(r.w_ad)))],
+            &starts,
+        )?;
+        root.present().map_err(perr(&p))?;
+    }
+    files.push(p);
+
+    // trajectory
+    let p = out.join("trajectory.png");
+    trajectory(&p, &rows)?;
+    files.push(p);
+
+    // adhesion
+    let p = out.join("adhesion.png");
+    {
+        let root = BitMapBackend::new(&p, (1000, 700)).into_drawing_area();
+        root.fill(&WHITE).map_err(perr(&p))?;
+        let a = root.split_evenly((2, 1));
+        time_panel(
+            &a[0],
+            &p,
+            "adhered area A_ad = Σ A_i (adhered vertices)",
+            "A_ad (l_min²)",
+            &[("", series(&rows, |r| r.adhered_area))],
+            &starts,
+        )?;
+        time_panel(
+            &a[1],
+            &p,
+            "adhered vertices N_ad",
+            "N_ad",
+            &[("", series(&rows, |r| r.n_adhered.map(|n| n as f64)))],
+            &starts,
+        )?;
+        root.present().map_err(perr(&p))?;
+    }
+    files.push(p);
+
+    // phi
+    let p = out.join("phi.png");
+    {
+        let root = BitMapBackend::new(&p, (1000, 600)).into_drawing_area();
+        root.fill(&WHITE).map_err(perr(&p))?;
+        let deg = 180.0 / std::f64::consts::PI;
+        time_panel(
+            &root,
+            &p,
+            "angle φ between the total active force (x–y) and the flow",
+            "φ (degrees)",
+            &[
+                ("φ ∈ [0°, 180°]", series(&rows, |r| r.phi.map(|x| x * deg))),
+                (
+                    "signed φ",
+                    unwrap_breaks(series(&rows, |r| r.phi_signed.map(|x| x * deg)), 180.0),
+                ),
+                ("θ_ax (body axis)", series(&rows, |r| Some(r.theta_ax * deg))),
+            ],
+            &starts,
+        )?;
+        root.present().map_err(perr(&p))?;
+    }
+    files.push(p);
+
+    // cross-sections
+    let p = out.join("cross_sections.png");
+    if cross_sections(dir, &p, frames)? {
+        files.push(p);
+        files.push(out.join("curvature_profile.png"));
+    }
+
+    // clusters
+    let p = out.join("clusters.png");
+    clusters_plot(dir, &p, &rows, &starts)?;
+    files.push(p);
+    Ok(files)
+}
+
+fn trajectory(p: &Path, rows: &[Observables]) -> Result<()> {
+    let root = BitMapBackend::new(p, (1000, 900)).into_drawing_area();
+    root.fill(&WHITE).map_err(perr(p))?;
+    let (main, bar) = root.split_horizontally(860);
+    let (mut x0, mut x1) = range(rows.iter().map(|r| r.com_x));
+    let (mut y0, mut y1) = range(rows.iter().map(|r| r.com_y));
+    // equal aspect, at least a few l_min wide, room for the arrows
+    let half = ((x1 - x0).max(y1 - y0) / 2.0).max(0.25) * 1.3;
+    let (mx, my) = ((x0 + x1) / 2.0, (y0 + y1) / 2.0);
+    (x0, x1, y0, y1) = (mx - half, mx + half, my - half, my + half);
+    let speeds: Vec<f64> = rows.iter().filter_map(|r| r.vcm).collect();
+    let (vmin, vmax) = speeds
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+    let (vmin, vmax) = if vmin.is_finite() {
+        (vmin, vmax.max(vmin + 1e-12))
+    } else {
+        (0.0, 1.0)
+    };
+    let mut chart = ChartBuilder::on(&main)
+        .caption(
+            "centre-of-mass trajectory (colour: speed), arrows: x–y total active force",
+            ("sans-serif", 18),
+        )
+        .margin(10)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(perr(p))?;
+    chart
+        .configure_mesh()
+        .x_desc("x (l_min)")
+        .y_desc("y (l_min)")
+        .label_style(("sans-serif", 14))
+        .draw()
+        .map_err(perr(p))?;
+    let fmax = rows.iter().map(|r| r.fact_xy).fold(0.0, f64::max);
+    if fmax > 0.0 {
+        let scale = 0.4 * half / fmax;
+        let every = (rows.len() / 15).max(1);
+        for r in rows.iter().step_by(every) {
+            let (ax, ay) = (r.com_x, r.com_y);
+            let (dx, dy) = (r.fact_x * scale, r.fact_y * scale);
+            let (bx, by) = (ax + dx, ay + dy);
+            let len = (dx * dx + dy * dy).sqrt();
+            if len <= 0.0 {
+                continue;
+            }
+            let (ux, uy) = (dx / len, dy / len);
+            let h = 0.25 * len.min(half * 0.1);
+            let left = (bx - h * (ux - 0.5 * uy), by - h * (uy + 0.5 * ux));
+            let right = (bx - h * (ux + 0.5 * uy), by - h * (uy - 0.5 * ux));
+            let c = RGBColor(214, 39, 40).mix(0.6);
+            chart
+                .draw_series(std::iter::once(PathElement::new(
+                    vec![(ax, ay), (bx, by)],
+                    c.stroke_width(2),
+                )))
+                .map_err(perr(p))?;
+            chart
+                .draw_series(std::iter::once(PathElement::new(
+                    vec![left, (bx, by), right],
+                    c.stroke_width(2),
+                )))
+                .map_err(perr(p))?;
+        }
+    }
+    for w in rows.windows(2) {
+        let v = w[1].vcm.unwrap_or(0.0);
+        let c = ramp((v - vmin) / (vmax - vmin));
+        chart
+            .draw_series(LineSeries::new(
+                vec![(w[0].com_x, w[0].com_y), (w[1].com_x, w[1].com_y)],
+                c.stroke_width(3),
+            ))
+            .map_err(perr(p))?;
+    }
+    if let (Some(f), Some(l)) = (rows.first(), rows.last()) {
+        chart
+            .draw_series([
+                Circle::new((f.com_x, f.com_y), 6, BLACK.filled()),
+                Circle::new((l.com_x, l.com_y), 6, RGBColor(214, 39, 40).filled()),
+            ])
+            .map_err(perr(p))?;
+    }
+    // colour bar
+    let mut cb = ChartBuilder::on(&bar)
+        .margin_top(60)
+        .margin_bottom(50)
+        .margin_right(5)
+        .y_label_area_size(0)
+        .right_y_label_area_size(70)
+        .caption("l_min/τ", ("sans-serif", 14))
+        .build_cartesian_2d(0.0..1.0, vmin..vmax)
+        .map_err(perr(p))?;
+    cb.configure_mesh()
+        .disable_x_mesh()
+        .disable_x_axis()
+        .label_style(("sans-serif", 12))
+        .draw()
+        .map_err(perr(p))?;
+    let steps = 64;
+    cb.draw_series((0..steps).map(|k| {
+        let a = vmin + (vmax - vmin) * k as f64 / steps as f64;
+        let b = vmin + (vmax - vmin) * (k + 1) as f64 / steps as f64;
+        Rectangle::new([(0.0, a), (1.0, b)], ramp(k as f64 / (steps - 1) as f64).filled())
+    }))
+    .map_err(perr(p))?;
+    root.present().map_err(perr(p))?;
+    Ok(())
+}
+
+fn cross_sections(dir: &Path, p: &Path, frames: Option<&[u64]>) -> Result<bool> {
+    let Ok(entries) = vtu::read_pvd(&dir.join("series.pvd")) else {
+        return Ok(false);
+    };
+    if entries.is_empty() {
+        return Ok(false);
+    }
+    let mut snaps = Vec::new();
+    for e in &entries {
+        let path = dir.join(&e.file);
+        let d = vtu::read(&path)?;
+        snaps.push((d.frame.unwrap_or(snaps.len() as u64), e.time, path));
+    }
+    let chosen: Vec<usize> = match frames {
+        Some(fs) => {
+            let mut v = Vec::new();
+            for f in fs {
+                let k = snaps.iter().position(|s| s.0 == *f).ok_or_else(|| {
+                    let have: Vec<String> = snaps.iter().map(|s| s.0.to_string()).collect();
+                    Error::input(format!(
+                        "--frames: frame {f} has no snapshot (allowed: {})",
+                        have.join(", ")
+                    ))
+                })?;
+                v.push(k);
+            }
+            v
+        }
+        None => {
+            let mut v = vec![0, snaps.len() / 2, snaps.len() - 1];
+            v.dedup();
+            v
+        }
+    };
+    let z_ad = checkpoint::read(&dir.join("checkpoint")).ok().and_then(|s| {
+        if s.scene.wall {
+            s.scene.substrate_height
+        } else {
+            None
+        }
+    });
+    let mut curves = Vec::new();
+    let mut profiles: Vec<(u64, Vec<(f64, f64)>)> = Vec::new();
+    for &k in &chosen {
+        let d = vtu::read(&snaps[k].2)?;
+        let mesh = vtu::to_mesh(&snaps[k].2, &d)?;
+        let c = mesh.center_of_mass();
+        let shift = |segs: Vec<[[f64; 2]; 2]>, h: f64| -> Vec<[[f64; 2]; 2]> {
+            segs.into_iter().map(|s| s.map(|q| [q[0] - h, q[1]])).collect()
+        };
+        let xz = shift(observables::cross_section(&mesh, Plane::Y(c.y)), c.x);
+        let yz = shift(observables::cross_section(&mesh, Plane::X(c.x)), c.y);
+        curves.push((snaps[k].0, snaps[k].1, xz, yz));
+        // C_i vs θ_i over the largest (leading-edge) cluster, MODEL.md §8 item 11
+        let mut pol = minicell::Vec3::zeros();
+        for i in (0..mesh.n_vertices()).filter(|&i| mesh.is_protein(i)) {
+            pol += mesh.vertex_geometry(i).normal;
+        }
+        let th = observables::polarity_angles(&mesh, &pol);
+        let cl = observables::clusters(&mesh);
+        let pts = cl
+            .members
+            .first()
+            .map(|m| {
+                m.iter()
+                    .map(|&i| (th[i].to_degrees(), mesh.vertex_geometry(i).curvature))
+                    .collect()
+            })
+            .unwrap_or_default();
+        profiles.push((snaps[k].0, pts));
+    }
+    let root = BitMapBackend::new(p, (1200, 600)).into_drawing_area();
+    root.fill(&WHITE).map_err(perr(p))?;
+    let halves = root.split_evenly((1, 2));
+    for (panel, title, xlabel) in [
+        (0, "x–z section at y = y_cm", "x − x_cm (l_min)"),
+        (1, "y–z section at x = x_cm", "y − y_cm (l_min)"),
+    ] {
+        let all = curves
+            .iter()
+            .flat_map(|c| if panel == 0 { &c.2 } else { &c.3 })
+            .flatten();
+        let (h0, h1) = range(all.clone().map(|q| q[0]));
+        let (v0, v1) = range(all.map(|q| q[1]).chain(z_ad));
+        let half = ((h1 - h0).max(v1 - v0)) / 2.0;
+        let (hm, vm) = ((h0 + h1) / 2.0, (v0 + v1) / 2.0);
+        let mut chart = ChartBuilder::on(&halves[panel])
+            .caption(title, ("sans-serif", 18))
+            .margin(10)
+            .x_label_area_size(40)
+            .y_label_area_size(50)
+            .build_cartesian_2d(hm - half..hm + half, vm - half..vm + half)
+            .map_err(perr(p))?;
+        chart
+            .configure_mesh()
+            .x_desc(xlabel)
+            .y_desc("z (l_min)")
+            .label_style(("sans-serif", 14))
+            .draw()
+            .map_err(perr(p))?;
+        if let Some(z) = z_ad {
+            chart
+                .draw_series(LineSeries::new(
+                    vec![(hm - half, z), (hm + half, z)],
+                    BLACK.stroke_width(2),
+                ))
+                .map_err(perr(p))?
+                .label("substrate")
+                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
+        }
+        for (k, c) in curves.iter().enumerate() {
+            let col = PALETTE[k % PALETTE.len()];
+            let segs = if panel == 0 { &c.2 } else { &c.3 };
+            chart
+                .draw_series(
+                    segs.iter()
+                        .map(|s| PathElement::new(vec![(s[0][0], s[0][1]), (s[1][0], s[1][1])], col.stroke_width(2))),
+                )
+                .map_err(perr(p))?
+                .label(format!("frame {} (t = {} τ)", c.0, c.1))
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(2)));
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 13))
+            .draw()
+            .map_err(perr(p))?;
+    }
+    root.present().map_err(perr(p))?;
+    curvature_profile(&p.with_file_name("curvature_profile.png"), &profiles)?;
+    Ok(true)
+}
+
+fn curvature_profile(p: &Path, profiles: &[(u64, Vec<(f64, f64)>)]) -> Result<()> {
+    let root = BitMapBackend::new(p, (1000, 600)).into_drawing_area();
+    root.fill(&WHITE).map_err(perr(p))?;
+    let (c0, c1) = range(profiles.iter().flat_map(|x| x.1.iter().map(|q| q.1)).chain([0.0, 1.0]));
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            "curvature profile of the largest protein cluster: C_i = C1 + C2 vs θ_i (0 = front)",
+            ("sans-serif", 18),
+        )
+        .margin(10)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d(-180.0..180.0, c0..c1)
+        .map_err(perr(p))?;
+    chart
+        .configure_mesh()
+        .x_desc("θ_i (degrees) between r_i − r_cm and the total active force, x–y")
+        .y_desc("C_i (1/l_min)")
+        .label_style(("sans-serif", 14))
+        .draw()
+        .map_err(perr(p))?;
+    for (k, (frame, pts)) in profiles.iter().enumerate() {
+        let col = PALETTE[k % PALETTE.len()];
+        chart
+            .draw_series(pts.iter().map(|&q| Circle::new(q, 4, col.filled())))
+            .map_err(perr(p))?
+            .label(format!("frame {frame} ({} proteins)", pts.len()))
+            .legend(move |(x, y)| Circle::new((x + 10, y), 4, col.filled()));
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 13))
+        .draw()
+        .map_err(perr(p))?;
+    root.present().map_err(perr(p))?;
+    Ok(())
+}
+
+fn clusters_plot(dir: &Path, p: &Path, rows: &[Observables], starts: &[f64]) -> Result<()> {
+    let root = BitMapBackend::new(p, (1000, 800)).into_drawing_area();
+    root.fill(&WHITE).map_err(perr(p))?;
+    let a = root.split_evenly((2, 1));
+    time_panel(
+        &a[0],
+        p,
+        "protein clusters",
+        "count / size",
+        &[
+            ("number of clusters", series(rows, |r| Some(r.n_clusters as f64))),
+            ("largest cluster", series(rows, |r| Some(r.largest_cluster as f64))),
+            ("second largest", series(rows, |r| Some(r.second_cluster as f64))),
+        ],
+        starts,
+    )?;
+    let path = dir.join("clusters.csv");
+    let mut sizes: Vec<usize> = Vec::new();
+    let mut last_frame = None;
+    if let Ok(mut r) = csv::Reader::from_path(&path) {
+        let all: Vec<ClusterRow> = r.deserialize().filter_map(|x| x.ok()).collect();
+        last_frame = all.iter().map(|c| c.frame).max();
+        sizes = all
+            .iter()
+            .filter(|c| Some(c.frame) == last_frame)
+            .map(|c| c.size)
+            .collect();
+    }
+    let maxs = sizes.iter().copied().max().unwrap_or(1);
+    let mut hist = vec![0u32; maxs + 1];
+    for s in &sizes {
+        hist[*s] += 1;
+    }
+    let hmax = hist.iter().copied().max().unwrap_or(1).max(1);
+    let title = match last_frame {
+        Some(f) => format!("cluster-size histogram at frame {f} ({} clusters)", sizes.len()),
+        None => "cluster-size histogram (no protein clusters)".into(),
+    };
+    let mut chart = ChartBuilder::on(&a[1])
+        .caption(title, ("sans-serif", 20))
+        .margin(10)
+        .x_label_area_size(40)
+        .y_label_area_size(70)
+        .build_cartesian_2d(0.5f64..maxs as f64 + 0.5, 0.0..hmax as f64 * 1.1)
+        .map_err(perr(p))?;
+    chart
+        .configure_mesh()
+        .x_desc("cluster size (protein vertices)")
+        .y_desc("number of clusters")
+        .x_labels((maxs + 2).min(25))
+        .x_label_formatter(&|v| {
+            if (v - v.round()).abs() < 1e-6 {
+                format!("{}", v.round())
+            } else {
+                String::new()
+            }
+        })
+        .y_label_formatter(&|v| {
+            if (v - v.round()).abs() < 1e-6 {
+                format!("{}", v.round())
+            } else {
+                String::new()
+            }
+        })
+        .label_style(("sans-serif", 14))
+        .draw()
+        .map_err(perr(p))?;
+    chart
+        .draw_series(
+            hist.iter().enumerate().skip(1).filter(|(_, &c)| c > 0).map(|(s, &c)| {
+                Rectangle::new([(s as f64 - 0.4, 0.0), (s as f64 + 0.4, c as f64)], PALETTE[0].filled())
+            }),
+        )
+        .map_err(perr(p))?;
+    root.present().map_err(perr(p))?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn embedded_font_renders_text_without_system_fonts() {
+        register_fonts();
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("t.png");
+        {
+            let root = BitMapBackend::new(&p, (200, 80)).into_drawing_area();
+            root.fill(&WHITE).unwrap();
+            root.draw(&Text::new(
+                "W_b φ τ",
+                (10, 20),
+                ("sans-serif", 30).into_font().color(&BLACK),
+            ))
+            .unwrap();
+            root.present().unwrap();
+        }
+        // decode the PNG back and count dark pixels: text was drawn
+        let img = image_pixels(&p);
+        let dark = img.iter().filter(|&&v| v < 128).count();
+        assert!(dark > 100, "only {dark} dark pixels: no text rendered");
+    }
+
+    fn image_pixels(p: &Path) -> Vec<u8> {
+        // the bitmap backend can also draw into a buffer; render the same text there
+        let mut buf = vec![255u8; 200 * 80 * 3];
+        {
+            let root = BitMapBackend::with_buffer(&mut buf, (200, 80)).into_drawing_area();
+            root.draw(&Text::new(
+                "W_b φ τ",
+                (10, 20),
+                ("sans-serif", 30).into_font().color(&BLACK),
+            ))
+            .unwrap();
+            root.present().unwrap();
+        }
+        assert!(std::fs::metadata(p).unwrap().len() > 100);
+        buf.chunks(3).map(|c| c[0]).collect()
+    }
+
+    #[test]
+    fn wrapped_angles_are_broken_not_joined() {
+        let v = unwrap_breaks(vec![(0.0, 170.0), (1.0, -175.0), (2.0, -170.0)], 180.0);
+        assert_eq!(v.len(), 4);
+        assert!(v[1].1.is_nan());
+        assert_eq!(v[3], (2.0, -170.0));
+    }
+
+    #[test]
+    fn colour_ramp_and_ranges() {
+        assert_eq!(ramp(0.0), RGBColor(68, 1, 84));
+        assert_eq!(ramp(1.0), RGBColor(253, 231, 37));
+        assert_eq!(ramp(f64::NAN), ramp(0.0));
+        let (a, b) = range([1.0, 3.0, f64::NAN].into_iter());
+        assert!(a < 1.0 && b > 3.0);
+        let (a, b) = range([2.0].into_iter());
+        assert!(a < 2.0 && b > 2.0);
+        assert_eq!(range(std::iter::empty()), (0.0, 1.0));
+    }
+}

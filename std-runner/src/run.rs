@@ -1,0 +1,670 @@
+//! The run loop: stages, frames, outputs, checkpoints, interruption and resume.
+//!
+//! Order of events (all deterministic functions of the checkpointed state):
+//!
+//! 1. at the start of a stage: optional rigid rotation (`orient`), shear
+//!    direction resolved against the polarity, terms rebuilt, drift
+//!    baselines recorded, x–y re-centring if the stage fixes the CoM;
+//!    frame 0 is written before the first sweep of the run;
+//! 2. sweeps; after every sweep whose global count is a multiple of
+//!    `frame_sweeps`, and at the end of every stage, a frame: re-centre (if
+//!    on), measure, snapshot, append to the CSVs, rewrite `series.pvd`,
+//!    write the checkpoint;
+//! 3. before every sweep: Ctrl-C or `--stop-after` → checkpoint and return.
+
+use std::fs::{File, OpenOptions};
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use minicell::{builder, Constraints, EnergyTerm, Engine, EngineConfig, Mesh, Vec3};
+use rand_core::SeedableRng;
+use rand_xoshiro::Xoshiro256PlusPlus;
+use serde::Serialize;
+
+use crate::checkpoint::{self, FrameRecord, RunState};
+use crate::error::{Error, Result};
+use crate::observables::{self, FrameContext, Observables};
+use crate::scene::{self, MeshSource, Orient, ProteinSource, Scene};
+use crate::terms::{self, Terms};
+use crate::vtu;
+
+/// Set by the Ctrl-C handler; the run loop checks it before every sweep.
+pub static INTERRUPTED: AtomicBool = AtomicBool::new(false);
+
+/// Installs the Ctrl-C handler (once per process; later calls are no-ops).
+pub fn install_ctrlc_handler() {
+    let _ = ctrlc::set_handler(|| INTERRUPTED.store(true, Ordering::SeqCst));
+}
+
+/// Files and folders a run writes inside its output directory.
+pub const OUTPUTS: &[&str] = &[
+    "snapshots",
+    "series.pvd",
+    "observables.csv",
+    "clusters.csv",
+    "checkpoint",
+    "scene.toml",
+    "summary.json",
+    "analysis.csv",
+    "analysis_clusters.csv",
+    "plots",
+];
+
+/// Options of `run` and `resume`.
+#[derive(Clone, Debug, Default)]
+pub struct RunOptions {
+    /// Replace the minicell outputs of an existing directory.
+    pub force: bool,
+    /// Check every invariant at every frame and after every accepted move.
+    pub check_invariants: bool,
+    /// Stop (with a checkpoint) once the global sweep count reaches this.
+    pub stop_after: Option<u64>,
+    /// No progress bar.
+    pub quiet: bool,
+}
+
+/// How a run ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RunEnd {
+    /// Every stage ran.
+    Finished,
+    /// `--stop-after` reached; resume to continue.
+    Stopped(u64),
+    /// Ctrl-C; resume to continue.
+    Interrupted(u64),
+}
+
+/// The initial mesh of a scene (with proteins placed from `rng`) and the
+/// resolved substrate height; fills `scene.substrate_height`.
+pub fn initial_mesh(scene: &mut Scene, rng: &mut Xoshiro256PlusPlus) -> Result<Mesh> {
+    let file = PathBuf::from(&scene.source);
+    let (mut mesh, default_z) = match &scene.mesh {
+        MeshSource::Dipyramid { nshell } => {
+            let m = builder::dipyramid(*nshell)
+                .map_err(|e| Error::input(format!("{}: mesh.nshell = {nshell}: {e}", file.display())))?;
+            (m, builder::dipyramid_bottom(*nshell))
+        }
+        MeshSource::Vtu { path } => {
+            let p = Path::new(path);
+            let d = vtu::read(p)?;
+            let m = vtu::to_mesh(p, &d)?;
+            let z = m.min_z();
+            (m, z)
+        }
+    };
+    if let ProteinSource::Random { count, c0 } = scene.proteins {
+        mesh.place_random_proteins(count, c0, rng).map_err(|e| {
+            Error::range(
+                &file,
+                "proteins.count",
+                count,
+                &format!("0 ..= {} ({e})", mesh.n_vertices()),
+            )
+        })?;
+    }
+    let z = scene.substrate_height.unwrap_or(default_z);
+    let min_z = mesh.min_z();
+    if scene.wall && z > min_z {
+        return Err(Error::range(
+            &file,
+            "substrate.height",
+            z,
+            &format!("≤ {min_z}, the lowest vertex of the initial mesh (the wall must not cut the vesicle)"),
+        ));
+    }
+    scene.substrate_height = Some(z);
+    Ok(mesh)
+}
+
+/// The engine configuration of a scene.
+pub fn engine_config(scene: &Scene, check_invariants: bool) -> EngineConfig {
+    EngineConfig {
+        moves: scene.moves.engine_moves(),
+        constraints: Constraints {
+            min_bond: 1.0,
+            max_bond: scene.moves.max_bond_length,
+            min_distance: 1.0,
+            wall: if scene.wall { scene.substrate_height } else { None },
+        },
+        recenter_xy_every: 0,
+        check_invariants: check_invariants || scene.check_invariants,
+    }
+}
+
+/// Builds every stage's terms once with a placeholder flow direction, so
+/// that parameter errors surface before anything is written.
+pub fn validate_stages(scene: &Scene) -> Result<Vec<Terms>> {
+    let file = PathBuf::from(&scene.source);
+    let z = scene.substrate_height.unwrap_or(0.0);
+    scene
+        .stages
+        .iter()
+        .enumerate()
+        .map(|(k, s)| {
+            let prefix = if scene.stages.len() == 1 {
+                "physics".to_string()
+            } else {
+                format!("stage[{k}].physics")
+            };
+            let dir = s.physics.shear_direction.resolve([1.0, 0.0]);
+            terms::build(&file, &prefix, &s.physics, z, Some(dir))
+        })
+        .collect()
+}
+
+/// Σ n̂_out over protein vertices: the direction of the total active force.
+fn polarity(mesh: &Mesh) -> Vec3 {
+    let mut s = Vec3::zeros();
+    for i in 0..mesh.n_vertices() {
+        if mesh.is_protein(i) {
+            s += mesh.vertex_geometry(i).normal;
+        }
+    }
+    s
+}
+
+fn no_terms() -> Terms {
+    (None, None, None, None, None)
+}
+
+/// Where a run's outputs go.
+struct Outputs {
+    dir: PathBuf,
+}
+
+impl Outputs {
+    fn path(&self, name: &str) -> PathBuf {
+        self.dir.join(name)
+    }
+}
+
+/// Prepares the output directory: refuses an existing one without `force`,
+/// otherwise removes only minicell's own outputs.
+fn prepare_dir(dir: &Path, force: bool) -> Result<()> {
+    if dir.exists() {
+        if !dir.is_dir() {
+            return Err(Error::input(format!(
+                "{}: output path exists and is not a directory",
+                dir.display()
+            )));
+        }
+        let empty = std::fs::read_dir(dir)
+            .map_err(|e| Error::io(dir, "list", &e))?
+            .next()
+            .is_none();
+        if !empty && !force {
+            return Err(Error::input(format!(
+                "{}: output directory already exists and is not empty (allowed: a new or empty directory; pass --force to replace its minicell outputs)",
+                dir.display()
+            )));
+        }
+        for name in OUTPUTS {
+            let p = dir.join(name);
+            if p.is_dir() {
+                std::fs::remove_dir_all(&p).map_err(|e| Error::io(&p, "remove", &e))?;
+            } else if p.exists() {
+                std::fs::remove_file(&p).map_err(|e| Error::io(&p, "remove", &e))?;
+            }
+        }
+    }
+    std::fs::create_dir_all(dir.join("snapshots")).map_err(|e| Error::io(dir, "create the output directory", &e))?;
+    Ok(())
+}
+
+/// Runs a scene file into `out`.
+pub fn run(scene_path: &Path, out: &Path, opts: &RunOptions) -> Result<RunEnd> {
+    let text = std::fs::read_to_string(scene_path).map_err(|e| Error::io(scene_path, "read the scene file", &e))?;
+    let mut scene = scene::parse(scene_path, &text)?;
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(scene.seed);
+    let mesh = initial_mesh(&mut scene, &mut rng)?;
+    validate_stages(&scene)?;
+    let config = engine_config(&scene, opts.check_invariants);
+    let engine = Engine::new(mesh, no_terms(), config).map_err(|e| {
+        let origin = match &scene.mesh {
+            MeshSource::Vtu { path } => format!("{path} (mesh.input of {})", scene.source),
+            MeshSource::Dipyramid { .. } => scene.source.clone(),
+        };
+        Error::input(format!(
+            "{origin}: {e} (allowed: bonds in [1, max_bond_length = {}], all vertex pairs farther apart than 1, every vertex at or above the substrate wall)",
+            scene.moves.max_bond_length
+        ))
+    })?;
+    prepare_dir(out, opts.force)?;
+    let o = Outputs { dir: out.to_path_buf() };
+    std::fs::write(o.path("scene.toml"), &text).map_err(|e| Error::io(&o.path("scene.toml"), "write", &e))?;
+    let st = RunState {
+        crate_version: env!("CARGO_PKG_VERSION").into(),
+        scene,
+        engine: engine.state(),
+        rng,
+        stage: 0,
+        stage_started: false,
+        flow: None,
+        energy_baseline: 0.0,
+        energy_sum_baseline: 0.0,
+        frames: Vec::new(),
+        last_com: None,
+        last_stats: Default::default(),
+        observables_len: 0,
+        clusters_len: 0,
+        finished: false,
+    };
+    drive(st, engine, &o, opts)
+}
+
+/// Continues the run in `dir` from its checkpoint.
+pub fn resume(dir: &Path, opts: &RunOptions) -> Result<RunEnd> {
+    let ck_path = dir.join("checkpoint");
+    let st = checkpoint::read(&ck_path)?;
+    if st.finished {
+        return Ok(RunEnd::Finished);
+    }
+    let mut opts = opts.clone();
+    opts.check_invariants |= st.engine.config.check_invariants;
+    let terms = if st.stage_started && st.stage < st.scene.stages.len() {
+        stage_terms(&st.scene, st.stage, st.flow)?
+    } else {
+        no_terms()
+    };
+    let engine = Engine::from_state(st.engine.clone(), terms)
+        .map_err(|e| Error::input(format!("{}: {e}", ck_path.display())))?;
+    let o = Outputs { dir: dir.to_path_buf() };
+    std::fs::create_dir_all(o.path("snapshots")).map_err(|e| Error::io(dir, "create snapshots/", &e))?;
+    for (name, len) in [
+        ("observables.csv", st.observables_len),
+        ("clusters.csv", st.clusters_len),
+    ] {
+        let p = o.path(name);
+        let have = std::fs::metadata(&p).map(|m| m.len()).unwrap_or(0);
+        if have < len {
+            return Err(Error::input(format!(
+                "{}: {have} bytes, shorter than the {len} bytes recorded in the checkpoint: the output directory was modified (allowed: the files as the run left them)",
+                p.display()
+            )));
+        }
+        let f = OpenOptions::new()
+            .write(true)
+            .open(&p)
+            .map_err(|e| Error::io(&p, "open", &e))?;
+        f.set_len(len)
+            .map_err(|e| Error::io(&p, "truncate to the checkpoint", &e))?;
+    }
+    drive(st, engine, &o, &opts)
+}
+
+fn stage_terms(scene: &Scene, k: usize, flow: Option<[f64; 3]>) -> Result<Terms> {
+    let file = PathBuf::from(&scene.source);
+    let prefix = format!("stage[{k}].physics");
+    terms::build(
+        &file,
+        &prefix,
+        &scene.stages[k].physics,
+        scene.substrate_height.unwrap_or(0.0),
+        flow,
+    )
+}
+
+/// Applies the start-of-stage actions.
+fn start_stage(st: &mut RunState, engine: &mut Engine<Terms>) -> Result<()> {
+    let k = st.stage;
+    let stage = st.scene.stages[k].clone();
+    let pol = polarity(engine.mesh());
+    let pol_xy = (pol.x * pol.x + pol.y * pol.y).sqrt();
+    let need_polarity =
+        stage.orient == Orient::Polarity || (stage.physics.shear_on() && stage.physics.shear_direction.is_relative());
+    if need_polarity && !(pol_xy > 1e-9) {
+        return Err(Error::runtime(format!(
+            "{}: stage[{k}] ({}): the polarity is undefined at its start (the total active force has no x–y component)",
+            st.scene.source, stage.name
+        )));
+    }
+    match stage.orient {
+        Orient::None => {}
+        Orient::Polarity => engine.rotate_about_z(-pol.y.atan2(pol.x)),
+        Orient::BodyAxis => {
+            let ax = observables::body_axis(engine.mesh().positions());
+            engine.rotate_about_z(-ax.axis[1].atan2(ax.axis[0]));
+        }
+    }
+    if stage.fix_com_xy {
+        engine.recenter_xy();
+    }
+    let pol = polarity(engine.mesh());
+    let pol_xy = (pol.x * pol.x + pol.y * pol.y).sqrt();
+    let unit = if pol_xy > 0.0 {
+        [pol.x / pol_xy, pol.y / pol_xy]
+    } else {
+        [1.0, 0.0]
+    };
+    st.flow = stage
+        .physics
+        .shear_on()
+        .then(|| stage.physics.shear_direction.resolve(unit));
+    let t = stage_terms(&st.scene, k, st.flow)?;
+    engine.with_terms_mut(|x| *x = t);
+    st.energy_baseline = engine.terms().total(engine.mesh()).unwrap_or(0.0);
+    st.energy_sum_baseline = engine.energy_sum();
+    st.stage_started = true;
+    Ok(())
+}
+
+fn has_substrate(scene: &Scene) -> bool {
+    scene.wall || scene.uses_substrate()
+}
+
+struct Csv {
+    obs: csv::Writer<BufWriter<File>>,
+    clusters: csv::Writer<BufWriter<File>>,
+}
+
+fn open_csv(path: &Path) -> Result<csv::Writer<BufWriter<File>>> {
+    let f = OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(path)
+        .map_err(|e| Error::io(path, "open", &e))?;
+    let fresh = f.metadata().map(|m| m.len() == 0).unwrap_or(true);
+    Ok(csv::WriterBuilder::new()
+        .has_headers(fresh)
+        .from_writer(BufWriter::new(f)))
+}
+
+fn file_len(p: &Path) -> Result<u64> {
+    std::fs::metadata(p)
+        .map(|m| m.len())
+        .map_err(|e| Error::io(p, "stat", &e))
+}
+
+/// Writes one frame and the checkpoint.
+fn frame(
+    st: &mut RunState,
+    engine: &mut Engine<Terms>,
+    rng: &Xoshiro256PlusPlus,
+    o: &Outputs,
+    csv: &mut Csv,
+) -> Result<Observables> {
+    let k = st.stage;
+    let stage = st.scene.stages[k].clone();
+    let com_before = if stage.fix_com_xy {
+        let c = engine.mesh().center_of_mass();
+        engine.recenter_xy();
+        Some([c.x, c.y, c.z])
+    } else {
+        None
+    };
+    if engine.config().check_invariants {
+        engine
+            .check_invariants()
+            .map_err(|e| Error::runtime(format!("invariant violated at sweep {}: {e}", engine.sweeps())))?;
+    }
+    let mesh = engine.mesh();
+    let t = engine.terms();
+    let total = t.total(mesh).unwrap_or(0.0);
+    let z_ad = if has_substrate(&st.scene) {
+        st.scene.substrate_height
+    } else {
+        None
+    };
+    let cx = FrameContext {
+        frame: st.frames.len() as u64,
+        stage: k,
+        sweep: engine.sweeps(),
+        z_ad,
+        adhesion_cutoff: stage.physics.adhesion_cutoff,
+        flow: st.flow,
+        previous: st.last_com.zip(st.frames.last().map(|f| f.sweep)),
+        com_before_recentre: com_before,
+        stats: Some(observables::stats_since(engine.stats(), &st.last_stats)),
+        energy_drift: Some((total - st.energy_baseline) - (engine.energy_sum() - st.energy_sum_baseline)),
+        work_sum: Some(engine.work_sum()),
+    };
+    let (obs, cl, rows) = observables::measure(mesh, t, &cx);
+    let index = cx.frame;
+    let is_last = engine.sweeps() == st.scene.total_sweeps();
+    let snapshot = if index % st.scene.snapshot_every == 0 || is_last {
+        let name = format!("snapshots/frame_{index:06}.vtu");
+        let n = mesh.n_vertices();
+        let adhered: Vec<bool> = match z_ad {
+            Some(z) => mesh
+                .positions()
+                .iter()
+                .map(|p| (0.0..stage.physics.adhesion_cutoff).contains(&(p.z - z)))
+                .collect(),
+            None => vec![false; n],
+        };
+        let fa: Vec<Vec3> = (0..n)
+            .map(|i| t.2.as_ref().map_or(Vec3::zeros(), |a| a.force_on(mesh, i)))
+            .collect();
+        let fs: Vec<Vec3> = (0..n)
+            .map(|i| t.4.as_ref().map_or(Vec3::zeros(), |s| s.force_on(mesh, i)))
+            .collect();
+        let eb: Vec<f64> = (0..n)
+            .map(|i| t.0.as_ref().map_or(0.0, |b| b.energy_of(mesh, i)))
+            .collect();
+        let fact = t.2.as_ref().map_or(Vec3::zeros(), |a| a.total_force(mesh));
+        let th = observables::polarity_angles(mesh, &fact);
+        let xml = vtu::snapshot_xml(
+            mesh,
+            &vtu::SnapshotData {
+                sweep: engine.sweeps(),
+                stage: k,
+                frame: index,
+                cluster_id: &cl.id,
+                adhered: &adhered,
+                active_force: &fa,
+                shear_force: &fs,
+                bending_energy: &eb,
+                theta: &th,
+                flow: st.flow,
+                seed: st.scene.seed,
+            },
+        );
+        let p = o.path(&name);
+        checkpoint::write_atomic(&p, xml.as_bytes())?;
+        Some(name)
+    } else {
+        None
+    };
+    let obs_path = o.path("observables.csv");
+    csv.obs
+        .serialize(&obs)
+        .and_then(|_| csv.obs.flush().map_err(Into::into))
+        .map_err(|e| Error::runtime(format!("{}: cannot write: {e}", obs_path.display())))?;
+    let cl_path = o.path("clusters.csv");
+    for r in &rows {
+        csv.clusters
+            .serialize(r)
+            .map_err(|e| Error::runtime(format!("{}: cannot write: {e}", cl_path.display())))?;
+    }
+    csv.clusters.flush().map_err(|e| Error::io(&cl_path, "write", &e))?;
+    st.frames.push(FrameRecord {
+        frame: index,
+        sweep: engine.sweeps(),
+        stage: k,
+        snapshot,
+    });
+    let entries: Vec<vtu::PvdEntry> = st
+        .frames
+        .iter()
+        .filter_map(|f| {
+            f.snapshot.as_ref().map(|s| vtu::PvdEntry {
+                time: f.sweep as f64 / scene::SWEEPS_PER_TAU as f64,
+                file: s.clone(),
+            })
+        })
+        .collect();
+    checkpoint::write_atomic(&o.path("series.pvd"), vtu::pvd_xml(&entries).as_bytes())?;
+    let com = mesh.center_of_mass();
+    st.last_com = Some([com.x, com.y, com.z]);
+    st.last_stats = *engine.stats();
+    st.observables_len = file_len(&obs_path)?;
+    st.clusters_len = file_len(&cl_path)?;
+    save(st, engine, rng, o)?;
+    Ok(obs)
+}
+
+fn save(st: &mut RunState, engine: &Engine<Terms>, rng: &Xoshiro256PlusPlus, o: &Outputs) -> Result<()> {
+    st.engine = engine.state();
+    st.rng = rng.clone();
+    checkpoint::write(&o.path("checkpoint"), st)
+}
+
+#[derive(Serialize)]
+struct Summary<'a> {
+    minicell_version: &'a str,
+    git_hash: &'a str,
+    status: &'a str,
+    seed: u64,
+    scene: &'a Scene,
+    terms_per_stage: Vec<Vec<&'static str>>,
+    sweeps_done: u64,
+    sweeps_total: u64,
+    frames: usize,
+    wall_time_s: f64,
+    wall_time_total_s: f64,
+    sweeps_per_s: f64,
+    final_observables: Option<&'a Observables>,
+}
+
+fn write_summary(
+    st: &RunState,
+    o: &Outputs,
+    status: &str,
+    wall: f64,
+    sweeps_this_call: u64,
+    last: Option<&Observables>,
+) -> Result<()> {
+    let p = o.path("summary.json");
+    let prev_total = std::fs::read_to_string(&p)
+        .ok()
+        .and_then(|s| serde_json::from_str::<serde_json::Value>(&s).ok())
+        .and_then(|v| v.get("wall_time_total_s").and_then(|x| x.as_f64()))
+        .unwrap_or(0.0);
+    let terms_per_stage = validate_stages(&st.scene)
+        .map(|v| v.iter().map(terms::built_names).collect())
+        .unwrap_or_default();
+    let s = Summary {
+        minicell_version: env!("CARGO_PKG_VERSION"),
+        git_hash: crate::GIT_HASH,
+        status,
+        seed: st.scene.seed,
+        scene: &st.scene,
+        terms_per_stage,
+        sweeps_done: st.engine.sweeps,
+        sweeps_total: st.scene.total_sweeps(),
+        frames: st.frames.len(),
+        wall_time_s: wall,
+        wall_time_total_s: prev_total + wall,
+        sweeps_per_s: if wall > 0.0 {
+            sweeps_this_call as f64 / wall
+        } else {
+            0.0
+        },
+        final_observables: last,
+    };
+    let json = serde_json::to_string_pretty(&s).map_err(|e| Error::runtime(format!("summary.json: {e}")))?;
+    checkpoint::write_atomic(&p, json.as_bytes())
+}
+
+fn progress(st: &RunState, quiet: bool) -> ProgressBar {
+    let pb = if quiet {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::with_draw_target(Some(st.scene.total_sweeps()), ProgressDrawTarget::stderr_with_hz(4))
+    };
+    pb.set_style(
+        ProgressStyle::with_template(
+            "{prefix:.bold}  {msg}\n[{elapsed_precise}] {wide_bar} {pos}/{len} sweeps  {per_sec}  ETA {eta}",
+        )
+        .expect("valid template")
+        .progress_chars("=> "),
+    );
+    pb.set_position(st.engine.sweeps);
+    pb.reset_eta();
+    pb
+}
+
+/// The main loop shared by `run` and `resume`.
+fn drive(mut st: RunState, mut engine: Engine<Terms>, o: &Outputs, opts: &RunOptions) -> Result<RunEnd> {
+    let started = Instant::now();
+    let first_sweep = engine.sweeps();
+    let mut rng = st.rng.clone();
+    let mut csv = Csv {
+        obs: open_csv(&o.path("observables.csv"))?,
+        clusters: open_csv(&o.path("clusters.csv"))?,
+    };
+    let pb = progress(&st, opts.quiet);
+    let mut last: Option<Observables> = None;
+    let end = loop {
+        if st.stage >= st.scene.stages.len() {
+            break RunEnd::Finished;
+        }
+        if !st.stage_started {
+            start_stage(&mut st, &mut engine)?;
+            if st.frames.is_empty() {
+                last = Some(frame(&mut st, &mut engine, &rng, o, &mut csv)?);
+            }
+        }
+        let k = st.stage;
+        pb.set_prefix(format!(
+            "stage {}/{} {}",
+            k + 1,
+            st.scene.stages.len(),
+            st.scene.stages[k].name
+        ));
+        let stage_end = st.scene.stage_start(k) + st.scene.stages[k].sweeps;
+        let mut stopped = None;
+        while engine.sweeps() < stage_end {
+            if INTERRUPTED.load(Ordering::SeqCst) {
+                stopped = Some(RunEnd::Interrupted(engine.sweeps()));
+                break;
+            }
+            if opts.stop_after.is_some_and(|s| engine.sweeps() >= s) {
+                stopped = Some(RunEnd::Stopped(engine.sweeps()));
+                break;
+            }
+            engine.sweep(&mut rng);
+            pb.inc(1);
+            let s = engine.sweeps();
+            if s % 20 == 0 {
+                let d = observables::stats_since(engine.stats(), &st.last_stats);
+                pb.set_message(format!(
+                    "acc vertex {:.3} flip {:.3}",
+                    d.vertex.acceptance(),
+                    d.flip.acceptance()
+                ));
+            }
+            if s % st.scene.frame_sweeps == 0 || s == stage_end {
+                last = Some(frame(&mut st, &mut engine, &rng, o, &mut csv)?);
+            }
+        }
+        if let Some(e) = stopped {
+            save(&mut st, &engine, &rng, o)?;
+            break e;
+        }
+        st.stage += 1;
+        st.stage_started = false;
+    };
+    pb.finish_and_clear();
+    if end == RunEnd::Finished {
+        st.finished = true;
+        save(&mut st, &engine, &rng, o)?;
+    }
+    let status = match end {
+        RunEnd::Finished => "finished",
+        RunEnd::Stopped(_) => "stopped",
+        RunEnd::Interrupted(_) => "interrupted",
+    };
+    write_summary(
+        &st,
+        o,
+        status,
+        started.elapsed().as_secs_f64(),
+        engine.sweeps() - first_sweep,
+        last.as_ref(),
+    )?;
+    Ok(end)
+}

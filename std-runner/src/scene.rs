@@ -1,0 +1,934 @@
+//! Scene files: the TOML format, its validation and the resolved scene.
+//!
+//! A scene is parsed into [`SceneFile`] (serde, `deny_unknown_fields`),
+//! checked key by key, and resolved into a [`Scene`]: every default filled
+//! in, every stage's physics complete. The resolved scene is what the run
+//! loop, the checkpoint and `summary.json` carry. See the crate README for
+//! the format with an example.
+
+use std::path::{Path, PathBuf};
+
+use minicell::{Displacement, MoveParams, VertexOrder};
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+
+/// The paper's time unit: τ = 2000 MC sweeps.
+pub const SWEEPS_PER_TAU: u64 = 2000;
+
+/// The largest allowed `max_bond_length` (dmax): √3 · l_min, beyond which a
+/// vertex could pass through a triangle (MODEL.md §3.2).
+pub const MAX_BOND_LIMIT: f64 = 1.732_050_807_568_877_2;
+
+// ---------------------------------------------------------------------------
+// file format (what serde reads)
+// ---------------------------------------------------------------------------
+
+/// A scene file as written by the user.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneFile {
+    /// Free text for the reader.
+    pub description: Option<String>,
+    /// Seed of the single Xoshiro256++ stream (protein placement, moves).
+    pub seed: u64,
+    /// The initial mesh.
+    pub mesh: MeshSpec,
+    /// Protein placement.
+    #[serde(default)]
+    pub proteins: ProteinSpec,
+    /// Substrate plane and hard wall.
+    #[serde(default)]
+    pub substrate: SubstrateSpec,
+    /// Energy and work terms (defaults for every stage).
+    #[serde(default)]
+    pub physics: PhysicsSpec,
+    /// Move set.
+    #[serde(default)]
+    pub moves: MovesSpec,
+    /// Run length and output cadence.
+    #[serde(default)]
+    pub run: RunSpec,
+    /// Optional stages (each: sweeps plus overrides of `[physics]`).
+    #[serde(default, rename = "stage")]
+    pub stages: Vec<StageSpec>,
+}
+
+/// `[mesh]`: exactly one of `nshell` and `input`.
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MeshSpec {
+    /// Subdivision of the pentagonal dipyramid (`N = 5 nshell² + 2`).
+    pub nshell: Option<u64>,
+    /// A VTU file (minicell snapshot or trisurf dump), relative to the scene file.
+    pub input: Option<PathBuf>,
+}
+
+/// `[proteins]`: `count` or `density` (not both) and `spontaneous_curvature`.
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ProteinSpec {
+    /// Number of protein vertices `N_c`.
+    pub count: Option<u64>,
+    /// Fraction of protein vertices `ρ/100` (`N_c = round(density · N)`).
+    pub density: Option<f64>,
+    /// `c0`, the spontaneous curvature `C1 + C2` on protein vertices (default 1).
+    #[serde(alias = "c0")]
+    pub spontaneous_curvature: Option<f64>,
+}
+
+/// `[substrate]`.
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SubstrateSpec {
+    /// Height `z_ad` of the plane (default: the lowest vertex of the initial mesh).
+    #[serde(alias = "z_adhesion")]
+    pub height: Option<f64>,
+    /// Hard wall `z ≥ z_ad` (default: on iff some stage has adhesion or shear).
+    pub wall: Option<bool>,
+}
+
+/// `[physics]` (and `[stage.physics]`): every key optional; an absent or
+/// zero strength means the term is not built.
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PhysicsSpec {
+    /// κ, bending rigidity (k_BT).
+    #[serde(alias = "kappa")]
+    pub bending_rigidity: Option<f64>,
+    /// w, binding energy per protein–protein bond (k_BT).
+    pub binding_energy: Option<f64>,
+    /// F, active force per protein vertex (k_BT / l_min).
+    pub active_force: Option<f64>,
+    /// Normal used for the active work: "post-move" (reference) or "pre-move".
+    pub active_force_normal: Option<String>,
+    /// E_ad, adhesion energy per adhered vertex (k_BT).
+    pub adhesion_strength: Option<f64>,
+    /// δz, range of the step adhesion potential (l_min, default 1).
+    pub adhesion_cutoff: Option<f64>,
+    /// a, shear-force gradient (k_BT / l_min²).
+    pub shear_rate: Option<f64>,
+    /// b, constant shear-force offset (k_BT / l_min, default 0).
+    pub shear_offset: Option<f64>,
+    /// Flow direction: `[x, y]`/`[x, y, 0]`, or "along" | "against" |
+    /// "perpendicular" (relative to the polarity at the start of the stage).
+    pub shear_direction: Option<toml::Value>,
+}
+
+/// `[moves]`.
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MovesSpec {
+    /// s, maximal trial displacement (default 0.15).
+    #[serde(alias = "stepsize")]
+    pub step_size: Option<f64>,
+    /// l_max = dmax, maximal bond length (default 1.7).
+    #[serde(alias = "dmax")]
+    pub max_bond_length: Option<f64>,
+    /// Flip trials per vertex per sweep (default 3).
+    pub flips_per_vertex: Option<f64>,
+    /// Protein-exchange trials per vertex per sweep (default 0: off, as in the paper).
+    pub protein_exchanges_per_vertex: Option<f64>,
+    /// "sequential" (default, reference) or "random".
+    pub vertex_order: Option<String>,
+    /// "reference" (default: radius s·U) or "uniform-ball".
+    pub displacement: Option<String>,
+}
+
+/// `[run]`.
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunSpec {
+    /// Total sweeps (only without `[[stage]]`).
+    pub sweeps: Option<u64>,
+    /// Sweeps per output frame (default 2000 = τ).
+    pub frame_sweeps: Option<u64>,
+    /// Write a VTU snapshot every this many frames (default 1).
+    pub snapshot_every: Option<u64>,
+    /// Re-centre the centre of mass at x = y = 0 at the start and after every
+    /// frame (MODEL.md §7; default false).
+    pub fix_com_xy: Option<bool>,
+    /// Check every invariant at every frame (also `--check-invariants`).
+    pub check_invariants: Option<bool>,
+}
+
+/// One `[[stage]]`.
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StageSpec {
+    /// Label for reports.
+    pub name: Option<String>,
+    /// Sweeps of this stage (> 0).
+    pub sweeps: Option<u64>,
+    /// Overrides of the top-level `[physics]` (not cumulative across stages).
+    #[serde(default)]
+    pub physics: PhysicsSpec,
+    /// Override of `run.fix_com_xy`.
+    pub fix_com_xy: Option<bool>,
+    /// Rigid rotation about z at the start of the stage: "polarity" (total
+    /// active force along +x) or "body-axis" (long axis along x).
+    pub orient: Option<String>,
+}
+
+// ---------------------------------------------------------------------------
+// resolved scene
+// ---------------------------------------------------------------------------
+
+/// Where the initial mesh comes from.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum MeshSource {
+    /// `builder::dipyramid(nshell)`.
+    Dipyramid {
+        /// Subdivision.
+        nshell: usize,
+    },
+    /// A VTU file (absolute or relative to the working directory).
+    Vtu {
+        /// The file.
+        path: String,
+    },
+}
+
+/// How proteins are placed.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum ProteinSource {
+    /// `count` random vertices get `c0` (MODEL.md §2.2), from the scene's RNG stream.
+    Random {
+        /// `N_c`.
+        count: usize,
+        /// `c0`.
+        c0: f64,
+    },
+    /// Taken from the input VTU's `spontaneous_curvature` (protein ⇔ c ≠ 0).
+    FromInput,
+}
+
+/// The flow direction of a stage.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub enum ShearDirection {
+    /// A fixed horizontal unit vector.
+    Absolute([f64; 3]),
+    /// Along the polarity (the xy total active force) at the stage start.
+    Along,
+    /// Against the polarity.
+    Against,
+    /// The polarity turned by +90° about +z.
+    Perpendicular,
+}
+
+impl ShearDirection {
+    /// True if it needs the polarity to be resolved.
+    pub fn is_relative(&self) -> bool {
+        !matches!(self, ShearDirection::Absolute(_))
+    }
+
+    /// The absolute direction given the polarity `p` (xy unit vector).
+    pub fn resolve(&self, p: [f64; 2]) -> [f64; 3] {
+        match *self {
+            ShearDirection::Absolute(v) => v,
+            ShearDirection::Along => [p[0], p[1], 0.0],
+            ShearDirection::Against => [-p[0], -p[1], 0.0],
+            ShearDirection::Perpendicular => [-p[1], p[0], 0.0],
+        }
+    }
+}
+
+impl std::fmt::Display for ShearDirection {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ShearDirection::Absolute(v) => write!(f, "({}, {}, {})", v[0], v[1], v[2]),
+            ShearDirection::Along => f.write_str("along the polarity"),
+            ShearDirection::Against => f.write_str("against the polarity"),
+            ShearDirection::Perpendicular => f.write_str("perpendicular to the polarity (+90° about z)"),
+        }
+    }
+}
+
+/// Which normal the active work uses (MODEL.md §5c).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum NormalChoice {
+    /// The normal of the trial geometry (reference).
+    PostMove,
+    /// The normal before the move.
+    PreMove,
+}
+
+/// The complete physics of one stage. A zero strength means "not built".
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Physics {
+    /// κ.
+    pub bending_rigidity: f64,
+    /// w.
+    pub binding_energy: f64,
+    /// F.
+    pub active_force: f64,
+    /// Normal timing of the active work.
+    pub active_force_normal: NormalChoice,
+    /// E_ad.
+    pub adhesion_strength: f64,
+    /// δz.
+    pub adhesion_cutoff: f64,
+    /// a.
+    pub shear_rate: f64,
+    /// b.
+    pub shear_offset: f64,
+    /// Flow direction.
+    pub shear_direction: ShearDirection,
+}
+
+impl Physics {
+    /// True if the shear term is built (a > 0 or b > 0).
+    pub fn shear_on(&self) -> bool {
+        self.shear_rate > 0.0 || self.shear_offset > 0.0
+    }
+}
+
+/// How a stage orients the vesicle at its start.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Orient {
+    /// No rotation.
+    None,
+    /// Rotate about z (through the CoM) so that the xy total active force points along +x.
+    Polarity,
+    /// Rotate so that the body axis (gyration tensor) lies along x.
+    BodyAxis,
+}
+
+/// One resolved stage.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Stage {
+    /// Label.
+    pub name: String,
+    /// Sweeps.
+    pub sweeps: u64,
+    /// Physics.
+    pub physics: Physics,
+    /// Re-centre x–y at the start and after every frame.
+    pub fix_com_xy: bool,
+    /// Rotation at the start.
+    pub orient: Orient,
+}
+
+/// A fully resolved scene: what the run loop, the checkpoint and
+/// `summary.json` carry.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Scene {
+    /// The scene file it was read from.
+    pub source: String,
+    /// Description.
+    pub description: String,
+    /// RNG seed.
+    pub seed: u64,
+    /// Initial mesh.
+    pub mesh: MeshSource,
+    /// Proteins.
+    pub proteins: ProteinSource,
+    /// Substrate height `z_ad` (resolved once the mesh is built; `None` before).
+    pub substrate_height: Option<f64>,
+    /// Hard wall at the substrate.
+    pub wall: bool,
+    /// Move set.
+    pub moves: MovesResolved,
+    /// Sweeps per frame.
+    pub frame_sweeps: u64,
+    /// Snapshot every this many frames.
+    pub snapshot_every: u64,
+    /// Full invariant check at every frame.
+    pub check_invariants: bool,
+    /// The stages (at least one).
+    pub stages: Vec<Stage>,
+}
+
+/// Resolved move parameters (serialisable mirror of the engine's).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MovesResolved {
+    /// s.
+    pub step_size: f64,
+    /// l_max.
+    pub max_bond_length: f64,
+    /// Flips per vertex per sweep.
+    pub flips_per_vertex: f64,
+    /// Protein exchanges per vertex per sweep.
+    pub protein_exchanges_per_vertex: f64,
+    /// Random vertex order instead of sequential.
+    pub random_order: bool,
+    /// Uniform-in-ball displacement instead of the reference rule.
+    pub uniform_ball: bool,
+}
+
+impl MovesResolved {
+    /// The engine's move parameters.
+    pub fn engine_moves(&self) -> MoveParams {
+        MoveParams {
+            step_size: self.step_size,
+            displacement: if self.uniform_ball {
+                Displacement::UniformBall
+            } else {
+                Displacement::Reference
+            },
+            vertex_order: if self.random_order {
+                VertexOrder::Random
+            } else {
+                VertexOrder::Sequential
+            },
+            flips_per_vertex: self.flips_per_vertex,
+            exchanges_per_vertex: self.protein_exchanges_per_vertex,
+        }
+    }
+}
+
+impl Scene {
+    /// Total sweeps of all stages.
+    pub fn total_sweeps(&self) -> u64 {
+        self.stages.iter().map(|s| s.sweeps).sum()
+    }
+
+    /// Global sweep at which stage `k` starts.
+    pub fn stage_start(&self, k: usize) -> u64 {
+        self.stages[..k].iter().map(|s| s.sweeps).sum()
+    }
+
+    /// True if some stage has adhesion or shear (the default for the wall).
+    pub fn uses_substrate(&self) -> bool {
+        self.stages
+            .iter()
+            .any(|s| s.physics.adhesion_strength != 0.0 || s.physics.shear_on())
+    }
+}
+
+// ---------------------------------------------------------------------------
+// parsing and validation
+// ---------------------------------------------------------------------------
+
+/// Reads and validates a scene file. Paths inside it (`mesh.input`) are
+/// resolved relative to the scene file's directory.
+pub fn load(path: &Path) -> Result<Scene> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, "read the scene file", &e))?;
+    parse(path, &text)
+}
+
+/// Parses and validates scene text; `path` names it in messages and anchors
+/// relative paths.
+pub fn parse(path: &Path, text: &str) -> Result<Scene> {
+    let file: SceneFile = toml::from_str(text).map_err(|e| toml_error(path, text, &e))?;
+    resolve(path, file)
+}
+
+/// Turns a TOML/serde error into one line: `FILE:LINE:COL: key `K`: MESSAGE`.
+fn toml_error(path: &Path, text: &str, e: &toml::de::Error) -> Error {
+    let msg = e.message().trim().to_string();
+    let Some(span) = e.span() else {
+        return Error::input(format!("{}: {msg}", path.display()));
+    };
+    let start = span.start.min(text.len());
+    let line_no = text[..start].matches('\n').count() + 1;
+    let line_start = text[..start].rfind('\n').map(|i| i + 1).unwrap_or(0);
+    let col = text[line_start..start].chars().count() + 1;
+    let line = text[line_start..].lines().next().unwrap_or("");
+    let key = key_at(text, line_start, line);
+    let value = line.split_once('=').map(|(_, v)| v.trim()).filter(|v| !v.is_empty());
+    let mut out = format!("{}:{line_no}:{col}:", path.display());
+    if let Some(k) = key {
+        out.push_str(&format!(" key `{k}`"));
+        if let Some(v) = value {
+            out.push_str(&format!(" = {v}"));
+        }
+        out.push(':');
+    }
+    out.push(' ');
+    out.push_str(&msg);
+    Error::input(out)
+}
+
+/// The dotted key of the line at `line_start` (table header above + key).
+fn key_at(text: &str, line_start: usize, line: &str) -> Option<String> {
+    let trimmed = line.trim();
+    let header_name = |l: &str| -> Option<String> {
+        let l = l.trim();
+        if l.starts_with('[') {
+            Some(l.trim_matches(|c| c == '[' || c == ']').trim().to_string())
+        } else {
+            None
+        }
+    };
+    if let Some(h) = header_name(trimmed) {
+        return Some(h);
+    }
+    let key = trimmed.split_once('=').map(|(k, _)| k.trim().to_string())?;
+    let header = text[..line_start]
+        .lines()
+        .rev()
+        .find_map(|l| header_name(l.split('#').next().unwrap_or("")));
+    Some(match header {
+        Some(h) if !h.is_empty() => format!("{h}.{key}"),
+        _ => key,
+    })
+}
+
+struct Ctx<'a> {
+    file: &'a Path,
+}
+
+impl Ctx<'_> {
+    fn range(&self, key: &str, value: impl std::fmt::Display, allowed: &str) -> Error {
+        Error::range(self.file, key, value, allowed)
+    }
+
+    fn finite(&self, key: &str, v: f64, ok: bool, allowed: &str) -> Result<f64> {
+        if v.is_finite() && ok {
+            Ok(v)
+        } else {
+            Err(self.range(key, v, allowed))
+        }
+    }
+
+    fn choice<'s>(&self, key: &str, v: &'s str, allowed: &[&str]) -> Result<&'s str> {
+        if allowed.contains(&v) {
+            Ok(v)
+        } else {
+            let list = allowed
+                .iter()
+                .map(|a| format!("\"{a}\""))
+                .collect::<Vec<_>>()
+                .join(" | ");
+            Err(Error::input(format!(
+                "{}: {key} = \"{v}\" is not allowed (allowed: {list})",
+                self.file.display()
+            )))
+        }
+    }
+}
+
+fn resolve(path: &Path, f: SceneFile) -> Result<Scene> {
+    let cx = Ctx { file: path };
+    let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
+
+    let mesh = match (f.mesh.nshell, &f.mesh.input) {
+        (Some(_), Some(_)) => {
+            return Err(Error::input(format!(
+                "{}: mesh: give either nshell or input, not both",
+                path.display()
+            )))
+        }
+        (None, None) => {
+            return Err(Error::input(format!(
+                "{}: mesh: missing nshell (dipyramid subdivision) or input (a VTU file)",
+                path.display()
+            )))
+        }
+        (Some(n), None) => {
+            if !(1..=300).contains(&n) {
+                return Err(cx.range("mesh.nshell", n, "1 ..= 300"));
+            }
+            MeshSource::Dipyramid { nshell: n as usize }
+        }
+        (None, Some(p)) => {
+            let full = if p.is_absolute() { p.clone() } else { base.join(p) };
+            MeshSource::Vtu {
+                path: full.to_string_lossy().into_owned(),
+            }
+        }
+    };
+
+    let c0 = match f.proteins.spontaneous_curvature {
+        Some(c) => cx.finite("proteins.spontaneous_curvature", c, c != 0.0, "a finite number ≠ 0")?,
+        None => 1.0,
+    };
+    let proteins = match (&mesh, f.proteins.count, f.proteins.density) {
+        (_, Some(_), Some(_)) => {
+            return Err(Error::input(format!(
+                "{}: proteins: give either count or density, not both",
+                path.display()
+            )))
+        }
+        (MeshSource::Vtu { .. }, Some(_), _) | (MeshSource::Vtu { .. }, _, Some(_)) => {
+            return Err(Error::input(format!(
+                "{}: proteins: with mesh.input the proteins come from the file's spontaneous_curvature array; remove proteins.count/density",
+                path.display()
+            )))
+        }
+        (MeshSource::Vtu { .. }, None, None) => ProteinSource::FromInput,
+        (MeshSource::Dipyramid { nshell }, count, density) => {
+            let n = minicell::builder::dipyramid_vertex_count(*nshell);
+            let count = match (count, density) {
+                (Some(c), _) => {
+                    if c as usize > n {
+                        return Err(cx.range(
+                            "proteins.count",
+                            c,
+                            &format!("0 ..= {n}, the number of vertices of the nshell = {nshell} mesh"),
+                        ));
+                    }
+                    c as usize
+                }
+                (None, Some(d)) => {
+                    cx.finite("proteins.density", d, (0.0..=1.0).contains(&d), "0 ..= 1 (a fraction: 0.0345 for ρ = 3.45 %)")?;
+                    (d * n as f64).round() as usize
+                }
+                (None, None) => 0,
+            };
+            ProteinSource::Random { count, c0 }
+        }
+    };
+
+    let base_physics = physics_from(&cx, "physics", &f.physics, None)?;
+
+    let m = &f.moves;
+    let moves = MovesResolved {
+        step_size: match m.step_size {
+            Some(s) => cx.finite("moves.step_size", s, s > 0.0 && s <= 1.0, "0 < step_size ≤ 1")?,
+            None => 0.15,
+        },
+        max_bond_length: match m.max_bond_length {
+            Some(d) => cx.finite(
+                "moves.max_bond_length",
+                d,
+                d > 1.0 && d < MAX_BOND_LIMIT,
+                "1 < max_bond_length (dmax) < √3 = 1.7320508",
+            )?,
+            None => 1.7,
+        },
+        flips_per_vertex: match m.flips_per_vertex {
+            Some(x) => cx.finite("moves.flips_per_vertex", x, (0.0..=1000.0).contains(&x), "0 ..= 1000")?,
+            None => 3.0,
+        },
+        protein_exchanges_per_vertex: match m.protein_exchanges_per_vertex {
+            Some(x) => cx.finite(
+                "moves.protein_exchanges_per_vertex",
+                x,
+                (0.0..=1000.0).contains(&x),
+                "0 ..= 1000",
+            )?,
+            None => 0.0,
+        },
+        random_order: match m.vertex_order.as_deref() {
+            Some(s) => cx.choice("moves.vertex_order", s, &["sequential", "random"])? == "random",
+            None => false,
+        },
+        uniform_ball: match m.displacement.as_deref() {
+            Some(s) => cx.choice("moves.displacement", s, &["reference", "uniform-ball"])? == "uniform-ball",
+            None => false,
+        },
+    };
+
+    let r = &f.run;
+    let frame_sweeps = r.frame_sweeps.unwrap_or(SWEEPS_PER_TAU);
+    if frame_sweeps == 0 {
+        return Err(cx.range("run.frame_sweeps", 0, "≥ 1"));
+    }
+    let snapshot_every = r.snapshot_every.unwrap_or(1);
+    if snapshot_every == 0 {
+        return Err(cx.range("run.snapshot_every", 0, "≥ 1 (frames)"));
+    }
+    let fix = r.fix_com_xy.unwrap_or(false);
+
+    let mut stages = Vec::new();
+    if f.stages.is_empty() {
+        let sweeps = r.sweeps.ok_or_else(|| {
+            Error::input(format!(
+                "{}: run.sweeps is missing (or give [[stage]] tables with their own sweeps)",
+                path.display()
+            ))
+        })?;
+        if sweeps == 0 {
+            return Err(cx.range("run.sweeps", 0, "≥ 1"));
+        }
+        stages.push(Stage {
+            name: "main".into(),
+            sweeps,
+            physics: base_physics,
+            fix_com_xy: fix,
+            orient: Orient::None,
+        });
+    } else {
+        if r.sweeps.is_some() {
+            return Err(Error::input(format!(
+                "{}: run.sweeps cannot be combined with [[stage]]: give each stage its sweeps",
+                path.display()
+            )));
+        }
+        for (k, s) in f.stages.iter().enumerate() {
+            let key = |name: &str| format!("stage[{k}].{name}");
+            let sweeps = s
+                .sweeps
+                .ok_or_else(|| Error::input(format!("{}: {} is missing", path.display(), key("sweeps"))))?;
+            if sweeps == 0 {
+                return Err(cx.range(&key("sweeps"), 0, "≥ 1"));
+            }
+            let physics = physics_from(&cx, &format!("stage[{k}].physics"), &s.physics, Some(&f.physics))?;
+            let orient = match s.orient.as_deref() {
+                None | Some("none") => Orient::None,
+                Some(o) => match cx.choice(&key("orient"), o, &["none", "polarity", "body-axis"])? {
+                    "polarity" => Orient::Polarity,
+                    _ => Orient::BodyAxis,
+                },
+            };
+            stages.push(Stage {
+                name: s.name.clone().unwrap_or_else(|| format!("stage {k}")),
+                sweeps,
+                physics,
+                fix_com_xy: s.fix_com_xy.unwrap_or(fix),
+                orient,
+            });
+        }
+    }
+    for (k, s) in stages.iter().enumerate() {
+        let where_ = if f.stages.is_empty() {
+            "physics".to_string()
+        } else {
+            format!("stage[{k}]")
+        };
+        if (s.physics.shear_on() && s.physics.shear_direction.is_relative() || s.orient == Orient::Polarity)
+            && s.physics.active_force == 0.0
+        {
+            return Err(Error::input(format!(
+                "{}: {where_}: a shear direction relative to the polarity or orient = \"polarity\" needs active_force > 0 (the polarity is the direction of the total active force)",
+                path.display()
+            )));
+        }
+    }
+
+    let mut scene = Scene {
+        source: path.to_string_lossy().into_owned(),
+        description: f.description.unwrap_or_default(),
+        seed: f.seed,
+        mesh,
+        proteins,
+        substrate_height: None,
+        wall: false,
+        moves,
+        frame_sweeps,
+        snapshot_every,
+        check_invariants: r.check_invariants.unwrap_or(false),
+        stages,
+    };
+    if let Some(h) = f.substrate.height {
+        cx.finite("substrate.height", h, true, "a finite number")?;
+        scene.substrate_height = Some(h);
+    }
+    scene.wall = f.substrate.wall.unwrap_or_else(|| scene.uses_substrate());
+    Ok(scene)
+}
+
+fn physics_from(cx: &Ctx<'_>, prefix: &str, p: &PhysicsSpec, base: Option<&PhysicsSpec>) -> Result<Physics> {
+    // A stage's value overrides the top-level one; both are validated under their own key.
+    fn pick<T: Clone>(own: &Option<T>, base: Option<&Option<T>>) -> (Option<T>, bool) {
+        match own {
+            Some(v) => (Some(v.clone()), true),
+            None => (base.and_then(|b| b.clone()), false),
+        }
+    }
+    let key = |own: bool, name: &str| {
+        if own || prefix == "physics" {
+            format!("{prefix}.{name}")
+        } else {
+            format!("physics.{name}")
+        }
+    };
+    let nonneg = |own: &Option<f64>, b: Option<&Option<f64>>, name: &str, unit: &str| -> Result<f64> {
+        match pick(own, b) {
+            (Some(v), o) => cx.finite(&key(o, name), v, v >= 0.0, &format!("a finite number ≥ 0 ({unit})")),
+            (None, _) => Ok(0.0),
+        }
+    };
+    let bending_rigidity = nonneg(
+        &p.bending_rigidity,
+        base.map(|b| &b.bending_rigidity),
+        "bending_rigidity",
+        "k_BT",
+    )?;
+    let binding_energy = match pick(&p.binding_energy, base.map(|b| &b.binding_energy)) {
+        (Some(v), o) => cx.finite(&key(o, "binding_energy"), v, true, "a finite number (k_BT)")?,
+        (None, _) => 0.0,
+    };
+    let active_force = nonneg(
+        &p.active_force,
+        base.map(|b| &b.active_force),
+        "active_force",
+        "k_BT/l_min",
+    )?;
+    let active_force_normal = match pick(&p.active_force_normal, base.map(|b| &b.active_force_normal)) {
+        (Some(s), o) => {
+            if cx.choice(&key(o, "active_force_normal"), &s, &["post-move", "pre-move"])? == "pre-move" {
+                NormalChoice::PreMove
+            } else {
+                NormalChoice::PostMove
+            }
+        }
+        (None, _) => NormalChoice::PostMove,
+    };
+    let adhesion_strength = nonneg(
+        &p.adhesion_strength,
+        base.map(|b| &b.adhesion_strength),
+        "adhesion_strength",
+        "k_BT per vertex",
+    )?;
+    let adhesion_cutoff = match pick(&p.adhesion_cutoff, base.map(|b| &b.adhesion_cutoff)) {
+        (Some(v), o) => cx.finite(&key(o, "adhesion_cutoff"), v, v > 0.0, "a finite number > 0 (l_min)")?,
+        (None, _) => 1.0,
+    };
+    let shear_rate = nonneg(&p.shear_rate, base.map(|b| &b.shear_rate), "shear_rate", "k_BT/l_min²")?;
+    let shear_offset = nonneg(
+        &p.shear_offset,
+        base.map(|b| &b.shear_offset),
+        "shear_offset",
+        "k_BT/l_min",
+    )?;
+    let shear_direction = match pick(&p.shear_direction, base.map(|b| &b.shear_direction)) {
+        (Some(v), o) => direction_from(cx, &key(o, "shear_direction"), &v)?,
+        (None, _) => ShearDirection::Absolute([1.0, 0.0, 0.0]),
+    };
+    Ok(Physics {
+        bending_rigidity,
+        binding_energy,
+        active_force,
+        active_force_normal,
+        adhesion_strength,
+        adhesion_cutoff,
+        shear_rate,
+        shear_offset,
+        shear_direction,
+    })
+}
+
+fn direction_from(cx: &Ctx<'_>, key: &str, v: &toml::Value) -> Result<ShearDirection> {
+    const ALLOWED: &str =
+        "a horizontal vector [x, y] or [x, y, 0] of non-zero length, or \"along\" | \"against\" | \"perpendicular\"";
+    match v {
+        toml::Value::String(s) => match s.as_str() {
+            "along" => Ok(ShearDirection::Along),
+            "against" => Ok(ShearDirection::Against),
+            "perpendicular" => Ok(ShearDirection::Perpendicular),
+            _ => Err(cx.range(key, format!("\"{s}\""), ALLOWED)),
+        },
+        toml::Value::Array(a) => {
+            let xs: Option<Vec<f64>> = a
+                .iter()
+                .map(|x| match x {
+                    toml::Value::Float(f) => Some(*f),
+                    toml::Value::Integer(i) => Some(*i as f64),
+                    _ => None,
+                })
+                .collect();
+            let shown = toml::Value::Array(a.clone()).to_string();
+            let Some(xs) = xs else {
+                return Err(cx.range(key, shown, ALLOWED));
+            };
+            let (x, y, z) = match xs.as_slice() {
+                [x, y] => (*x, *y, 0.0),
+                [x, y, z] => (*x, *y, *z),
+                _ => return Err(cx.range(key, shown, ALLOWED)),
+            };
+            let norm = (x * x + y * y).sqrt();
+            if !(x.is_finite() && y.is_finite() && z == 0.0 && norm > 1e-12) {
+                return Err(cx.range(key, shown, ALLOWED));
+            }
+            Ok(ShearDirection::Absolute([x / norm, y / norm, 0.0]))
+        }
+        other => Err(cx.range(key, other.to_string(), ALLOWED)),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn p(text: &str) -> Result<Scene> {
+        parse(Path::new("test.toml"), text)
+    }
+
+    const MIN: &str = "seed = 1\n[mesh]\nnshell = 5\n[run]\nsweeps = 10\n";
+
+    #[test]
+    fn minimal_scene_resolves_with_defaults() {
+        let s = p(MIN).unwrap();
+        assert_eq!(s.stages.len(), 1);
+        assert_eq!(s.frame_sweeps, 2000);
+        assert_eq!(s.moves.step_size, 0.15);
+        assert_eq!(s.moves.max_bond_length, 1.7);
+        assert_eq!(s.proteins, ProteinSource::Random { count: 0, c0: 1.0 });
+        assert!(!s.wall);
+        assert_eq!(s.stages[0].physics.bending_rigidity, 0.0);
+    }
+
+    #[test]
+    fn unknown_key_names_file_line_and_key() {
+        let e = p("seed = 1\n[mesh]\nnshell = 5\nbogus = 3\n[run]\nsweeps = 10\n").unwrap_err();
+        assert!(e.message.starts_with("test.toml:4:"), "{}", e.message);
+        assert!(e.message.contains("mesh.bogus"), "{}", e.message);
+        assert!(e.message.contains("unknown field"), "{}", e.message);
+    }
+
+    #[test]
+    fn wrong_type_names_key_and_value() {
+        let e = p("seed = 1\n[mesh]\nnshell = 5\n[physics]\nbending_rigidity = \"stiff\"\n[run]\nsweeps = 1\n")
+            .unwrap_err();
+        assert!(e.message.contains("physics.bending_rigidity"), "{}", e.message);
+        assert!(e.message.contains("\"stiff\""), "{}", e.message);
+    }
+
+    #[test]
+    fn out_of_range_values_are_rejected_with_range() {
+        for (patch, key) in [
+            ("[physics]\nbending_rigidity = -1.0\n", "physics.bending_rigidity = -1"),
+            ("[moves]\nmax_bond_length = 1.0\n", "moves.max_bond_length = 1"),
+            ("[moves]\ndmax = 0.9\n", "moves.max_bond_length = 0.9"),
+            ("[moves]\nstep_size = 0.0\n", "moves.step_size = 0"),
+            ("[proteins]\ncount = 200\n", "proteins.count = 200"),
+            (
+                "[physics]\nshear_rate = 0.01\nshear_direction = [0.0, 0.0]\n",
+                "physics.shear_direction = [0.0, 0.0]",
+            ),
+        ] {
+            let text = format!("seed = 1\n[mesh]\nnshell = 5\n[run]\nsweeps = 1\n{patch}");
+            let e = p(&text).unwrap_err();
+            assert!(e.message.contains(key), "{key}: {}", e.message);
+            assert!(e.message.contains("allowed"), "{}", e.message);
+            assert!(!e.message.contains('\n'));
+        }
+    }
+
+    #[test]
+    fn stages_override_base_physics_non_cumulatively() {
+        let s = p("seed = 3\n[mesh]\nnshell = 5\n[proteins]\ncount = 5\n[physics]\nbending_rigidity = 20.0\nactive_force = 2.0\n\
+             [[stage]]\nsweeps = 10\n[stage.physics]\nadhesion_strength = 1.0\n\
+             [[stage]]\nsweeps = 20\norient = \"polarity\"\n[stage.physics]\nshear_rate = 0.01\nshear_direction = \"against\"\n")
+            .unwrap();
+        assert_eq!(s.stages.len(), 2);
+        assert_eq!(s.stages[0].physics.adhesion_strength, 1.0);
+        assert_eq!(s.stages[1].physics.adhesion_strength, 0.0);
+        assert_eq!(s.stages[1].physics.bending_rigidity, 20.0);
+        assert_eq!(s.stages[1].physics.shear_direction, ShearDirection::Against);
+        assert_eq!(s.stages[1].orient, Orient::Polarity);
+        assert_eq!(s.total_sweeps(), 30);
+        assert_eq!(s.stage_start(1), 10);
+        assert!(s.wall, "wall defaults on when a stage uses the substrate");
+    }
+
+    #[test]
+    fn relative_direction_needs_active_force() {
+        let e = p("seed = 1\n[mesh]\nnshell = 5\n[run]\nsweeps = 1\n[physics]\nshear_rate = 0.01\nshear_direction = \"along\"\n")
+            .unwrap_err();
+        assert!(e.message.contains("active_force > 0"), "{}", e.message);
+    }
+
+    #[test]
+    fn density_rounds_to_count() {
+        let s = p("seed = 1\n[mesh]\nnshell = 17\n[proteins]\ndensity = 0.0345\n[run]\nsweeps = 1\n").unwrap();
+        assert_eq!(s.proteins, ProteinSource::Random { count: 50, c0: 1.0 });
+    }
+
+    #[test]
+    fn direction_vectors_are_normalised() {
+        let s = p(
+            "seed = 1\n[mesh]\nnshell = 5\n[run]\nsweeps = 1\n[physics]\nshear_rate = 0.01\nshear_direction = [0, 2]\n",
+        )
+        .unwrap();
+        assert_eq!(
+            s.stages[0].physics.shear_direction,
+            ShearDirection::Absolute([0.0, 1.0, 0.0])
+        );
+        assert_eq!(ShearDirection::Perpendicular.resolve([1.0, 0.0]), [0.0, 1.0, 0.0]);
+        assert_eq!(ShearDirection::Against.resolve([1.0, 0.0]), [-1.0, 0.0, 0.0]);
+    }
+}

@@ -1,0 +1,691 @@
+//! End-to-end tests of the `minicell` binary: outputs, bit-identical resume,
+//! Ctrl-C, analyze/plot/check, and every bad-input case of issue 4.
+
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_minicell"))
+}
+
+fn run(args: &[&str]) -> Output {
+    bin().args(args).output().expect("spawn minicell")
+}
+
+fn ok(args: &[&str]) -> Output {
+    let o = run(args);
+    assert!(
+        o.status.success(),
+        "minicell {args:?} failed: {}\n{}",
+        String::from_utf8_lossy(&o.stderr),
+        String::from_utf8_lossy(&o.stdout)
+    );
+    o
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    fs::write(&p, text).unwrap();
+    p
+}
+
+/// A small two-stage scene using every term, a stage-start rotation, a
+/// relative shear direction, x–y fixing in stage 0 and frames that do not
+/// divide the stage lengths.
+const SCENE: &str = r#"
+seed = 77
+[mesh]
+nshell = 4
+[proteins]
+count = 12
+[physics]
+bending_rigidity = 20.0
+binding_energy = 1.0
+active_force = 2.0
+adhesion_strength = 1.0
+[run]
+frame_sweeps = 7
+snapshot_every = 2
+[[stage]]
+name = "equilibrate"
+sweeps = 20
+fix_com_xy = true
+[[stage]]
+name = "shear"
+sweeps = 15
+orient = "polarity"
+[stage.physics]
+shear_rate = 0.02
+shear_direction = "perpendicular"
+"#;
+
+fn files_of(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                stack.push(p);
+            } else {
+                let rel = p.strip_prefix(dir).unwrap().to_string_lossy().into_owned();
+                if rel != "summary.json" {
+                    out.push((rel, fs::read(&p).unwrap()));
+                }
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+fn assert_same_outputs(a: &Path, b: &Path) {
+    let (fa, fb) = (files_of(a), files_of(b));
+    let names = |f: &[(String, Vec<u8>)]| f.iter().map(|x| x.0.clone()).collect::<Vec<_>>();
+    assert_eq!(names(&fa), names(&fb), "different file sets");
+    for ((name, x), (_, y)) in fa.iter().zip(&fb) {
+        assert!(x == y, "{name} differs between the runs");
+    }
+}
+
+fn csv_rows(path: &Path) -> Vec<Vec<String>> {
+    fs::read_to_string(path)
+        .unwrap()
+        .lines()
+        .map(|l| l.split(',').map(str::to_string).collect())
+        .collect()
+}
+
+fn column(rows: &[Vec<String>], name: &str) -> Vec<String> {
+    let k = rows[0]
+        .iter()
+        .position(|h| h == name)
+        .unwrap_or_else(|| panic!("no column {name}"));
+    rows[1..].iter().map(|r| r[k].clone()).collect()
+}
+
+#[test]
+fn run_writes_every_output() {
+    let t = tempfile::tempdir().unwrap();
+    let sc = write(t.path(), "s.toml", SCENE);
+    let out = t.path().join("out");
+    ok(&["run", s(&sc), "-o", s(&out), "-q"]);
+    for f in [
+        "series.pvd",
+        "observables.csv",
+        "clusters.csv",
+        "checkpoint",
+        "scene.toml",
+        "summary.json",
+    ] {
+        assert!(out.join(f).is_file(), "missing {f}");
+    }
+    assert_eq!(fs::read_to_string(out.join("scene.toml")).unwrap(), SCENE);
+    // frames: 0, 7, 14, 20 (stage end), 21, 28, 35 (end)
+    let rows = csv_rows(&out.join("observables.csv"));
+    assert_eq!(column(&rows, "sweep"), ["0", "7", "14", "20", "21", "28", "35"]);
+    assert_eq!(column(&rows, "stage"), ["0", "0", "0", "0", "1", "1", "1"]);
+    // x–y fixed in stage 0: re-centred every frame
+    for v in &column(&rows, "com_x")[..4] {
+        assert!(v.parse::<f64>().unwrap().abs() < 1e-12, "com_x {v}");
+    }
+    // shear perpendicular to the polarity, which was rotated to +x: flow = +y
+    let fy = column(&rows, "flow_y");
+    assert_eq!(fy[4].parse::<f64>().unwrap(), 1.0);
+    let fsh: Vec<f64> = column(&rows, "fsh_y").iter().map(|v| v.parse().unwrap()).collect();
+    assert!(fsh[..4].iter().all(|&x| x == 0.0) && fsh[4] > 0.0);
+    let phi: f64 = column(&rows, "phi")[4].parse().unwrap();
+    assert!((phi - std::f64::consts::FRAC_PI_2).abs() < 0.6, "phi {phi}");
+    // delta sums agree with recomputed totals
+    for v in column(&rows, "energy_drift") {
+        assert!(v.parse::<f64>().unwrap().abs() < 1e-8, "drift {v}");
+    }
+    // snapshots every 2nd frame plus the last one, all listed in the PVD
+    let pvd = fs::read_to_string(out.join("series.pvd")).unwrap();
+    let snaps: Vec<_> = fs::read_dir(out.join("snapshots")).unwrap().collect();
+    assert_eq!(snaps.len(), 4, "frames 0, 2, 4 and 6 (also the last): {snaps:?}");
+    assert_eq!(pvd.matches("<DataSet").count(), snaps.len());
+    let vtu = fs::read_to_string(out.join("snapshots/frame_000002.vtu")).unwrap();
+    for name in [
+        "protein",
+        "spontaneous_curvature",
+        "curvature_C",
+        "mean_curvature_H",
+        "normal",
+        "adhered",
+        "cluster_id",
+    ] {
+        assert!(vtu.contains(&format!("Name=\"{name}\"")), "snapshot lacks {name}");
+    }
+    let summary: serde_json::Value =
+        serde_json::from_str(&fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["seed"], 77);
+    assert_eq!(summary["status"], "finished");
+    assert_eq!(summary["sweeps_done"], 35);
+    assert!(summary["final_observables"]["w_b"].as_f64().unwrap() > 0.0);
+    assert_eq!(summary["terms_per_stage"][1][4], "shear");
+}
+
+#[test]
+fn resume_is_bit_identical_to_an_uninterrupted_run() {
+    let t = tempfile::tempdir().unwrap();
+    let sc = write(t.path(), "s.toml", SCENE);
+    let (a, b) = (t.path().join("a"), t.path().join("b"));
+    ok(&["run", s(&sc), "-o", s(&a), "-q"]);
+    // N = 10 (mid-frame, stage 0), then 20, 21, 27 (mid-frame, stage 1), then to the end
+    let o = ok(&["run", s(&sc), "-o", s(&b), "-q", "--stop-after", "10"]);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("stopped after 10 sweeps"));
+    // 20: a stage end and a frame; 21: a frame right after the stage-start rotation
+    for stop in ["20", "21", "27"] {
+        ok(&["resume", s(&b), "-q", "--stop-after", stop]);
+    }
+    let summary = fs::read_to_string(b.join("summary.json")).unwrap();
+    assert!(summary.contains("\"stopped\""));
+    ok(&["resume", s(&b), "-q"]);
+    assert_same_outputs(&a, &b);
+    // resuming a finished run is a no-op
+    ok(&["resume", s(&b), "-q"]);
+    assert_same_outputs(&a, &b);
+}
+
+#[cfg(unix)]
+#[test]
+fn ctrl_c_writes_a_checkpoint_and_exits_cleanly() {
+    let t = tempfile::tempdir().unwrap();
+    let long = SCENE.replace("sweeps = 15", "sweeps = 100000000");
+    let sc = write(t.path(), "s.toml", &long);
+    let (a, b) = (t.path().join("a"), t.path().join("b"));
+    let child = bin().args(["run", s(&sc), "-o", s(&a), "-q"]).spawn().unwrap();
+    // wait until the second stage is running
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(120);
+    loop {
+        let rows = fs::read_to_string(a.join("observables.csv")).unwrap_or_default();
+        if rows.lines().count() > 6 {
+            break;
+        }
+        assert!(std::time::Instant::now() < deadline, "the run did not get going");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let st = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(130), "exit code after Ctrl-C");
+    let summary: serde_json::Value =
+        serde_json::from_str(&fs::read_to_string(a.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["status"], "interrupted");
+    let n = summary["sweeps_done"].as_u64().unwrap();
+    assert!(n > 21);
+    // the interrupted state equals a run stopped at the same sweep, and both continue identically
+    ok(&["run", s(&sc), "-o", s(&b), "-q", "--stop-after", &n.to_string()]);
+    assert_same_outputs(&a, &b);
+    let m = (n + 9).to_string();
+    ok(&["resume", s(&a), "-q", "--stop-after", &m]);
+    ok(&["resume", s(&b), "-q", "--stop-after", &m]);
+    assert_same_outputs(&a, &b);
+}
+
+#[test]
+fn analyze_recomputes_the_observables_from_snapshots() {
+    let t = tempfile::tempdir().unwrap();
+    let sc = write(t.path(), "s.toml", SCENE);
+    let out = t.path().join("out");
+    ok(&["run", s(&sc), "-o", s(&out), "-q"]);
+    let o = ok(&["analyze", s(&out)]);
+    let text = String::from_utf8_lossy(&o.stdout).into_owned();
+    assert!(text.contains("analysed 4 snapshots"), "{text}");
+    assert!(text.contains("4 frames matched"), "{text}");
+    let diff: f64 = text.rsplit(' ').next().unwrap().trim().parse().unwrap();
+    assert!(diff < 1e-9, "analysis differs from the run by {diff}");
+    let a = csv_rows(&out.join("analysis.csv"));
+    let r = csv_rows(&out.join("observables.csv"));
+    assert_eq!(column(&a, "w_b")[0], column(&r, "w_b")[0]);
+    assert_eq!(
+        column(&a, "acc_vertex")[1],
+        "",
+        "acceptance cannot be recomputed from a snapshot"
+    );
+}
+
+fn is_png(p: &Path) -> bool {
+    fs::read(p)
+        .map(|b| b.len() > 2000 && b.starts_with(b"\x89PNG"))
+        .unwrap_or(false)
+}
+
+#[test]
+fn plot_renders_every_figure() {
+    let t = tempfile::tempdir().unwrap();
+    let sc = write(t.path(), "s.toml", SCENE);
+    let out = t.path().join("out");
+    ok(&["run", s(&sc), "-o", s(&out), "-q"]);
+    let o = ok(&["plot", s(&out), "--frames", "0,6"]);
+    let listed = String::from_utf8_lossy(&o.stdout).into_owned();
+    for f in [
+        "energies",
+        "trajectory",
+        "adhesion",
+        "phi",
+        "cross_sections",
+        "clusters",
+    ] {
+        let p = out.join("plots").join(format!("{f}.png"));
+        assert!(is_png(&p), "{} missing or empty", p.display());
+        assert!(listed.contains(&format!("{f}.png")));
+    }
+    let e = run(&["plot", s(&out), "--frames", "3"]);
+    assert_eq!(e.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&e.stderr).contains("frame 3 has no snapshot (allowed: 0, 2, 4, 6)"));
+}
+
+#[test]
+fn check_lists_built_and_absent_terms_and_writes_nothing() {
+    let t = tempfile::tempdir().unwrap();
+    let sc = write(t.path(), "s.toml", SCENE);
+    let o = ok(&["check", s(&sc)]);
+    let text = String::from_utf8_lossy(&o.stdout).into_owned();
+    let stage0 = &text[text.find("stage 0").unwrap()..text.find("stage 1").unwrap()];
+    let stage1 = &text[text.find("stage 1").unwrap()..];
+    assert!(stage0.contains("built      bending       kappa = 20"), "{text}");
+    assert!(stage0.contains("not built  shear"), "{text}");
+    assert!(stage1.contains("built      shear         a = 0.02"), "{text}");
+    assert!(stage1.contains("perpendicular to the polarity"), "{text}");
+    assert!(text.contains("82 vertices"), "{text}");
+    // bending only: the other four are not built, and an empty scene asks the engine for no geometry
+    let bare = write(t.path(), "b.toml", "seed = 1\n[mesh]\nnshell = 3\n[run]\nsweeps = 1\n");
+    let text = String::from_utf8_lossy(&ok(&["check", s(&bare)]).stdout).into_owned();
+    assert_eq!(text.matches("not built").count(), 5, "{text}");
+    assert!(text.contains("vertex moves None, flips None"), "{text}");
+    assert_eq!(fs::read_dir(t.path()).unwrap().count(), 2, "check wrote files");
+}
+
+#[test]
+fn trisurf_vtu_input_runs() {
+    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/data/trisurf-polar-sample.vtu");
+    if !data.exists() {
+        eprintln!("skipping: {} not present", data.display());
+        return;
+    }
+    let t = tempfile::tempdir().unwrap();
+    let sc = write(
+        t.path(),
+        "s.toml",
+        &format!(
+            "seed = 5\n[mesh]\ninput = \"{}\"\n[substrate]\nheight = -10.724914687230324\n[physics]\nbending_rigidity = 20.0\nbinding_energy = 1.0\nactive_force = 2.0\nadhesion_strength = 3.0\n[run]\nsweeps = 2\nframe_sweeps = 1\n",
+            data.display()
+        ),
+    );
+    let text = String::from_utf8_lossy(&ok(&["check", s(&sc)]).stdout).into_owned();
+    assert!(text.contains("1447 vertices, 4335 bonds, 2890 triangles"), "{text}");
+    assert!(text.contains("proteins: 50 from the input file"), "{text}");
+    let out = t.path().join("out");
+    ok(&["run", s(&sc), "-o", s(&out), "-q"]);
+    let rows = csv_rows(&out.join("observables.csv"));
+    assert_eq!(rows.len(), 4);
+    // the minicell snapshot of that state is itself a valid input
+    let again = write(
+        t.path(),
+        "again.toml",
+        &format!(
+            "seed = 5\n[mesh]\ninput = \"{}\"\n[run]\nsweeps = 1\n",
+            out.join("snapshots/frame_000002.vtu").display()
+        ),
+    );
+    ok(&["check", s(&again)]);
+}
+
+// ---------------------------------------------------------------------------
+// bad input: one line naming file, key, value and range; exit code 2; nothing harmed
+// ---------------------------------------------------------------------------
+
+/// Runs `minicell run` on `scene_text` into an existing directory holding a
+/// sentinel file (with --force, so only the input error can stop it) and
+/// checks the error line and that the directory is untouched.
+fn bad_scene(scene_text: &str, must_contain: &[&str]) {
+    let t = tempfile::tempdir().unwrap();
+    let sc = write(t.path(), "bad.toml", scene_text);
+    let out = t.path().join("out");
+    fs::create_dir(&out).unwrap();
+    write(&out, "keep.txt", "precious");
+    let o = run(&["run", s(&sc), "-o", s(&out), "-q", "--force"]);
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "not one line: {err}");
+    assert!(err.contains("bad.toml"), "no file name: {err}");
+    for m in must_contain {
+        assert!(err.contains(m), "missing `{m}` in: {err}");
+    }
+    let left: Vec<_> = fs::read_dir(&out).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert_eq!(left, ["keep.txt"], "the output directory was touched");
+    assert_eq!(fs::read_to_string(out.join("keep.txt")).unwrap(), "precious");
+    // check reports the same error
+    let c = run(&["check", s(&sc)]);
+    assert_eq!(c.status.code(), Some(2));
+    assert_eq!(String::from_utf8_lossy(&c.stderr), err);
+}
+
+const BASE: &str = "seed = 1\n[mesh]\nnshell = 4\n[run]\nsweeps = 5\n";
+
+#[test]
+fn bad_unknown_key() {
+    bad_scene(
+        &format!("{BASE}[physics]\nbending_rigidty = 20.0\n"),
+        &["bad.toml:7:", "physics.bending_rigidty", "unknown field"],
+    );
+}
+
+#[test]
+fn bad_wrong_type() {
+    bad_scene(
+        &format!("{BASE}[physics]\nbending_rigidity = \"twenty\"\n"),
+        &["physics.bending_rigidity", "\"twenty\"", "expected"],
+    );
+}
+
+#[test]
+fn bad_negative_kappa() {
+    bad_scene(
+        &format!("{BASE}[physics]\nbending_rigidity = -20.0\n"),
+        &["physics.bending_rigidity = -20", "allowed: a finite number ≥ 0"],
+    );
+}
+
+#[test]
+fn bad_dmax_not_above_one() {
+    bad_scene(
+        &format!("{BASE}[moves]\nmax_bond_length = 1.0\n"),
+        &["moves.max_bond_length = 1 ", "allowed: 1 < max_bond_length (dmax) < √3"],
+    );
+    bad_scene(
+        &format!("{BASE}[moves]\ndmax = 0.5\n"),
+        &["moves.max_bond_length = 0.5", "allowed"],
+    );
+}
+
+#[test]
+fn bad_step_size() {
+    bad_scene(
+        &format!("{BASE}[moves]\nstep_size = 0.0\n"),
+        &["moves.step_size = 0 ", "allowed: 0 < step_size ≤ 1"],
+    );
+    bad_scene(
+        &format!("{BASE}[moves]\nstep_size = -0.1\n"),
+        &["moves.step_size = -0.1", "allowed"],
+    );
+}
+
+#[test]
+fn bad_too_many_proteins() {
+    bad_scene(
+        &format!("{BASE}[proteins]\ncount = 83\n"),
+        &["proteins.count = 83", "allowed: 0 ..= 82"],
+    );
+}
+
+#[test]
+fn bad_zero_shear_direction() {
+    bad_scene(
+        &format!("{BASE}[physics]\nshear_rate = 0.01\nshear_direction = [0.0, 0.0, 0.0]\n"),
+        &[
+            "physics.shear_direction = [0.0, 0.0, 0.0]",
+            "allowed: a horizontal vector",
+        ],
+    );
+    bad_scene(
+        &format!("{BASE}[physics]\nshear_rate = 0.01\nshear_direction = \"sideways\"\n"),
+        &["\"sideways\"", "\"along\""],
+    );
+}
+
+#[test]
+fn bad_stage_values_name_the_stage() {
+    bad_scene(
+        "seed = 1\n[mesh]\nnshell = 4\n[[stage]]\nsweeps = 5\n[[stage]]\nsweeps = 5\n[stage.physics]\nactive_force = -1.0\n",
+        &["stage[1].physics.active_force = -1", "allowed"],
+    );
+}
+
+#[test]
+fn bad_vtu_not_a_closed_surface() {
+    let t = tempfile::tempdir().unwrap();
+    let sc = write(
+        t.path(),
+        "s.toml",
+        "seed = 1\n[mesh]\nnshell = 3\n[run]\nsweeps = 1\nframe_sweeps = 1\n",
+    );
+    let out = t.path().join("out");
+    ok(&["run", s(&sc), "-o", s(&out), "-q"]);
+    let good = fs::read_to_string(out.join("snapshots/frame_000000.vtu")).unwrap();
+    // remove the first triangle: rewrite connectivity/offsets/types consistently
+    let open = {
+        let start = good.find("Name=\"connectivity\"").unwrap();
+        let body = good[start..].find('\n').unwrap() + start + 1;
+        let (first, rest) = good[body..].split_once('\n').unwrap();
+        let first: Vec<&str> = first.split_whitespace().collect();
+        let kept = format!("          {}\n", first[3..].join(" "));
+        let mut v = format!("{}{}{}", &good[..body], kept, rest);
+        let offs_at = v.find("Name=\"offsets\"").unwrap();
+        let ob = v[offs_at..].find('\n').unwrap() + offs_at + 1;
+        let oe = v[ob..].find("</DataArray>").unwrap() + ob;
+        let n: usize = v[ob..oe].split_whitespace().count() - 1;
+        let offs: Vec<String> = (1..=n).map(|k| (3 * k).to_string()).collect();
+        v.replace_range(ob..oe, &format!("          {}\n        ", offs.join(" ")));
+        let ty_at = v.find("Name=\"types\"").unwrap();
+        let tb = v[ty_at..].find('\n').unwrap() + ty_at + 1;
+        let te = v[tb..].find("</DataArray>").unwrap() + tb;
+        v.replace_range(tb..te, &format!("          {}\n        ", vec!["5"; n].join(" ")));
+        v
+    };
+    let vtu = write(t.path(), "open.vtu", &open);
+    let sc2 = write(
+        t.path(),
+        "bad.toml",
+        &format!("seed = 1\n[mesh]\ninput = \"{}\"\n[run]\nsweeps = 1\n", vtu.display()),
+    );
+    for args in [
+        vec!["check", s(&sc2)],
+        vec!["run", s(&sc2), "-o", s(&t.path().join("new")), "-q"],
+    ] {
+        let o = run(&args);
+        let err = String::from_utf8_lossy(&o.stderr).into_owned();
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert!(err.contains("open.vtu: not a closed triangulated surface"), "{err}");
+        assert!(err.contains("belongs to only one triangle"), "{err}");
+        assert_eq!(err.trim_end().lines().count(), 1);
+    }
+    assert!(
+        !t.path().join("new").exists(),
+        "a failed run created its output directory"
+    );
+    // not XML at all
+    let junk = write(t.path(), "junk.vtu", "this is not xml");
+    let sc3 = write(
+        t.path(),
+        "bad3.toml",
+        &format!("seed = 1\n[mesh]\ninput = \"{}\"\n[run]\nsweeps = 1\n", junk.display()),
+    );
+    let o = run(&["check", s(&sc3)]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("junk.vtu: not a VTK UnstructuredGrid"));
+}
+
+fn finished_run(t: &Path) -> PathBuf {
+    let sc = write(
+        t,
+        "s.toml",
+        "seed = 1\n[mesh]\nnshell = 3\n[run]\nsweeps = 4\nframe_sweeps = 2\n",
+    );
+    let out = t.join("out");
+    ok(&["run", s(&sc), "-o", s(&out), "-q", "--stop-after", "2"]);
+    out
+}
+
+#[test]
+fn bad_truncated_checkpoint() {
+    let t = tempfile::tempdir().unwrap();
+    let out = finished_run(t.path());
+    let ck = out.join("checkpoint");
+    let bytes = fs::read(&ck).unwrap();
+    for cut in [5, 30, bytes.len() / 2, bytes.len() - 1] {
+        fs::write(&ck, &bytes[..cut]).unwrap();
+        let before = files_of(&out);
+        let o = run(&["resume", s(&out), "-q"]);
+        let err = String::from_utf8_lossy(&o.stderr).into_owned();
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert!(err.contains("checkpoint"), "{err}");
+        assert!(
+            err.contains("truncated") || err.contains("not a minicell checkpoint"),
+            "{err}"
+        );
+        assert_eq!(err.trim_end().lines().count(), 1);
+        assert_same_files(&before, &files_of(&out));
+    }
+    // restoring the file makes the directory resumable again
+    fs::write(&ck, &bytes).unwrap();
+    ok(&["resume", s(&out), "-q"]);
+}
+
+fn assert_same_files(a: &[(String, Vec<u8>)], b: &[(String, Vec<u8>)]) {
+    assert!(a == b, "files changed after a refused resume");
+}
+
+#[test]
+fn bad_foreign_checkpoint() {
+    let t = tempfile::tempdir().unwrap();
+    let out = finished_run(t.path());
+    let ck = out.join("checkpoint");
+    fs::write(&ck, "{\"not\": \"a minicell checkpoint\"}").unwrap();
+    let o = run(&["resume", s(&out), "-q"]);
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("not a minicell checkpoint"), "{err}");
+    // right magic, wrong version
+    let mut bytes = b"MCELLCKP".to_vec();
+    bytes.extend_from_slice(&7u32.to_le_bytes());
+    bytes.extend_from_slice(&[0u8; 40]);
+    fs::write(&ck, &bytes).unwrap();
+    let err = String::from_utf8_lossy(&run(&["resume", s(&out), "-q"]).stderr).into_owned();
+    assert!(
+        err.contains("checkpoint format version = 7") && err.contains("allowed: 1"),
+        "{err}"
+    );
+    // a directory without a checkpoint
+    let err = String::from_utf8_lossy(&run(&["resume", s(t.path()), "-q"]).stderr).into_owned();
+    assert!(err.contains("cannot read the checkpoint"), "{err}");
+}
+
+#[test]
+fn bad_unwritable_output_dir() {
+    let t = tempfile::tempdir().unwrap();
+    let sc = write(t.path(), "s.toml", BASE);
+    // a path below a regular file cannot be created, even by root
+    let file = write(t.path(), "plain-file", "x");
+    let o = run(&["run", s(&sc), "-o", s(&file.join("out")), "-q"]);
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert_ne!(o.status.code(), Some(0));
+    assert!(
+        err.contains("plain-file/out") && err.contains("cannot create the output directory"),
+        "{err}"
+    );
+    assert_eq!(fs::read_to_string(&file).unwrap(), "x");
+    // an existing regular file as the output "directory"
+    let o = run(&["run", s(&sc), "-o", s(&file), "-q"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("is not a directory"));
+}
+
+#[test]
+fn existing_output_dir_needs_force_and_force_keeps_foreign_files() {
+    let t = tempfile::tempdir().unwrap();
+    let sc = write(t.path(), "s.toml", BASE);
+    let out = t.path().join("out");
+    ok(&["run", s(&sc), "-o", s(&out), "-q"]);
+    write(&out, "notes.txt", "mine");
+    let before = files_of(&out);
+    let o = run(&["run", s(&sc), "-o", s(&out), "-q"]);
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(err.contains("already exists") && err.contains("--force"), "{err}");
+    assert_same_files(&before, &files_of(&out));
+    ok(&["run", s(&sc), "-o", s(&out), "-q", "--force"]);
+    assert_eq!(fs::read_to_string(out.join("notes.txt")).unwrap(), "mine");
+    assert!(out.join("checkpoint").exists());
+}
+
+#[test]
+fn every_shipped_scene_is_valid() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes");
+    let mut names = Vec::new();
+    for e in fs::read_dir(&dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().is_some_and(|x| x == "toml") {
+            let o = ok(&["check", s(&p)]);
+            let text = String::from_utf8_lossy(&o.stdout).into_owned();
+            assert!(text.contains("is valid"), "{text}");
+            names.push(p.file_stem().unwrap().to_string_lossy().into_owned());
+        }
+    }
+    names.sort();
+    for required in [
+        "demo",
+        "polar-no-shear",
+        "polar-shear-along",
+        "polar-shear-against",
+        "polar-shear-perpendicular",
+        "two-arc-no-shear",
+        "two-arc-shear-along",
+        "two-arc-shear-perpendicular",
+        "weakly-spread-no-shear",
+        "weakly-spread-shear-x",
+        "weakly-spread-shear-y",
+        "pancake-no-shear",
+        "pancake-shear-x",
+        "pancake-shear-y",
+    ] {
+        assert!(names.iter().any(|n| n == required), "scenes/{required}.toml missing");
+    }
+    assert_eq!(
+        names.iter().filter(|n| n.starts_with("fig-s1-")).count(),
+        16,
+        "Fig. S1: 4 rows x 4 shear rates"
+    );
+    // the S1 grid fixes the CoM; the motility scenes do not
+    let s1 = fs::read_to_string(dir.join("fig-s1-c-a0.01.toml")).unwrap();
+    assert!(s1.contains("fix_com_xy = true"));
+}
+
+#[test]
+fn resume_refuses_a_directory_whose_csv_was_cut() {
+    let t = tempfile::tempdir().unwrap();
+    let out = finished_run(t.path());
+    let csv = out.join("observables.csv");
+    let text = fs::read_to_string(&csv).unwrap();
+    fs::write(&csv, &text[..text.len() / 2]).unwrap();
+    let o = run(&["resume", s(&out), "-q"]);
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("observables.csv") && err.contains("shorter than"), "{err}");
+    assert_eq!(fs::read_to_string(&csv).unwrap(), &text[..text.len() / 2]);
+}
+
+#[test]
+fn check_invariants_flag_runs_clean_and_outputs_name_their_provenance() {
+    let t = tempfile::tempdir().unwrap();
+    let sc = write(t.path(), "s.toml", SCENE);
+    let out = t.path().join("out");
+    ok(&["run", s(&sc), "-o", s(&out), "-q", "--check-invariants"]);
+    let summary: serde_json::Value =
+        serde_json::from_str(&fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert!(summary["git_hash"].as_str().is_some_and(|h| !h.is_empty()));
+    assert_eq!(summary["minicell_version"], env!("CARGO_PKG_VERSION"));
+    assert_eq!(summary["scene"]["stages"][1]["physics"]["shear_rate"], 0.02);
+    let vtu = fs::read_to_string(out.join("snapshots/frame_000000.vtu")).unwrap();
+    assert!(vtu.contains("seed 77"), "snapshot header lacks the seed");
+}
