@@ -1,9 +1,11 @@
 //! Unbounded hashed cell list for the self-avoidance test.
 //!
-//! Space is cut into cubes of side `l_min`; cube coordinates are hashed into a
-//! fixed table of buckets, each an intrusive doubly linked list of vertices.
-//! Any pair closer than `l_min` lies in the same or adjacent cubes, so the
-//! 27 cubes around a point hold every candidate. The grid has no edges: a
+//! Space is cut into cubes of side `2 r` (`r` the search radius, `l_min` for
+//! self-avoidance); cube coordinates are hashed into a fixed table of
+//! buckets, each an intrusive doubly linked list of vertices. Every point
+//! within `r` of `p` lies in the 2×2×2 block of cubes picked per axis by
+//! which half of its cube `p` falls in, so 8 buckets (not 27) hold every
+//! candidate — fewer random memory accesses per query. The grid has no edges: a
 //! vesicle can migrate any distance (the reference code's finite grid aborts
 //! at ≈ 55 `l_min`). Hash collisions only add candidates, which the distance
 //! test discards. Queries and updates are O(1) and never allocate.
@@ -17,6 +19,7 @@ const NONE: u32 = u32::MAX;
 /// The cell list. Built once per mesh; updated when a vertex move is accepted.
 #[derive(Clone, Debug)]
 pub struct CellList {
+    radius: f64,
     inv_side: f64,
     mask: usize,
     head: Vec<u32>,
@@ -26,13 +29,13 @@ pub struct CellList {
 }
 
 impl CellList {
-    /// Builds the list for `positions` with cubes of side `side` (must be at
-    /// least the exclusion distance).
-    pub fn new(positions: &[Vec3], side: f64) -> CellList {
+    /// Builds the list for `positions`, for queries of radius up to `radius`.
+    pub fn new(positions: &[Vec3], radius: f64) -> CellList {
         let n = positions.len();
         let size = (4 * n).next_power_of_two().max(64);
         let mut cl = CellList {
-            inv_side: 1.0 / side,
+            radius,
+            inv_side: 0.5 / radius,
             mask: size - 1,
             head: alloc::vec![NONE; size],
             next: alloc::vec![NONE; n],
@@ -55,12 +58,42 @@ impl CellList {
         ]
     }
 
+    const MUL: [u64; 3] = [0x9E37_79B9_7F4A_7C15, 0xC2B2_AE3D_27D4_EB4F, 0x1656_67B1_9E37_79F9];
+
+    #[inline]
+    fn mix(&self, hx: u64, hy: u64, hz: u64) -> usize {
+        let h = hx ^ hy ^ hz;
+        ((h ^ (h >> 29)) as usize) & self.mask
+    }
+
     #[inline]
     fn hash(&self, c: [i64; 3]) -> usize {
-        let h = (c[0] as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
-            ^ (c[1] as u64).wrapping_mul(0xC2B2_AE3D_27D4_EB4F)
-            ^ (c[2] as u64).wrapping_mul(0x1656_67B1_9E37_79F9);
-        ((h ^ (h >> 29)) as usize) & self.mask
+        self.mix(
+            (c[0] as u64).wrapping_mul(Self::MUL[0]),
+            (c[1] as u64).wrapping_mul(Self::MUL[1]),
+            (c[2] as u64).wrapping_mul(Self::MUL[2]),
+        )
+    }
+
+    /// The 8 buckets that hold every point within `radius` of `p`.
+    #[inline]
+    fn block(&self, p: &Vec3) -> [usize; 8] {
+        let mut parts = [[0u64; 2]; 3];
+        for (axis, x) in [p.x, p.y, p.z].into_iter().enumerate() {
+            let u = x * self.inv_side;
+            let c = libm::floor(u);
+            // lower neighbour if p is in the lower half of its cube
+            let lo = if u - c < 0.5 { c as i64 - 1 } else { c as i64 };
+            parts[axis] = [
+                (lo as u64).wrapping_mul(Self::MUL[axis]),
+                ((lo + 1) as u64).wrapping_mul(Self::MUL[axis]),
+            ];
+        }
+        let mut out = [0usize; 8];
+        for (k, o) in out.iter_mut().enumerate() {
+            *o = self.mix(parts[0][k & 1], parts[1][(k >> 1) & 1], parts[2][k >> 2]);
+        }
+        out
     }
 
     #[inline]
@@ -94,49 +127,38 @@ impl CellList {
     }
 
     /// True if some vertex other than `exclude` lies within distance²
-    /// `r2` (inclusive) of `p`.
+    /// `r2` (inclusive, `r2 ≤ radius²`) of `p`.
     #[inline]
     pub fn any_within(&self, p: &Vec3, r2: f64, exclude: u32, positions: &[Vec3]) -> bool {
-        let c = self.cell_coords(p);
-        for dx in -1..=1 {
-            for dy in -1..=1 {
-                for dz in -1..=1 {
-                    let b = self.hash([c[0] + dx, c[1] + dy, c[2] + dz]);
-                    let mut j = self.head[b];
-                    while j != NONE {
-                        if j != exclude && dist2(p, &positions[j as usize]) <= r2 {
-                            return true;
-                        }
-                        j = self.next[j as usize];
-                    }
+        debug_assert!(r2 <= self.radius * self.radius * (1.0 + 1e-12));
+        for b in self.block(p) {
+            let mut j = self.head[b];
+            while j != NONE {
+                if j != exclude && dist2(p, &positions[j as usize]) <= r2 {
+                    return true;
                 }
+                j = self.next[j as usize];
             }
         }
         false
     }
 
     /// Calls `f(j)` for every vertex `j != exclude` within distance² `r2`
-    /// of `p`.
+    /// (`r2 ≤ radius²`) of `p`.
     pub fn for_each_within<F: FnMut(usize)>(&self, p: &Vec3, r2: f64, exclude: u32, positions: &[Vec3], mut f: F) {
-        let c = self.cell_coords(p);
-        // Several of the 27 cubes can share a bucket; visit each bucket once.
-        let mut seen: heapless::Vec<usize, 27> = heapless::Vec::new();
-        for dx in -1..=1 {
-            for dy in -1..=1 {
-                for dz in -1..=1 {
-                    let b = self.hash([c[0] + dx, c[1] + dy, c[2] + dz]);
-                    if seen.contains(&b) {
-                        continue;
-                    }
-                    let _ = seen.push(b);
-                    let mut j = self.head[b];
-                    while j != NONE {
-                        if j != exclude && dist2(p, &positions[j as usize]) <= r2 {
-                            f(j as usize);
-                        }
-                        j = self.next[j as usize];
-                    }
+        debug_assert!(r2 <= self.radius * self.radius * (1.0 + 1e-12));
+        let block = self.block(p);
+        // Two cubes of the block can share a bucket; visit each bucket once.
+        for (k, &b) in block.iter().enumerate() {
+            if block[..k].contains(&b) {
+                continue;
+            }
+            let mut j = self.head[b];
+            while j != NONE {
+                if j != exclude && dist2(p, &positions[j as usize]) <= r2 {
+                    f(j as usize);
                 }
+                j = self.next[j as usize];
             }
         }
     }
