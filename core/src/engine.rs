@@ -455,6 +455,9 @@ impl<T: EnergyTerm> Engine<T> {
     /// Replaces all positions (e.g. from a host simulator), after checking
     /// the constraints; on failure nothing changes.
     pub fn set_positions(&mut self, positions: &[Vec3]) -> Result<(), InvariantError> {
+        if positions.len() != self.mesh.n_vertices() {
+            return Err(InvariantError::Topology(crate::MeshError::LengthMismatch));
+        }
         let old = self.mesh.positions().to_vec();
         self.mesh.set_positions_unchecked(positions);
         self.cells = CellList::new(self.mesh.positions(), self.config.constraints.min_distance);
@@ -463,6 +466,53 @@ impl<T: EnergyTerm> Engine<T> {
             self.cells = CellList::new(self.mesh.positions(), self.config.constraints.min_distance);
             return Err(e);
         }
+        Ok(())
+    }
+
+    /// Marks vertex `i` as a protein with spontaneous curvature `c` (or bare
+    /// with `None`) between moves, e.g. from a host simulator. Energies
+    /// change accordingly; [`Self::energy_sum`] counts MC moves only.
+    pub fn set_protein(&mut self, i: usize, c: Option<f64>) -> Result<(), ParamError> {
+        if let Some(c) = c {
+            if !c.is_finite() {
+                return Err(ParamError {
+                    name: "spontaneous_curvature",
+                    value: c,
+                    allowed: "a finite number",
+                });
+            }
+        }
+        if i >= self.mesh.n_vertices() {
+            return Err(ParamError {
+                name: "vertex",
+                value: i as f64,
+                allowed: "an index below the vertex count",
+            });
+        }
+        self.mesh.set_protein(i, c);
+        Ok(())
+    }
+
+    /// Translates the whole vesicle rigidly by `d` (every energy term but
+    /// adhesion and shear is invariant); fails, changing nothing, if a vertex
+    /// would end up below the wall.
+    pub fn translate(&mut self, d: Vec3) -> Result<(), InvariantError> {
+        if let Some(w) = self.config.constraints.wall {
+            if let Some((v, p)) = self
+                .mesh
+                .positions()
+                .iter()
+                .enumerate()
+                .find(|(_, p)| !(p.z + d.z >= w))
+            {
+                return Err(InvariantError::BelowWall {
+                    vertex: v,
+                    z: p.z + d.z,
+                });
+            }
+        }
+        self.mesh.translate(&d);
+        self.cells = CellList::new(self.mesh.positions(), self.config.constraints.min_distance);
         Ok(())
     }
 

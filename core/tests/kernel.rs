@@ -332,3 +332,33 @@ proptest! {
         prop_assert!(e.check_invariants().is_ok(), "{:?}", e.check_invariants());
     }
 }
+
+#[test]
+fn host_edits_are_validated_and_leave_the_state_consistent() {
+    let mesh = builder::dipyramid(4).unwrap();
+    let wall = builder::dipyramid_bottom(4);
+    let mut e = Engine::new(mesh, radial_term(), config_with_wall(Some(wall))).unwrap();
+    // a rigid translation below the wall is refused and changes nothing
+    let before = e.mesh().clone();
+    assert!(e.translate(vec3(0.0, 0.0, -0.5)).is_err());
+    assert!(e.mesh().same_state(&before));
+    e.translate(vec3(3.0, -2.0, 0.25)).unwrap();
+    e.check_invariants().unwrap();
+    // wrong length is an error, not a panic
+    assert!(e.set_positions(&before.positions()[..10]).is_err());
+    // overlapping positions are refused and rolled back
+    let mut bad = e.mesh().positions().to_vec();
+    bad[1] = bad[0];
+    assert!(e.set_positions(&bad).is_err());
+    e.check_invariants().unwrap();
+    // protein labels
+    e.set_protein(5, Some(1.0)).unwrap();
+    assert!(e.mesh().is_protein(5) && e.mesh().spontaneous_curvature(5) == 1.0);
+    assert!(e.set_protein(5, Some(f64::NAN)).is_err());
+    assert!(e.set_protein(10_000, None).is_err());
+    // a forced vertex move obeys the constraints but not the energy
+    let i = 7;
+    let p = e.mesh().position(i);
+    assert!(!e.force_vertex_move(i, vec3(0.0, 0.0, -50.0)));
+    assert_eq!(e.mesh().position(i), p);
+}

@@ -86,6 +86,12 @@ impl ActiveForce {
         self
     }
 
+    /// Changes the force magnitude (validated as in [`ActiveForce::new`]).
+    pub fn set_force(&mut self, force: f64) -> Result<(), ParamError> {
+        *self = ActiveForce::new(force)?.with_normal(self.timing);
+        Ok(())
+    }
+
     /// The force magnitude `F`.
     pub fn force(&self) -> f64 {
         self.force

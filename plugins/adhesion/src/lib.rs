@@ -91,6 +91,12 @@ impl Adhesion {
         Ok(Adhesion { strength, z_ad, cutoff })
     }
 
+    /// Changes `E_ad`, `z_ad` and `δz` together (validated as in [`Adhesion::new`]).
+    pub fn set(&mut self, strength: f64, z_ad: f64, cutoff: f64) -> Result<(), ParamError> {
+        *self = Adhesion::new(strength, z_ad, cutoff)?;
+        Ok(())
+    }
+
     /// `E_ad`.
     pub fn strength(&self) -> f64 {
         self.strength

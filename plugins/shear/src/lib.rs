@@ -131,6 +131,13 @@ impl Shear {
         Ok(())
     }
 
+    /// Changes the gradient `a`, offset `b` and reference height `z_ad`
+    /// (validated as in [`Shear::new`]), keeping the direction.
+    pub fn set_profile(&mut self, a: f64, b: f64, z_ad: f64) -> Result<(), ParamError> {
+        *self = Shear::new(a, b, self.dir, z_ad)?.with_normal(self.timing);
+        Ok(())
+    }
+
     /// The unit flow direction `v̂`.
     pub fn direction(&self) -> Vec3 {
         self.dir
