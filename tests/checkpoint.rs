@@ -13,7 +13,8 @@ use minicell::{builder, vec3, Constraints, Engine, EngineConfig, EngineState};
 fn polar_engine(nshell: usize, seed: u64) -> (Engine<impl minicell::EnergyTerm + Clone>, Xoshiro256PlusPlus) {
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
     let mut mesh = builder::dipyramid(nshell).unwrap();
-    mesh.place_random_proteins(mesh.n_vertices() / 29, 1.0, &mut rng).unwrap();
+    mesh.place_random_proteins(mesh.n_vertices() / 29, 1.0, &mut rng)
+        .unwrap();
     let z_ad = builder::dipyramid_bottom(nshell);
     let terms = (
         Bending::new(20.0).unwrap(),

@@ -103,7 +103,11 @@
 //! ```
 #![no_std]
 #![deny(missing_docs)]
-#![warn(clippy::std_instead_of_core, clippy::std_instead_of_alloc, clippy::alloc_instead_of_core)]
+#![warn(
+    clippy::std_instead_of_core,
+    clippy::std_instead_of_alloc,
+    clippy::alloc_instead_of_core
+)]
 
 use minicell_core::{
     BondFlip, Delta, EnergyTerm, GeometryLevel, Mesh, ParamError, PatchVertex, ProteinExchange, Requirements,
