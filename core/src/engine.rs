@@ -162,6 +162,19 @@ impl EngineConfig {
                 return err("wall", w, "a finite height");
             }
         }
+        // A jump longer than 2·sqrt(d_min² − l_max²/3) can carry a vertex
+        // through the circumcentre of a face while both end points keep
+        // every distance rule (0.383 for the paper's window; the paper uses
+        // 0.15), so such steps are refused.
+        let tunnel = 2.0 * libm::sqrt(c.min_distance * c.min_distance - c.max_bond * c.max_bond / 3.0);
+        if !(m.step_size < tunnel) {
+            return err(
+                "step_size",
+                m.step_size,
+                "below 2*sqrt(min_distance^2 - max_bond^2/3) (0.383 for the paper's window), \
+                 otherwise a vertex can jump through a face",
+            );
+        }
         Ok(())
     }
 }
@@ -345,6 +358,9 @@ impl<T: EnergyTerm> Engine<T> {
     /// violates a constraint (bond window, minimal distance, wall).
     pub fn new(mesh: Mesh, terms: T, config: EngineConfig) -> Result<Self, EngineError> {
         config.validate()?;
+        if let Some(i) = (0..mesh.n_vertices()).find(|&i| !mesh.spontaneous_curvature(i).is_finite()) {
+            return Err(InvariantError::Topology(crate::MeshError::NonFiniteCurvature(i)).into());
+        }
         let cells = CellList::new(mesh.positions(), config.constraints.min_distance);
         let req = terms.requirements();
         let e = Engine {

@@ -10,7 +10,8 @@ pub enum MeshError {
     TooFewVertices(usize),
     /// A position is NaN or infinite.
     NonFinitePosition(usize),
-    /// A spontaneous curvature is NaN or infinite.
+    /// A spontaneous curvature is NaN or infinite (at this vertex, or
+    /// `usize::MAX` for a requested `c0`).
     NonFiniteCurvature(usize),
     /// A triangle refers to a vertex that does not exist.
     IndexOutOfRange {
@@ -86,6 +87,7 @@ impl fmt::Display for MeshError {
         match self {
             TooFewVertices(n) => write!(f, "a closed surface needs at least 4 vertices, got {n}"),
             NonFinitePosition(i) => write!(f, "vertex {i} has a non-finite position"),
+            NonFiniteCurvature(usize::MAX) => write!(f, "the spontaneous curvature c0 is not a finite number"),
             NonFiniteCurvature(i) => write!(f, "vertex {i} has a non-finite spontaneous curvature"),
             IndexOutOfRange { triangle } => write!(f, "triangle {triangle} refers to a vertex that does not exist"),
             RepeatedCorner { triangle } => write!(f, "triangle {triangle} uses the same vertex twice"),

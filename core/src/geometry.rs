@@ -66,7 +66,7 @@ impl Default for TriGeom {
 /// Below this doubled area (in `l_min²`) a triangle counts as degenerate.
 ///
 /// With the bond window `[1, 1.7]` the smallest possible triangle area is
-/// about 0.45, so this bound only ever bites on inputs that violate the
+/// 0.433 (the unit equilateral triangle), so this bound only ever bites on inputs that violate the
 /// window (hand-built or imported meshes) — where it turns a NaN into a
 /// clean rejection.
 pub const DEGENERATE_DOUBLE_AREA: f64 = 1e-12;

@@ -500,6 +500,9 @@ impl Mesh {
         c0: f64,
         rng: &mut R,
     ) -> Result<(), MeshError> {
+        if !c0.is_finite() {
+            return Err(MeshError::NonFiniteCurvature(usize::MAX));
+        }
         let free = self.n_vertices() - self.n_proteins();
         if count > free {
             return Err(MeshError::TooManyProteins { requested: count, free });

@@ -101,6 +101,11 @@ fn degree_cap_and_minimum_degree_are_respected() {
             max_bond: 1.73,
             ..Constraints::default()
         },
+        // below the no-tunnelling bound 2·sqrt(1 − 1.73²/3) = 0.097
+        moves: MoveParams {
+            step_size: 0.09,
+            ..MoveParams::default()
+        },
         ..EngineConfig::default()
     };
     let mut engine = Engine::new(mesh, (), config).unwrap();
@@ -255,7 +260,18 @@ fn engine_rejects_bad_parameters_and_bad_start_states() {
     // bonds of 1.2 are outside a window [1, 1.1]
     let mut c = EngineConfig::default();
     c.constraints.max_bond = 1.1;
-    assert!(Engine::new(mesh, (), c).is_err());
+    assert!(Engine::new(mesh.clone(), (), c).is_err());
+    // a step that could tunnel through a face (bound 0.383 for l_max = 1.7)
+    let mut c = EngineConfig::default();
+    c.moves.step_size = 0.39;
+    let e = Engine::new(mesh.clone(), (), c).err().expect("tunnelling step refused");
+    assert!(e.to_string().contains("step_size"), "{e}");
+    c.moves.step_size = 0.38;
+    assert!(Engine::new(mesh.clone(), (), c).is_ok());
+    // a non-finite spontaneous curvature
+    let mut m = mesh;
+    m.set_protein(3, Some(f64::NAN));
+    assert!(Engine::new(m, (), EngineConfig::default()).is_err());
 }
 
 #[test]
