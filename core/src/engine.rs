@@ -68,6 +68,9 @@ pub struct MoveParams {
     /// exchange move is not in the paper's code: it speeds up the kinetics of
     /// protein rearrangement but leaves the equilibrium of the conservative
     /// terms unchanged (it is a symmetric proposal priced by every term).
+    /// Each trial draws a bond uniformly; only a protein–bare bond yields a
+    /// proposal, the other draws count as invalid trials — so at low protein
+    /// density most trials are empty (cheap) draws.
     pub exchanges_per_vertex: f64,
 }
 
