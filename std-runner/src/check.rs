@@ -16,7 +16,21 @@ use crate::scene::{self, MeshSource, Orient, ProteinSource};
 /// stage's terms, the engine's constraints on the initial state) and returns
 /// the report.
 pub fn check(path: &Path) -> Result<String> {
-    let mut sc = scene::load(path)?;
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, "read the scene file", &e))?;
+    if is_grid(&text) {
+        return crate::sweep::check_grid(path);
+    }
+    check_text(path, &text)
+}
+
+/// True if `text` is a sweep grid (it has a `base` or `[[axis]]`), not a scene.
+pub fn is_grid(text: &str) -> bool {
+    toml::from_str::<toml::Table>(text).is_ok_and(|t| t.contains_key("base") || t.contains_key("axis"))
+}
+
+/// [`check`] of scene text; `path` names it and anchors a relative `mesh.input`.
+pub fn check_text(path: &Path, text: &str) -> Result<String> {
+    let mut sc = scene::parse(path, text)?;
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(sc.seed);
     let mesh = run::initial_mesh(&mut sc, &mut rng)?;
     let stage_terms = run::validate_stages(&sc)?;

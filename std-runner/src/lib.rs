@@ -7,14 +7,17 @@
     clippy::alloc_instead_of_core
 )]
 
+pub mod acceptance;
 pub mod analyze;
 pub mod check;
 pub mod checkpoint;
+pub mod collect;
 pub mod error;
 pub mod observables;
 pub mod plot;
 pub mod run;
 pub mod scene;
+pub mod sweep;
 pub mod terms;
 pub mod vtu;
 

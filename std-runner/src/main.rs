@@ -1,12 +1,16 @@
-//! The `minicell` command line: `run`, `resume`, `analyze`, `plot`, `check`.
+//! The `minicell` command line: `run`, `resume`, `analyze`, `plot`, `check`,
+//! `sweep`, `collect`.
 //! See the crate README (`std-runner/README.md`) for the scene format and
 //! the outputs.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
+use minicell_runner::collect::{self, CollectOptions};
+use minicell_runner::plot::PhaseOptions;
 use minicell_runner::run::{self, RunEnd, RunOptions};
+use minicell_runner::sweep::{self, SlurmOptions, SweepOptions};
 use minicell_runner::{analyze, check, plot, Error};
 
 /// Monte Carlo runner for the minimal-cell vesicle model.
@@ -58,18 +62,82 @@ enum Command {
         /// The run's output directory.
         dir: PathBuf,
     },
-    /// Render PNG plots of DIR's outputs into DIR/plots/.
+    /// Render PNG plots of DIR's outputs into DIR/plots/ (a run's figures, or a sweep's phase diagram).
     Plot {
-        /// The run's output directory.
+        /// The run's (or the sweep's) output directory.
         dir: PathBuf,
         /// Frames whose cross-sections to draw (default: first, middle, last snapshot).
         #[arg(long, value_delimiter = ',', value_name = "FRAMES")]
         frames: Option<Vec<u64>>,
+        /// Sweep: the axis along x (default: the first axis).
+        #[arg(long, value_name = "AXIS")]
+        x: Option<String>,
+        /// Sweep: the axis along y (default: the second axis; `replica` shows the seeds).
+        #[arg(long, value_name = "AXIS")]
+        y: Option<String>,
+        /// Sweep: the column of sweep.csv to map (an observable name means its mean; default vcm).
+        #[arg(long, value_name = "COLUMN")]
+        value: Option<String>,
+        /// Sweep: keep only the runs with this label of another axis (repeatable).
+        #[arg(long, value_name = "AXIS=VALUE")]
+        at: Vec<String>,
     },
-    /// Validate a scene and print what a run would build, without running.
+    /// Validate a scene (or every point of a sweep grid) and print what a run would build, without running.
     Check {
-        /// The scene (TOML).
+        /// The scene or grid (TOML).
         scene: PathBuf,
+    },
+    /// Run a parameter grid (points x seeds) in parallel, or write a SLURM job array for it.
+    Sweep {
+        /// The grid (TOML; see docs/SWEEPS.md).
+        grid: PathBuf,
+        /// Sweep directory (default: out/NAME, NAME = the grid file name without .toml).
+        #[arg(short = 'o', long = "output")]
+        output: Option<PathBuf>,
+        /// Runs at a time (default: the number of CPUs).
+        #[arg(short, long)]
+        jobs: Option<usize>,
+        /// Run exactly the run with this index (what each array task of --slurm does).
+        #[arg(long, value_name = "I", conflicts_with_all = ["slurm", "list"])]
+        task_index: Option<usize>,
+        /// Write DIR/sweep.sbatch (a SLURM job array, one task per run) instead of running.
+        #[arg(long, conflicts_with = "list")]
+        slurm: bool,
+        /// --slurm: the partition.
+        #[arg(long, requires = "slurm")]
+        partition: Option<String>,
+        /// --slurm: the time limit of one array task (e.g. 24:00:00).
+        #[arg(long, requires = "slurm")]
+        time: Option<String>,
+        /// --slurm: the memory of one array task (e.g. 1G).
+        #[arg(long, requires = "slurm")]
+        mem: Option<String>,
+        /// --slurm: CPUs per array task (default 1: a run is single-threaded).
+        #[arg(long, requires = "slurm")]
+        cpus: Option<u32>,
+        /// Write the point scenes and list the runs, without running.
+        #[arg(long)]
+        list: bool,
+        /// Stop every run (with a checkpoint) once it has done this many sweeps.
+        #[arg(long, value_name = "SWEEPS")]
+        stop_after: Option<u64>,
+        /// Check every invariant at every frame and after every accepted move (slow).
+        #[arg(long)]
+        check_invariants: bool,
+        /// No progress bars.
+        #[arg(short, long)]
+        quiet: bool,
+    },
+    /// Merge the runs of a sweep into DIR/sweep.csv (late-time means and standard errors).
+    Collect {
+        /// The sweep directory.
+        dir: PathBuf,
+        /// Fraction of each run's frames, counted from the end, that the means use.
+        #[arg(long, default_value_t = 0.5)]
+        fraction: f64,
+        /// Use only the frames of this stage (index from 0).
+        #[arg(long)]
+        stage: Option<usize>,
     },
 }
 
@@ -96,6 +164,103 @@ fn report_end(end: RunEnd, dir: &std::path::Path) -> ExitCode {
     }
 }
 
+fn phase(
+    dir: &Path,
+    x: Option<String>,
+    y: Option<String>,
+    value: Option<String>,
+    at: &[String],
+) -> Result<ExitCode, Error> {
+    let at = at
+        .iter()
+        .map(|a| {
+            a.split_once('=')
+                .map(|(k, v)| (k.trim().to_string(), v.trim().to_string()))
+                .ok_or_else(|| Error::input(format!("--at {a} (allowed: AXIS=VALUE)")))
+        })
+        .collect::<Result<Vec<_>, Error>>()?;
+    let p = plot::phase_diagram(dir, &PhaseOptions { x, y, value, at })?;
+    println!("{}", p.display());
+    Ok(ExitCode::SUCCESS)
+}
+
+fn sweep_command(
+    grid_path: &Path,
+    dir: &Path,
+    task_index: Option<usize>,
+    slurm: Option<SlurmOptions>,
+    list: bool,
+    opts: &SweepOptions,
+) -> Result<ExitCode, Error> {
+    let grid = sweep::load_grid(grid_path)?;
+    if let Some(i) = task_index {
+        // one array task: expand only what is needed to check the directory
+        let r = grid.run_entry(i)?;
+        let runs = grid.expand()?;
+        sweep::prepare(dir, &grid, &runs)?;
+        run::install_ctrlc_handler();
+        let out = dir.join(sweep::run_dir(&r.name));
+        return match sweep::run_task(dir, &r, opts)? {
+            sweep::Outcome::Skipped => {
+                eprintln!("minicell: {} already finished; outputs in {}", r.name, out.display());
+                Ok(ExitCode::SUCCESS)
+            }
+            sweep::Outcome::Ran(e) | sweep::Outcome::Resumed(e) => Ok(report_end(e, &out)),
+        };
+    }
+    let runs = grid.expand()?;
+    sweep::prepare(dir, &grid, &runs)?;
+    if let Some(s) = slurm {
+        let exe = std::env::current_exe().unwrap_or_else(|_| PathBuf::from("minicell"));
+        let p = sweep::write_slurm(&exe, &grid, dir, &s)?;
+        println!("{}", p.display());
+        eprintln!(
+            "minicell: wrote a job array of {} tasks (one per run); submit with: sbatch {}",
+            runs.len(),
+            p.display()
+        );
+        return Ok(ExitCode::SUCCESS);
+    }
+    if list {
+        for r in &runs {
+            println!("{}	{}	seed {}", r.index, r.name, r.seed);
+        }
+        return Ok(ExitCode::SUCCESS);
+    }
+    run::install_ctrlc_handler();
+    let rep = sweep::run_all(dir, &runs, opts)?;
+    eprintln!(
+        "minicell: sweep of {} runs in {:.1} s: {} finished now ({} resumed from a checkpoint), {} already finished, {} unfinished, {} failed; outputs in {}",
+        rep.selected,
+        rep.wall_time_s,
+        rep.finished,
+        rep.resumed,
+        rep.skipped,
+        rep.unfinished,
+        rep.failed.len(),
+        dir.display()
+    );
+    for (name, msg) in &rep.failed {
+        eprintln!("minicell: error: {name}: {msg}");
+    }
+    if rep.interrupted {
+        eprintln!(
+            "minicell: interrupted; run the same command again to continue (finished runs are skipped, interrupted ones resume)"
+        );
+        return Ok(ExitCode::from(130));
+    }
+    if !rep.failed.is_empty() {
+        return Ok(ExitCode::from(1));
+    }
+    if rep.unfinished == 0 {
+        eprintln!(
+            "minicell: collect the results with `minicell collect {}`",
+            dir.display()
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result: Result<ExitCode, Error> = match cli.command {
@@ -116,6 +281,7 @@ fn main() -> ExitCode {
                 check_invariants,
                 stop_after,
                 quiet,
+                ..Default::default()
             };
             run::run(&scene, &dir, &opts).map(|e| report_end(e, &dir))
         }
@@ -131,6 +297,7 @@ fn main() -> ExitCode {
                 check_invariants,
                 stop_after,
                 quiet,
+                ..Default::default()
             };
             run::resume(&dir, &opts).map(|e| report_end(e, &dir))
         }
@@ -144,12 +311,80 @@ fn main() -> ExitCode {
             );
             ExitCode::SUCCESS
         }),
-        Command::Plot { dir, frames } => plot::plot(&dir, frames.as_deref()).map(|files| {
-            for f in files {
-                println!("{}", f.display());
+        Command::Plot {
+            dir,
+            frames,
+            x,
+            y,
+            value,
+            at,
+        } => {
+            if dir.join("sweep.json").exists() {
+                if frames.is_some() {
+                    return exit_with(Error::input(format!(
+                        "{}: --frames picks snapshots of a run; this is a sweep directory (plot one of its runs/NAME, or use --x/--y/--value)",
+                        dir.display()
+                    )));
+                }
+                phase(&dir, x, y, value, &at)
+            } else if x.is_some() || y.is_some() || value.is_some() || !at.is_empty() {
+                Err(Error::input(format!(
+                    "{}: --x/--y/--value/--at need a sweep directory (one with sweep.json)",
+                    dir.display()
+                )))
+            } else {
+                plot::plot(&dir, frames.as_deref()).map(|files| {
+                    for f in files {
+                        println!("{}", f.display());
+                    }
+                    ExitCode::SUCCESS
+                })
             }
-            ExitCode::SUCCESS
-        }),
+        }
+        Command::Sweep {
+            grid,
+            output,
+            jobs,
+            task_index,
+            slurm,
+            partition,
+            time,
+            mem,
+            cpus,
+            list,
+            stop_after,
+            check_invariants,
+            quiet,
+        } => {
+            let dir = output.unwrap_or_else(|| {
+                PathBuf::from("out").join(grid.file_stem().map(PathBuf::from).unwrap_or_else(|| "sweep".into()))
+            });
+            let opts = SweepOptions {
+                jobs: jobs.unwrap_or(0),
+                stop_after,
+                check_invariants,
+                quiet,
+            };
+            let slurm = slurm.then_some(SlurmOptions {
+                partition,
+                time,
+                mem,
+                cpus,
+            });
+            sweep_command(&grid, &dir, task_index, slurm, list, &opts)
+        }
+        Command::Collect { dir, fraction, stage } => {
+            collect::collect(&dir, &CollectOptions { fraction, stage }).map(|r| {
+                println!(
+                    "collected {} runs ({} finished, {} with frames) into {}",
+                    r.rows,
+                    r.finished,
+                    r.with_data,
+                    r.output.display()
+                );
+                ExitCode::SUCCESS
+            })
+        }
         Command::Check { scene } => check::check(&scene).map(|report| {
             print!("{report}");
             ExitCode::SUCCESS
@@ -157,9 +392,11 @@ fn main() -> ExitCode {
     };
     match result {
         Ok(code) => code,
-        Err(e) => {
-            eprintln!("minicell: error: {e}");
-            ExitCode::from(e.exit_code() as u8)
-        }
+        Err(e) => exit_with(e),
     }
+}
+
+fn exit_with(e: Error) -> ExitCode {
+    eprintln!("minicell: error: {e}");
+    ExitCode::from(e.exit_code() as u8)
 }

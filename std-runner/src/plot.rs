@@ -24,7 +24,8 @@ use std::sync::Once;
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
-use plotters::style::FontStyle;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
+use plotters::style::{FontStyle, FontTransform};
 
 use crate::analyze::read_observables;
 use crate::checkpoint;
@@ -677,6 +678,322 @@ fn clusters_plot(dir: &Path, p: &Path, rows: &[Observables], starts: &[f64]) -> 
         .map_err(perr(p))?;
     root.present().map_err(perr(p))?;
     Ok(())
+}
+
+// ---------------------------------------------------------------------------
+// phase diagram of a sweep
+// ---------------------------------------------------------------------------
+
+/// What to draw in a sweep's phase diagram.
+#[derive(Clone, Debug, Default)]
+pub struct PhaseOptions {
+    /// Axis along x (default: the first axis).
+    pub x: Option<String>,
+    /// Axis along y (default: the second axis, or `replica` with one axis).
+    pub y: Option<String>,
+    /// Column of `sweep.csv` (a bare observable name means its `_mean`;
+    /// default `vcm_mean`, the CoM speed).
+    pub value: Option<String>,
+    /// Keep only rows with these axis labels (`AXIS=LABEL`).
+    pub at: Vec<(String, String)>,
+}
+
+/// The cells of a phase diagram: `cells[iy][ix] = (mean, runs averaged)`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PhaseTable {
+    /// x axis name.
+    pub x: String,
+    /// y axis name.
+    pub y: String,
+    /// The plotted column.
+    pub value: String,
+    /// x labels (grid order).
+    pub x_labels: Vec<String>,
+    /// y labels (grid order).
+    pub y_labels: Vec<String>,
+    /// Mean over the matching runs, and their number.
+    pub cells: Vec<Vec<(Option<f64>, usize)>>,
+    /// Axes averaged over besides the seeds.
+    pub averaged_axes: Vec<String>,
+}
+
+/// Builds the table from `DIR/sweep.csv` (written by `collect` first if absent).
+pub fn phase_table(dir: &Path, opts: &PhaseOptions) -> Result<PhaseTable> {
+    let m = crate::sweep::Manifest::read(dir)?;
+    let csv_path = dir.join("sweep.csv");
+    if !csv_path.exists() {
+        crate::collect::collect(dir, &Default::default())?;
+    }
+    let mut r =
+        csv::Reader::from_path(&csv_path).map_err(|e| Error::runtime(format!("{}: {e}", csv_path.display())))?;
+    let header: Vec<String> = r
+        .headers()
+        .map_err(|e| Error::input(format!("{}: {e}", csv_path.display())))?
+        .iter()
+        .map(str::to_string)
+        .collect();
+    let rows: Vec<Vec<String>> = r
+        .records()
+        .map(|x| {
+            x.map(|rec| rec.iter().map(str::to_string).collect())
+                .map_err(|e| Error::input(format!("{}: {e}", csv_path.display())))
+        })
+        .collect::<Result<_>>()?;
+    let names: Vec<String> = m.axes.iter().map(|a| a.name.clone()).collect();
+    let labels_of = |name: &str| -> Option<Vec<String>> {
+        if name == "replica" {
+            return Some((0..m.seeds).map(|k| k.to_string()).collect());
+        }
+        m.axes.iter().find(|a| a.name == name).map(|a| a.labels.clone())
+    };
+    let allowed = || format!("{} | replica", names.join(" | "));
+    let x = opts
+        .x
+        .clone()
+        .or_else(|| names.first().cloned())
+        .ok_or_else(|| Error::input(format!("{}: the sweep has no axes: nothing to map", dir.display())))?;
+    let y = opts.y.clone().unwrap_or_else(|| {
+        names
+            .iter()
+            .find(|n| **n != x)
+            .cloned()
+            .unwrap_or_else(|| "replica".into())
+    });
+    for (flag, a) in [("--x", &x), ("--y", &y)] {
+        if labels_of(a).is_none() {
+            return Err(Error::input(format!(
+                "{flag} = {a} is not an axis of the sweep (allowed: {})",
+                allowed()
+            )));
+        }
+    }
+    if x == y {
+        return Err(Error::input(format!(
+            "--x and --y are both {x} (allowed: two different axes)"
+        )));
+    }
+    let value = opts.value.clone().unwrap_or_else(|| "vcm_mean".into());
+    let value = if header.contains(&value) {
+        value
+    } else if header.contains(&format!("{value}_mean")) {
+        format!("{value}_mean")
+    } else {
+        return Err(Error::input(format!(
+            "--value = {value} is not a column of {} (allowed: a column such as w_ad_mean, vcm_mean, largest_cluster_mean, or an observable name: {})",
+            csv_path.display(),
+            crate::collect::OBSERVABLES.iter().map(|o| o.0).collect::<Vec<_>>().join(", ")
+        )));
+    };
+    let col = |name: &str| header.iter().position(|h| h == name);
+    let (cx, cy, cv) = (
+        col(&x).expect("axis column"),
+        col(&y).expect("axis column"),
+        col(&value).expect("checked"),
+    );
+    let mut filters = Vec::new();
+    for (a, l) in &opts.at {
+        let Some(labels) = labels_of(a) else {
+            return Err(Error::input(format!(
+                "--at {a}={l}: {a} is not an axis (allowed: {})",
+                allowed()
+            )));
+        };
+        if !labels.contains(l) {
+            return Err(Error::input(format!(
+                "--at {a}={l}: no such value (allowed: {})",
+                labels.join(" | ")
+            )));
+        }
+        filters.push((col(a).expect("axis column"), l.clone()));
+    }
+    let (xl, yl) = (labels_of(&x).expect("checked"), labels_of(&y).expect("checked"));
+    let mut sums = vec![vec![(0.0, 0usize); xl.len()]; yl.len()];
+    for row in &rows {
+        if filters.iter().any(|(c, l)| &row[*c] != l) {
+            continue;
+        }
+        let (Some(ix), Some(iy)) = (
+            xl.iter().position(|l| *l == row[cx]),
+            yl.iter().position(|l| *l == row[cy]),
+        ) else {
+            continue;
+        };
+        if let Ok(v) = row[cv].parse::<f64>() {
+            if v.is_finite() {
+                sums[iy][ix].0 += v;
+                sums[iy][ix].1 += 1;
+            }
+        }
+    }
+    let cells = sums
+        .into_iter()
+        .map(|r| r.into_iter().map(|(s, n)| ((n > 0).then(|| s / n as f64), n)).collect())
+        .collect();
+    let averaged_axes = names
+        .iter()
+        .filter(|n| **n != x && **n != y && !opts.at.iter().any(|(a, _)| a == *n))
+        .cloned()
+        .collect();
+    Ok(PhaseTable {
+        x,
+        y,
+        value,
+        x_labels: xl,
+        y_labels: yl,
+        cells,
+        averaged_axes,
+    })
+}
+
+fn short(v: f64) -> String {
+    if v == 0.0 {
+        "0".into()
+    } else if v.abs() >= 1e4 || v.abs() < 1e-2 {
+        format!("{v:.2e}")
+    } else {
+        let digits = (2 - v.abs().log10().floor() as i32).max(0) as usize;
+        format!("{v:.digits$}")
+    }
+}
+
+/// `minicell plot DIR` on a sweep directory: a heat map of one column of
+/// `sweep.csv` over two axes, averaged over seeds (and over the axes not
+/// shown, unless fixed with `--at`), written to
+/// `DIR/plots/phase_VALUE_X_Y.png`.
+pub fn phase_diagram(dir: &Path, opts: &PhaseOptions) -> Result<PathBuf> {
+    register_fonts();
+    let t = phase_table(dir, opts)?;
+    let out = dir.join("plots");
+    std::fs::create_dir_all(&out).map_err(|e| Error::io(&out, "create", &e))?;
+    let safe = |s: &str| s.replace(|c: char| !(c.is_ascii_alphanumeric() || c == '_' || c == '.'), "-");
+    let p = out.join(format!("phase_{}_{}_{}.png", safe(&t.value), safe(&t.x), safe(&t.y)));
+    let (w, h) = (1100u32, 820u32);
+    let root = BitMapBackend::new(&p, (w, h)).into_drawing_area();
+    root.fill(&WHITE).map_err(perr(&p))?;
+    let (nx, ny) = (t.x_labels.len(), t.y_labels.len());
+    let (left, right, top, bottom) = (170i32, 190i32, 90i32, 110i32);
+    let gw = (w as i32 - left - right) as f64 / nx as f64;
+    let gh = (h as i32 - top - bottom) as f64 / ny as f64;
+    let vals: Vec<f64> = t.cells.iter().flatten().filter_map(|c| c.0).collect();
+    let (lo, hi) = vals
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+    let norm = |v: f64| if hi > lo { (v - lo) / (hi - lo) } else { 0.5 };
+    let centre = Pos::new(HPos::Center, VPos::Center);
+    let font = |size: f64| ("sans-serif", size).into_font();
+    let mut title = format!("{} over {} × {}", t.value, t.x, t.y);
+    title.push_str(if t.y == "replica" {
+        " (per seed"
+    } else {
+        " (mean over seeds"
+    });
+    if !t.averaged_axes.is_empty() {
+        title.push_str(&format!(" and {}", t.averaged_axes.join(", ")));
+    }
+    title.push(')');
+    if !opts.at.is_empty() {
+        let at: Vec<String> = opts.at.iter().map(|(a, l)| format!("{a} = {l}")).collect();
+        title.push_str(&format!(", {}", at.join(", ")));
+    }
+    root.draw(&Text::new(
+        title,
+        (w as i32 / 2, 40),
+        font(26.0).style(FontStyle::Bold).color(&BLACK).pos(centre),
+    ))
+    .map_err(perr(&p))?;
+    for (iy, row) in t.cells.iter().enumerate() {
+        // the first y label at the bottom
+        let y0 = top + ((ny - 1 - iy) as f64 * gh) as i32;
+        let y1 = top + ((ny - iy) as f64 * gh) as i32;
+        for (ix, &(v, n)) in row.iter().enumerate() {
+            let x0 = left + (ix as f64 * gw) as i32;
+            let x1 = left + ((ix + 1) as f64 * gw) as i32;
+            let (fill, ink) = match v {
+                Some(v) => {
+                    let f = norm(v);
+                    (ramp(f), if f < 0.6 { WHITE } else { BLACK })
+                }
+                None => (RGBColor(220, 220, 220), BLACK),
+            };
+            root.draw(&Rectangle::new([(x0, y0), (x1, y1)], fill.filled()))
+                .map_err(perr(&p))?;
+            root.draw(&Rectangle::new([(x0, y0), (x1, y1)], WHITE.stroke_width(2)))
+                .map_err(perr(&p))?;
+            let text = match v {
+                Some(v) if gw > 60.0 && gh > 40.0 => format!("{}\nn = {n}", short(v)),
+                Some(v) => short(v),
+                None => "no data".into(),
+            };
+            let (cxp, cyp) = ((x0 + x1) / 2, (y0 + y1) / 2);
+            let lines: Vec<&str> = text.lines().collect();
+            for (k, line) in lines.iter().enumerate() {
+                let dy = (k as i32 * 2 - (lines.len() as i32 - 1)) * 13;
+                let size = if k == 0 { 26.0 } else { 17.0 };
+                root.draw(&Text::new(
+                    line.to_string(),
+                    (cxp, cyp + dy),
+                    font(size).color(&ink).pos(centre),
+                ))
+                .map_err(perr(&p))?;
+            }
+        }
+        root.draw(&Text::new(
+            t.y_labels[iy].clone(),
+            (left - 10, (y0 + y1) / 2),
+            font(20.0).color(&BLACK).pos(Pos::new(HPos::Right, VPos::Center)),
+        ))
+        .map_err(perr(&p))?;
+    }
+    for (ix, l) in t.x_labels.iter().enumerate() {
+        let xc = left + ((ix as f64 + 0.5) * gw) as i32;
+        root.draw(&Text::new(
+            l.clone(),
+            (xc, h as i32 - bottom + 20),
+            font(20.0).color(&BLACK).pos(centre),
+        ))
+        .map_err(perr(&p))?;
+    }
+    root.draw(&Text::new(
+        t.x.clone(),
+        (left + (w as i32 - left - right) / 2, h as i32 - bottom + 60),
+        font(24.0).color(&BLACK).pos(centre),
+    ))
+    .map_err(perr(&p))?;
+    root.draw(&Text::new(
+        t.y.clone(),
+        (40, top + (h as i32 - top - bottom) / 2),
+        font(24.0).transform(FontTransform::Rotate270).color(&BLACK).pos(centre),
+    ))
+    .map_err(perr(&p))?;
+    // colour bar
+    let (bx0, bx1) = (w as i32 - right + 40, w as i32 - right + 70);
+    let (by0, by1) = (top, h as i32 - bottom);
+    let steps = 100;
+    for k in 0..steps {
+        let ya = by1 - ((k + 1) * (by1 - by0)) / steps;
+        let yb = by1 - (k * (by1 - by0)) / steps;
+        root.draw(&Rectangle::new(
+            [(bx0, ya), (bx1, yb)],
+            ramp(k as f64 / (steps - 1) as f64).filled(),
+        ))
+        .map_err(perr(&p))?;
+    }
+    root.draw(&Rectangle::new([(bx0, by0), (bx1, by1)], BLACK.stroke_width(1)))
+        .map_err(perr(&p))?;
+    if lo.is_finite() {
+        for (f, v) in [(0.0, lo), (0.5, 0.5 * (lo + hi)), (1.0, hi)] {
+            let yy = by1 - (f * (by1 - by0) as f64) as i32;
+            root.draw(&Text::new(
+                short(v),
+                (bx1 + 8, yy),
+                font(18.0).color(&BLACK).pos(Pos::new(HPos::Left, VPos::Center)),
+            ))
+            .map_err(perr(&p))?;
+        }
+    }
+    root.present().map_err(perr(&p))?;
+    drop(root);
+    Ok(p)
 }
 
 #[cfg(test)]

@@ -19,11 +19,13 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use minicell::{builder, Constraints, EnergyTerm, Engine, EngineConfig, Mesh, Vec3};
+use minicell::{builder, Constraints, EnergyTerm, Engine, EngineConfig, EngineError, Mesh, Vec3};
 use rand_core::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::Serialize;
 
+use crate::acceptance::{AcceptanceWarning, Monitor};
+use crate::analyze::read_observables;
 use crate::checkpoint::{self, FrameRecord, RunState};
 use crate::error::{Error, Result};
 use crate::observables::{self, FrameContext, Observables};
@@ -64,6 +66,12 @@ pub struct RunOptions {
     pub stop_after: Option<u64>,
     /// No progress bar.
     pub quiet: bool,
+    /// Draw progress on this bar instead of a new one (`minicell sweep`
+    /// passes one bar of its `MultiProgress` per running point). The run
+    /// sets its length, position and message, not its prefix or style.
+    pub progress: Option<ProgressBar>,
+    /// Names the run in warnings (`minicell sweep`: the point's name).
+    pub label: Option<String>,
 }
 
 /// How a run ended.
@@ -217,24 +225,37 @@ fn prepare_dir(dir: &Path, force: bool) -> Result<()> {
 /// Runs a scene file into `out`.
 pub fn run(scene_path: &Path, out: &Path, opts: &RunOptions) -> Result<RunEnd> {
     let text = std::fs::read_to_string(scene_path).map_err(|e| Error::io(scene_path, "read the scene file", &e))?;
-    let mut scene = scene::parse(scene_path, &text)?;
+    run_text(scene_path, &text, out, opts)
+}
+
+/// Runs scene text into `out`; `source` names the scene in messages, in the
+/// checkpoint and in `summary.json`, and anchors a relative `mesh.input`.
+/// `minicell sweep` passes a path relative to the sweep directory, so that a
+/// point run in another sweep directory writes the same bytes.
+pub fn run_text(source: &Path, text: &str, out: &Path, opts: &RunOptions) -> Result<RunEnd> {
+    let scene_path = source;
+    let mut scene = scene::parse(scene_path, text)?;
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(scene.seed);
     let mesh = initial_mesh(&mut scene, &mut rng)?;
     validate_stages(&scene)?;
     let config = engine_config(&scene, opts.check_invariants);
-    let engine = Engine::new(mesh, no_terms(), config).map_err(|e| {
-        let origin = match &scene.mesh {
-            MeshSource::Vtu { path } => format!("{path} (mesh.input of {})", scene.source),
-            MeshSource::Dipyramid { .. } => scene.source.clone(),
-        };
-        Error::input(format!(
-            "{origin}: {e} (allowed: bonds in [1, max_bond_length = {}], all vertex pairs farther apart than 1, every vertex at or above the substrate wall)",
-            scene.moves.max_bond_length
-        ))
+    let engine = Engine::new(mesh, no_terms(), config).map_err(|e| match e {
+        // parameters are checked by the scene parser; this is a safety net
+        EngineError::Param(_) => Error::input(format!("{}: {e}", scene.source)),
+        EngineError::Invariant(_) => {
+            let origin = match &scene.mesh {
+                MeshSource::Vtu { path } => format!("{path} (mesh.input of {})", scene.source),
+                MeshSource::Dipyramid { .. } => scene.source.clone(),
+            };
+            Error::input(format!(
+                "{origin}: {e} (allowed: bonds in [1, max_bond_length = {}], all vertex pairs farther apart than 1, every vertex at or above the substrate wall)",
+                scene.moves.max_bond_length
+            ))
+        }
     })?;
     prepare_dir(out, opts.force)?;
     let o = Outputs { dir: out.to_path_buf() };
-    std::fs::write(o.path("scene.toml"), &text).map_err(|e| Error::io(&o.path("scene.toml"), "write", &e))?;
+    std::fs::write(o.path("scene.toml"), text).map_err(|e| Error::io(&o.path("scene.toml"), "write", &e))?;
     let st = RunState {
         crate_version: env!("CARGO_PKG_VERSION").into(),
         scene,
@@ -252,14 +273,25 @@ pub fn run(scene_path: &Path, out: &Path, opts: &RunOptions) -> Result<RunEnd> {
         clusters_len: 0,
         finished: false,
     };
-    drive(st, engine, &o, opts)
+    drive(st, engine, &o, opts, Monitor::new())
 }
 
 /// Continues the run in `dir` from its checkpoint.
 pub fn resume(dir: &Path, opts: &RunOptions) -> Result<RunEnd> {
     let ck_path = dir.join("checkpoint");
     let st = checkpoint::read(&ck_path)?;
+    let o = Outputs { dir: dir.to_path_buf() };
     if st.finished {
+        // A run killed between its last checkpoint and its summary: finish the summary.
+        let status = std::fs::read_to_string(o.path("summary.json"))
+            .ok()
+            .and_then(|s| serde_json::from_str::<serde_json::Value>(&s).ok())
+            .and_then(|v| v.get("status").and_then(|x| x.as_str()).map(str::to_string));
+        if status.as_deref() != Some("finished") {
+            let rows = read_observables(&o.path("observables.csv")).unwrap_or_default();
+            let monitor = Monitor::replay(&rows, &st.scene);
+            write_summary(&st, &o, "finished", 0.0, 0, rows.last(), monitor.warnings())?;
+        }
         return Ok(RunEnd::Finished);
     }
     let mut opts = opts.clone();
@@ -271,7 +303,6 @@ pub fn resume(dir: &Path, opts: &RunOptions) -> Result<RunEnd> {
     };
     let engine = Engine::from_state(st.engine.clone(), terms)
         .map_err(|e| Error::input(format!("{}: {e}", ck_path.display())))?;
-    let o = Outputs { dir: dir.to_path_buf() };
     std::fs::create_dir_all(o.path("snapshots")).map_err(|e| Error::io(dir, "create snapshots/", &e))?;
     for (name, len) in [
         ("observables.csv", st.observables_len),
@@ -292,7 +323,10 @@ pub fn resume(dir: &Path, opts: &RunOptions) -> Result<RunEnd> {
         f.set_len(len)
             .map_err(|e| Error::io(&p, "truncate to the checkpoint", &e))?;
     }
-    drive(st, engine, &o, &opts)
+    // The acceptance monitor is a function of the rows written so far.
+    let rows = read_observables(&o.path("observables.csv"))?;
+    let monitor = Monitor::replay(&rows, &st.scene);
+    drive(st, engine, &o, &opts, monitor)
 }
 
 fn stage_terms(scene: &Scene, k: usize, flow: Option<[f64; 3]>) -> Result<Terms> {
@@ -527,6 +561,7 @@ struct Summary<'a> {
     wall_time_total_s: f64,
     sweeps_per_s: f64,
     final_observables: Option<&'a Observables>,
+    warnings: &'a [AcceptanceWarning],
 }
 
 fn write_summary(
@@ -536,6 +571,7 @@ fn write_summary(
     wall: f64,
     sweeps_this_call: u64,
     last: Option<&Observables>,
+    warnings: &[AcceptanceWarning],
 ) -> Result<()> {
     let p = o.path("summary.json");
     let prev_total = std::fs::read_to_string(&p)
@@ -564,6 +600,7 @@ fn write_summary(
             0.0
         },
         final_observables: last,
+        warnings,
     };
     let json = serde_json::to_string_pretty(&s).map_err(|e| Error::runtime(format!("summary.json: {e}")))?;
     checkpoint::write_atomic(&p, json.as_bytes())
@@ -587,8 +624,27 @@ fn progress(st: &RunState, quiet: bool) -> ProgressBar {
     pb
 }
 
+/// Prints a warning on stderr (above the progress bar when it is drawn).
+fn warn(pb: &ProgressBar, label: Option<&str>, message: &str) {
+    let line = match label {
+        Some(l) => format!("minicell: warning: {l}: {message}"),
+        None => format!("minicell: warning: {message}"),
+    };
+    if pb.is_hidden() {
+        eprintln!("{line}");
+    } else {
+        pb.println(line);
+    }
+}
+
 /// The main loop shared by `run` and `resume`.
-fn drive(mut st: RunState, mut engine: Engine<Terms>, o: &Outputs, opts: &RunOptions) -> Result<RunEnd> {
+fn drive(
+    mut st: RunState,
+    mut engine: Engine<Terms>,
+    o: &Outputs,
+    opts: &RunOptions,
+    mut monitor: Monitor,
+) -> Result<RunEnd> {
     let started = Instant::now();
     let first_sweep = engine.sweeps();
     let mut rng = st.rng.clone();
@@ -596,8 +652,24 @@ fn drive(mut st: RunState, mut engine: Engine<Terms>, o: &Outputs, opts: &RunOpt
         obs: open_csv(&o.path("observables.csv"))?,
         clusters: open_csv(&o.path("clusters.csv"))?,
     };
-    let pb = progress(&st, opts.quiet);
+    let external = opts.progress.is_some();
+    let pb = match &opts.progress {
+        Some(p) => {
+            p.set_length(st.scene.total_sweeps());
+            p.set_position(st.engine.sweeps);
+            p.reset_eta();
+            p.clone()
+        }
+        None => progress(&st, opts.quiet),
+    };
+    let label = opts.label.as_deref();
     let mut last: Option<Observables> = None;
+    let mut watch = |obs: Observables, scene: &Scene, last: &mut Option<Observables>| {
+        for w in monitor.observe(&obs, scene) {
+            warn(&pb, label, &w.message);
+        }
+        *last = Some(obs);
+    };
     let end = loop {
         if st.stage >= st.scene.stages.len() {
             break RunEnd::Finished;
@@ -605,16 +677,15 @@ fn drive(mut st: RunState, mut engine: Engine<Terms>, o: &Outputs, opts: &RunOpt
         if !st.stage_started {
             start_stage(&mut st, &mut engine)?;
             if st.frames.is_empty() {
-                last = Some(frame(&mut st, &mut engine, &rng, o, &mut csv)?);
+                let obs = frame(&mut st, &mut engine, &rng, o, &mut csv)?;
+                watch(obs, &st.scene, &mut last);
             }
         }
         let k = st.stage;
-        pb.set_prefix(format!(
-            "stage {}/{} {}",
-            k + 1,
-            st.scene.stages.len(),
-            st.scene.stages[k].name
-        ));
+        let stage_label = format!("stage {}/{} {}", k + 1, st.scene.stages.len(), st.scene.stages[k].name);
+        if !external {
+            pb.set_prefix(stage_label.clone());
+        }
         let stage_end = st.scene.stage_start(k) + st.scene.stages[k].sweeps;
         let mut stopped = None;
         while engine.sweeps() < stage_end {
@@ -631,14 +702,20 @@ fn drive(mut st: RunState, mut engine: Engine<Terms>, o: &Outputs, opts: &RunOpt
             let s = engine.sweeps();
             if s % 20 == 0 {
                 let d = observables::stats_since(engine.stats(), &st.last_stats);
-                pb.set_message(format!(
+                let acc = format!(
                     "acc vertex {:.3} flip {:.3}",
                     d.vertex.acceptance(),
                     d.flip.acceptance()
-                ));
+                );
+                pb.set_message(if external {
+                    format!("{stage_label} · {acc}")
+                } else {
+                    acc
+                });
             }
             if s % st.scene.frame_sweeps == 0 || s == stage_end {
-                last = Some(frame(&mut st, &mut engine, &rng, o, &mut csv)?);
+                let obs = frame(&mut st, &mut engine, &rng, o, &mut csv)?;
+                watch(obs, &st.scene, &mut last);
             }
         }
         if let Some(e) = stopped {
@@ -665,6 +742,7 @@ fn drive(mut st: RunState, mut engine: Engine<Terms>, o: &Outputs, opts: &RunOpt
         started.elapsed().as_secs_f64(),
         engine.sweeps() - first_sweep,
         last.as_ref(),
+        monitor.warnings(),
     )?;
     Ok(end)
 }

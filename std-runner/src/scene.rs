@@ -339,6 +339,13 @@ pub struct Scene {
     pub stages: Vec<Stage>,
 }
 
+/// The longest step size that cannot carry a vertex through a face of the
+/// bond window `[1, l_max]`: `2 √(1 − l_max²/3)` (0.383 for l_max = 1.7).
+/// The kernel refuses step sizes from this bound on.
+pub fn no_tunnelling_step(max_bond_length: f64) -> f64 {
+    2.0 * (1.0 - max_bond_length * max_bond_length / 3.0).max(0.0).sqrt()
+}
+
 /// Resolved move parameters (serialisable mirror of the engine's).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct MovesResolved {
@@ -415,7 +422,7 @@ pub fn parse(path: &Path, text: &str) -> Result<Scene> {
 }
 
 /// Turns a TOML/serde error into one line: `FILE:LINE:COL: key `K`: MESSAGE`.
-fn toml_error(path: &Path, text: &str, e: &toml::de::Error) -> Error {
+pub(crate) fn toml_error(path: &Path, text: &str, e: &toml::de::Error) -> Error {
     let msg = e.message().trim().to_string();
     let Some(span) = e.span() else {
         return Error::input(format!("{}: {msg}", path.display()));
@@ -610,6 +617,18 @@ fn resolve(path: &Path, f: SceneFile) -> Result<Scene> {
             None => false,
         },
     };
+
+    let bound = no_tunnelling_step(moves.max_bond_length);
+    if !(moves.step_size < bound) {
+        return Err(cx.range(
+            "moves.step_size",
+            moves.step_size,
+            &format!(
+                "0 < step_size < {bound:.4} = 2·√(1 − max_bond_length²/3) for max_bond_length = {}; a longer step can carry a vertex through a face",
+                moves.max_bond_length
+            ),
+        ));
+    }
 
     let r = &f.run;
     let frame_sweeps = r.frame_sweeps.unwrap_or(SWEEPS_PER_TAU);

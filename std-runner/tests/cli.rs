@@ -419,6 +419,13 @@ fn bad_step_size() {
         &format!("{BASE}[moves]\nstep_size = -0.1\n"),
         &["moves.step_size = -0.1", "allowed"],
     );
+    // a step that could carry a vertex through a face (the kernel refuses it too)
+    bad_scene(
+        &format!("{BASE}[moves]\nstep_size = 0.5\n"),
+        &[
+            "moves.step_size = 0.5 is out of range (allowed: 0 < step_size < 0.3830 = 2·√(1 − max_bond_length²/3) for max_bond_length = 1.7",
+        ],
+    );
 }
 
 #[test]
@@ -688,4 +695,44 @@ fn check_invariants_flag_runs_clean_and_outputs_name_their_provenance() {
     assert_eq!(summary["scene"]["stages"][1]["physics"]["shear_rate"], 0.02);
     let vtu = fs::read_to_string(out.join("snapshots/frame_000000.vtu")).unwrap();
     assert!(vtu.contains("seed 77"), "snapshot header lacks the seed");
+}
+
+#[test]
+fn sustained_bad_acceptance_warns_on_stderr_and_in_the_summary_also_after_resume() {
+    let t = tempfile::tempdir().unwrap();
+    let text = "seed = 3\n[mesh]\nnshell = 3\n[physics]\nbending_rigidity = 20.0\n[moves]\nstep_size = 0.000001\n[run]\nsweeps = 10\nframe_sweeps = 2\n";
+    let sc = write(t.path(), "s.toml", text);
+    let (a, b) = (t.path().join("a"), t.path().join("b"));
+    let o = ok(&["run", s(&sc), "-o", s(&a), "-q"]);
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    let want = "minicell: warning: vertex acceptance 100.0 % over frames 1–3 (stage 0 \"main\"): the step is too small to change the shape: raise moves.step_size (now 0.000001) to ~0.00001";
+    assert!(err.contains(want), "{err}");
+    assert_eq!(
+        err.matches("vertex acceptance").count(),
+        1,
+        "one warning per move type and stage: {err}"
+    );
+    let summary = |d: &Path| -> serde_json::Value {
+        serde_json::from_str(&fs::read_to_string(d.join("summary.json")).unwrap()).unwrap()
+    };
+    let w = summary(&a)["warnings"].clone();
+    let list = w.as_array().unwrap();
+    let v = list
+        .iter()
+        .find(|x| x["move_type"] == "vertex")
+        .expect("vertex warning");
+    assert_eq!(v["first_frame"], 1);
+    assert_eq!(v["last_frame"], 3);
+    assert_eq!(v["step_size"], 1e-6);
+    assert_eq!(v["suggested_step_size"], 1e-5);
+    assert!(err.contains(v["message"].as_str().unwrap()));
+    // a run stopped inside the window and resumed reports the same warnings
+    ok(&["run", s(&sc), "-o", s(&b), "-q", "--stop-after", "5"]);
+    let o = ok(&["resume", s(&b), "-q"]);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("over frames 1–3"));
+    assert_eq!(summary(&b)["warnings"], w);
+    // the paper's step size on the same mesh: no vertex warning
+    let fine = write(t.path(), "f.toml", &text.replace("0.000001", "0.15"));
+    let o = ok(&["run", s(&fine), "-o", s(&t.path().join("c")), "-q"]);
+    assert!(!String::from_utf8_lossy(&o.stderr).contains("vertex acceptance"));
 }
