@@ -832,8 +832,9 @@ impl<T: EnergyTerm> Engine<T> {
         o
     }
 
-    /// Moves vertex `i` by `d` if the move satisfies every hard constraint,
-    /// whatever the terms say (for tests and hosts); returns whether it did.
+    /// Moves vertex `i` by `d` if the move satisfies every hard constraint
+    /// and no term forbids it (non-finite price), whatever the Metropolis
+    /// test would say (for tests and hosts); returns whether it did.
     /// Counters are untouched; the energy sums do include the move's price.
     pub fn force_vertex_move(&mut self, i: usize, d: Vec3) -> bool {
         self.vertex_trial::<NoRng>(i, &d, None, true).0 == Outcome::Accepted
