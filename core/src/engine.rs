@@ -197,6 +197,18 @@ pub struct MoveStats {
 }
 
 impl MoveStats {
+    /// Counts one trial with outcome `o`.
+    #[inline]
+    pub fn record(&mut self, o: Outcome) {
+        self.attempted += 1;
+        match o {
+            Outcome::Invalid => self.invalid += 1,
+            Outcome::Forbidden => self.forbidden += 1,
+            Outcome::Accepted => self.accepted += 1,
+            Outcome::Rejected => {}
+        }
+    }
+
     /// Accepted / attempted (0 when nothing was attempted).
     pub fn acceptance(&self) -> f64 {
         if self.attempted == 0 {
@@ -821,14 +833,7 @@ impl<T: EnergyTerm> Engine<T> {
     /// Metropolis decision drawn from `rng` (at most one uniform).
     pub fn try_vertex_move<R: Rng + ?Sized>(&mut self, i: usize, d: Vec3, rng: &mut R) -> Outcome {
         let (o, _) = self.vertex_trial(i, &d, Some(rng), false);
-        let s = &mut self.stats.vertex;
-        s.attempted += 1;
-        match o {
-            Outcome::Invalid => s.invalid += 1,
-            Outcome::Forbidden => s.forbidden += 1,
-            Outcome::Accepted => s.accepted += 1,
-            Outcome::Rejected => {}
-        }
+        self.stats.vertex.record(o);
         o
     }
 
@@ -1011,14 +1016,7 @@ impl<T: EnergyTerm> Engine<T> {
     /// One flip trial of bond `b` (index into [`Mesh::bonds`]).
     pub fn try_flip<R: Rng + ?Sized>(&mut self, b: usize, rng: &mut R) -> Outcome {
         let (o, _) = self.flip_trial(b, Some(rng));
-        let s = &mut self.stats.flip;
-        s.attempted += 1;
-        match o {
-            Outcome::Invalid => s.invalid += 1,
-            Outcome::Forbidden => s.forbidden += 1,
-            Outcome::Accepted => s.accepted += 1,
-            Outcome::Rejected => {}
-        }
+        self.stats.flip.record(o);
         o
     }
 
@@ -1110,14 +1108,7 @@ impl<T: EnergyTerm> Engine<T> {
     /// carries a protein, propose moving it (label and `c`) to the other.
     pub fn try_exchange<R: Rng + ?Sized>(&mut self, b: usize, rng: &mut R) -> Outcome {
         let (o, _) = self.exchange_trial(b, Some(rng));
-        let s = &mut self.stats.exchange;
-        s.attempted += 1;
-        match o {
-            Outcome::Invalid => s.invalid += 1,
-            Outcome::Forbidden => s.forbidden += 1,
-            Outcome::Accepted => s.accepted += 1,
-            Outcome::Rejected => {}
-        }
+        self.stats.exchange.record(o);
         o
     }
 

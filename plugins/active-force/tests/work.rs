@@ -7,7 +7,7 @@
 //! moved (or unmoved) mesh, never from the core's caches or patch.
 //! Case counts: 256 per property.
 
-mod common;
+use minicell_testkit as common;
 
 use common::*;
 use minicell_active_force::{ActiveForce, NormalTiming};

@@ -1,6 +1,6 @@
 //! Analytic checks of the adhesion term (MODEL.md §5d, §10.3).
 
-mod common;
+use minicell_testkit as common;
 
 use common::*;
 use minicell_adhesion::Adhesion;

@@ -9,7 +9,7 @@
 //! cross the plane (forbidden by the term, or invalid with the wall). Case
 //! counts: 1024 for vertex moves, 128 for flips/exchanges.
 
-mod common;
+use minicell_testkit as common;
 
 use common::*;
 use minicell_adhesion::Adhesion;

@@ -1,6 +1,6 @@
 //! Analytic checks of the bending term (MODEL.md §10.2).
 
-mod common;
+use minicell_testkit as common;
 
 use common::*;
 use core::f64::consts::PI;

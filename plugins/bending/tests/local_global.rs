@@ -21,7 +21,7 @@
 //! displacement components, so a failure reads like
 //! `nshell = 2, relax = 0, seed = 0, … , start = 3, d = (0.1, 0, 0)`.
 
-mod common;
+use minicell_testkit as common;
 
 use common::*;
 use minicell_bending::Bending;

@@ -1,7 +1,7 @@
 //! Hand-made configurations and the random-placement statistics of the
 //! binding term (MODEL.md §10.3).
 
-mod common;
+use minicell_testkit as common;
 
 use common::*;
 use minicell_binding::{protein_bond_count, Binding};

@@ -7,7 +7,7 @@
 //! `total(after) − total(before)` (relative 1e-10, absolute 1e-9), "after"
 //! being the move applied to a copy. Case counts: 256 per property.
 
-mod common;
+use minicell_testkit as common;
 
 use common::*;
 use minicell_binding::{protein_bond_count, Binding};

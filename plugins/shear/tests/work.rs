@@ -6,7 +6,7 @@
 //! from the formula `[a (z' − z_ad) + b] (v̂ − (v̂·n̂) n̂)` with the trial
 //! height. Case counts: 256 per property.
 
-mod common;
+use minicell_testkit as common;
 
 use common::*;
 use core::f64::consts::PI;

@@ -1,8 +1,9 @@
-//! Helpers shared by the integration tests of a plugin crate: random valid
+//! # minicell-testkit
+//!
+//! Test support shared by the plugin crates' integration tests: random valid
 //! meshes, applying a priced move to a copy, the local-vs-global tolerance.
-//! (Each plugin crate carries its own copy: plugins never depend on each
-//! other, not even for tests.)
-#![allow(dead_code)]
+//! It depends on `minicell-core` only and is a dev-dependency, so plugins
+//! still never depend on each other.
 
 use minicell_core::rand_core::SeedableRng;
 use minicell_core::{builder, vec3, Engine, EngineConfig, Mesh, Vec3};
