@@ -659,9 +659,17 @@ fn every_shipped_scene_is_valid() {
         assert!(names.iter().any(|n| n == required), "scenes/{required}.toml missing");
     }
     assert_eq!(
-        names.iter().filter(|n| n.starts_with("fig-s1-")).count(),
+        names
+            .iter()
+            .filter(|n| n.starts_with("fig-s1-") && *n != "fig-s1-grid")
+            .count(),
         16,
         "Fig. S1: 4 rows x 4 shear rates"
+    );
+    // … and the same 16 points as one sweep grid
+    assert!(
+        names.iter().any(|n| n == "fig-s1-grid"),
+        "scenes/fig-s1-grid.toml missing"
     );
     // the S1 grid fixes the CoM; the motility scenes do not
     let s1 = fs::read_to_string(dir.join("fig-s1-c-a0.01.toml")).unwrap();
