@@ -159,3 +159,19 @@ pub fn rigid_motion(mesh: &Mesh, r: [[f64; 3]; 3], t: Vec3) -> Mesh {
     m.set_positions_unchecked(&pos);
     m
 }
+
+/// Outward unit vertex normal from positions and the CCW 1-ring only
+/// (written independently of the core's cached geometry).
+pub fn normal_from_scratch(mesh: &Mesh, i: usize) -> Vec3 {
+    let ring = mesh.neighbours(i);
+    let d = ring.len();
+    let ri = mesh.position(i);
+    let mut s = Vec3::zeros();
+    for k in 0..d {
+        let a = mesh.position(ring[k] as usize) - ri;
+        let b = mesh.position(ring[(k + 1) % d] as usize) - ri;
+        let n = a.cross(&b);
+        s += n / n.norm();
+    }
+    s / s.norm()
+}

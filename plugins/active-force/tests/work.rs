@@ -14,21 +14,6 @@ use minicell_active_force::{ActiveForce, NormalTiming};
 use minicell_core::{builder, vec3, Delta, EnergyTerm, Engine, EngineConfig, Mesh, Vec3};
 use proptest::prelude::*;
 
-/// Outward unit vertex normal from positions and the CCW 1-ring only.
-fn normal_from_scratch(mesh: &Mesh, i: usize) -> Vec3 {
-    let ring = mesh.neighbours(i);
-    let d = ring.len();
-    let ri = mesh.position(i);
-    let mut s = Vec3::zeros();
-    for k in 0..d {
-        let a = mesh.position(ring[k] as usize) - ri;
-        let b = mesh.position(ring[(k + 1) % d] as usize) - ri;
-        let n = a.cross(&b);
-        s += n / n.norm();
-    }
-    s / s.norm()
-}
-
 #[derive(Clone, Debug)]
 struct Scene {
     nshell: usize,
