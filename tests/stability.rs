@@ -311,9 +311,9 @@ fn triangles_allowed_by_the_window_have_finite_positive_geometry() {
                     assert!(g.normal.iter().all(|x| x.is_finite()));
                     min_area = min_area.min(g.area);
                     for q in 0..3 {
-                        assert!(g.cot[q].is_finite() && g.corner_area[q].is_finite());
-                        assert!(g.corner_h[q].iter().all(|x| x.is_finite()));
-                        min_corner = min_corner.min(g.corner_area[q]);
+                        assert!(g.cot[q].is_finite() && g.corner_area(q).is_finite());
+                        assert!(g.corner_h(q).iter().all(|x| x.is_finite()));
+                        min_corner = min_corner.min(g.corner_area(q));
                         max_cot = max_cot.max(g.cot[q].abs());
                     }
                 }

@@ -16,6 +16,19 @@ use crate::math::{dist2, Vec3};
 
 const NONE: u32 = u32::MAX;
 
+/// `⌊u⌋` as an integer without a call into libm (this runs for every
+/// self-avoidance query): the same value as `libm::floor(u) as i64`
+/// (saturating, NaN → 0) for every input.
+#[inline(always)]
+fn floor_i64(u: f64) -> i64 {
+    let t = u as i64;
+    if (t as f64) > u {
+        t.saturating_sub(1)
+    } else {
+        t
+    }
+}
+
 /// The cell list. Built once per mesh; updated when a vertex move is accepted.
 #[derive(Clone, Debug)]
 pub struct CellList {
@@ -52,9 +65,9 @@ impl CellList {
     #[inline]
     fn cell_coords(&self, p: &Vec3) -> [i64; 3] {
         [
-            libm::floor(p.x * self.inv_side) as i64,
-            libm::floor(p.y * self.inv_side) as i64,
-            libm::floor(p.z * self.inv_side) as i64,
+            floor_i64(p.x * self.inv_side),
+            floor_i64(p.y * self.inv_side),
+            floor_i64(p.z * self.inv_side),
         ]
     }
 
@@ -81,9 +94,9 @@ impl CellList {
         let mut parts = [[0u64; 2]; 3];
         for (axis, x) in [p.x, p.y, p.z].into_iter().enumerate() {
             let u = x * self.inv_side;
-            let c = libm::floor(u);
+            let c = floor_i64(u);
             // lower neighbour if p is in the lower half of its cube
-            let lo = if u - c < 0.5 { c as i64 - 1 } else { c as i64 };
+            let lo = if u - (c as f64) < 0.5 { c - 1 } else { c };
             parts[axis] = [
                 (lo as u64).wrapping_mul(Self::MUL[axis]),
                 ((lo + 1) as u64).wrapping_mul(Self::MUL[axis]),
@@ -182,6 +195,34 @@ impl CellList {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn floor_i64_matches_libm_floor() {
+        let xs = [
+            0.0,
+            -0.0,
+            0.5,
+            -0.5,
+            1.0,
+            -1.0,
+            1.5,
+            -1.5,
+            2.999_999,
+            -2.000_001,
+            1e15 + 0.5,
+            -1e15 - 0.5,
+            9.3e18,
+            -9.3e18,
+            1e300,
+            -1e300,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+        ];
+        for x in xs {
+            assert_eq!(floor_i64(x), libm::floor(x) as i64, "x = {x}");
+        }
+    }
     use crate::math::{uniform, vec3};
     use rand_core::SeedableRng;
     use rand_xoshiro::Xoshiro256PlusPlus;

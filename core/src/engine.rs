@@ -22,7 +22,7 @@ use rand_core::Rng;
 
 use crate::cells::CellList;
 use crate::error::{InvariantError, ParamError};
-use crate::geometry::TriGeom;
+use crate::geometry::{TriGeom, VertexAccumulator, VertexGeom};
 use crate::math::{dist2, uniform, uniform_index, vec3, Vec3};
 use crate::mesh::{canonical_triangle, vertex_geometry_with, Mesh, MeshData, Ring, MAX_DEGREE, MIN_DEGREE};
 use crate::term::{BondFlip, Delta, EnergyTerm, GeometryLevel, PatchVertex, ProteinExchange, Requirements, VertexMove};
@@ -308,19 +308,41 @@ impl From<InvariantError> for EngineError {
 }
 
 /// Fixed-capacity scratch space for one trial, reused by every trial.
+///
+/// Plain arrays written in place (not pushed into growable buffers): a
+/// trial then never copies a triangle or a patch entry through `memcpy`.
 #[derive(Clone)]
 struct Scratch {
-    new_tri: heapless::Vec<TriGeom, MAX_DEGREE>,
-    patch: heapless::Vec<PatchVertex, { MAX_DEGREE + 1 }>,
+    new_tri: [TriGeom; MAX_DEGREE],
+    patch: [PatchVertex; MAX_DEGREE + 1],
+    patch_len: usize,
 }
+
+const EMPTY_PATCH_VERTEX: PatchVertex = PatchVertex {
+    index: 0,
+    old: VertexGeom::ZERO,
+    new: VertexGeom::ZERO,
+};
 
 impl Scratch {
     #[inline]
     fn new() -> Self {
         Scratch {
-            new_tri: heapless::Vec::new(),
-            patch: heapless::Vec::new(),
+            new_tri: [TriGeom::ZERO; MAX_DEGREE],
+            patch: [EMPTY_PATCH_VERTEX; MAX_DEGREE + 1],
+            patch_len: 0,
         }
+    }
+
+    #[inline]
+    fn patch(&self) -> &[PatchVertex] {
+        &self.patch[..self.patch_len]
+    }
+
+    #[inline]
+    fn push(&mut self, pv: PatchVertex) {
+        self.patch[self.patch_len] = pv;
+        self.patch_len += 1;
     }
 }
 
@@ -684,9 +706,10 @@ impl<T: EnergyTerm> Engine<T> {
     // vertex moves
     // ------------------------------------------------------------------
 
-    /// Hard constraints for moving vertex `i` to `new`.
+    /// The local hard constraints for moving vertex `i` to `new`: bond
+    /// window and wall (MODEL.md §3.1, §3.3).
     #[inline]
-    fn vertex_move_valid(&self, i: usize, new: &Vec3) -> bool {
+    fn vertex_move_local_valid(&self, i: usize, new: &Vec3) -> bool {
         let c = &self.config.constraints;
         let (lo2, hi2) = (c.min_bond * c.min_bond, c.max_bond * c.max_bond);
         let pos = self.mesh.positions();
@@ -696,72 +719,95 @@ impl<T: EnergyTerm> Engine<T> {
                 return false;
             }
         }
-        if let Some(w) = c.wall {
-            if !(new.z >= w) {
-                return false;
-            }
+        match c.wall {
+            Some(w) => new.z >= w,
+            None => true,
         }
-        !self
-            .cells
-            .any_within(new, c.min_distance * c.min_distance, i as u32, pos)
+    }
+
+    /// Self-avoidance (MODEL.md §3.2) of vertex `i` at `new`.
+    #[inline]
+    fn vertex_move_avoids(&self, i: usize, new: &Vec3) -> bool {
+        let r = self.config.constraints.min_distance;
+        !self.cells.any_within(new, r * r, i as u32, self.mesh.positions())
     }
 
     /// Trial triangles around `i` (into `sc.new_tri`); false if one is
     /// degenerate.
     #[inline]
     fn vertex_move_triangles(mesh: &Mesh, i: usize, new: &Vec3, sc: &mut Scratch) -> bool {
-        sc.new_tri.clear();
         let iu = i as u32;
         let pos = |v: u32| if v == iu { *new } else { mesh.pos[v as usize] };
-        for &t in mesh.rings[i].tri.iter() {
+        for (slot, &t) in sc.new_tri.iter_mut().zip(mesh.rings[i].tri.iter()) {
             let c = mesh.tris[t as usize];
-            let g = TriGeom::new(&pos(c[0]), &pos(c[1]), &pos(c[2]));
-            if g.is_degenerate() {
+            *slot = TriGeom::new(&pos(c[0]), &pos(c[1]), &pos(c[2]));
+            if slot.is_degenerate() {
                 return false;
             }
-            // capacity equals MAX_DEGREE, the ring's own capacity
-            let _ = sc.new_tri.push(g);
         }
         true
     }
 
     /// Trial geometry of the moved vertex (`upto_ring == false`) or of the
-    /// whole patch, appended to `sc.patch` from entry `sc.patch.len()` on.
+    /// whole patch, appended to the scratch patch from its current length on.
+    ///
+    /// Every vertex is summed over its own ring in ring order, exactly as
+    /// [`Mesh::compute_vertex_geometry`] does, so the trial values are the bits
+    /// a from-scratch recomputation of the new state gives.
     #[inline]
     fn vertex_move_patch(mesh: &Mesh, i: usize, sc: &mut Scratch, upto_ring: bool) {
-        let iu = i as u32;
         let ring_i = &mesh.rings[i];
         let d = ring_i.len();
-        if sc.patch.is_empty() {
-            let new_tri = &sc.new_tri;
-            let g = vertex_geometry_with(ring_i, |s, _| &new_tri[s]);
-            let _ = sc.patch.push(PatchVertex {
-                index: iu,
+        if sc.patch_len == 0 {
+            let mut acc = VertexAccumulator::new();
+            for (g, &q) in sc.new_tri[..d].iter().zip(ring_i.corner.iter()) {
+                acc.add(g, q as usize);
+            }
+            sc.push(PatchVertex {
+                index: i as u32,
                 old: mesh.vgeom[i],
-                new: g,
+                new: acc.finish(),
             });
         }
-        if !upto_ring || sc.patch.len() > 1 {
+        if !upto_ring || sc.patch_len > 1 {
             return;
         }
         for s in 0..d {
-            let j = ring_i.nb[s];
+            let j = ring_i.nb[s] as usize;
             let sp = if s == 0 { d - 1 } else { s - 1 };
-            let (ta, tb) = (ring_i.tri[s], ring_i.tri[sp]);
-            let (ga, gb) = (&sc.new_tri[s], &sc.new_tri[sp]);
-            let g = vertex_geometry_with(&mesh.rings[j as usize], |_, t| {
-                if t == ta {
-                    ga
-                } else if t == tb {
-                    gb
-                } else {
-                    &mesh.tri_geom[t as usize]
+            let ring_j = &mesh.rings[j];
+            // In ring j, i sits at slot b: ring j's triangle b is ring i's
+            // triangle sp (j, i, nb_i[s−1]) and its triangle b−1 is ring i's
+            // triangle s (j, nb_i[s+1], i); only these two changed.
+            let b = ring_j.nb.iter().position(|&x| x as usize == i).unwrap_or(0);
+            let bm = if b == 0 { ring_j.len() - 1 } else { b - 1 };
+            debug_assert!(ring_j.tri[b] == ring_i.tri[sp] && ring_j.tri[bm] == ring_i.tri[s]);
+            let (g_b, g_bm) = (&sc.new_tri[sp], &sc.new_tri[s]);
+            let (tri, corner) = (&ring_j.tri[..], &ring_j.corner[..]);
+            let dj = tri.len();
+            let mut acc = VertexAccumulator::new();
+            // Ring order, without a per-slot test for the changed slots:
+            // [0, bm) cached, bm and b new, (b, dj) cached — or, when b = 0,
+            // slot 0 new, (0, dj − 1) cached, slot dj − 1 new.
+            let cached = |acc: &mut VertexAccumulator, lo: usize, hi: usize| {
+                for (&t, &q) in tri[lo..hi].iter().zip(&corner[lo..hi]) {
+                    acc.add(&mesh.tri_geom[t as usize], q as usize);
                 }
-            });
-            let _ = sc.patch.push(PatchVertex {
-                index: j,
-                old: mesh.vgeom[j as usize],
-                new: g,
+            };
+            if b == 0 {
+                acc.add(g_b, corner[0] as usize);
+                cached(&mut acc, 1, dj - 1);
+                acc.add(g_bm, corner[dj - 1] as usize);
+            } else {
+                cached(&mut acc, 0, bm);
+                acc.add(g_bm, corner[bm] as usize);
+                acc.add(g_b, corner[b] as usize);
+                cached(&mut acc, b + 1, dj);
+            }
+            sc.push(PatchVertex {
+                index: j as u32,
+                old: mesh.vgeom[j],
+                new: acc.finish(),
             });
         }
     }
@@ -778,11 +824,19 @@ impl<T: EnergyTerm> Engine<T> {
     ) -> (Outcome, Delta) {
         let old = self.mesh.pos[i];
         let new = old + d;
-        if !self.vertex_move_valid(i, &new) {
+        if !self.vertex_move_local_valid(i, &new) {
+            return (Outcome::Invalid, Delta::ZERO);
+        }
+        // The self-avoidance search is the dearest constraint and almost
+        // never fails, so a Metropolis trial runs it only once the move is
+        // accepted (the order of the tests does not change which moves are
+        // made, MODEL.md §4.1); pricing without a decision runs it first.
+        let decide = rng.is_some();
+        if !decide && !self.vertex_move_avoids(i, &new) {
             return (Outcome::Invalid, Delta::ZERO);
         }
         let sc = &mut self.scratch;
-        sc.patch.clear();
+        sc.patch_len = 0;
         if !Self::vertex_move_triangles(&self.mesh, i, &new, sc) {
             return (Outcome::Invalid, Delta::ZERO);
         }
@@ -795,7 +849,7 @@ impl<T: EnergyTerm> Engine<T> {
                 vertex: i,
                 old_position: old,
                 new_position: new,
-                patch: &sc.patch,
+                patch: sc.patch(),
             };
             self.terms.vertex_move(&self.mesh, &mv)
         };
@@ -810,14 +864,18 @@ impl<T: EnergyTerm> Engine<T> {
         if !accept {
             return (Outcome::Rejected, delta);
         }
+        if decide && !self.vertex_move_avoids(i, &new) {
+            return (Outcome::Invalid, Delta::ZERO);
+        }
         // Commit: complete the patch if the terms did not need all of it.
+        let sc = &mut self.scratch;
         Self::vertex_move_patch(&self.mesh, i, sc, true);
         let m = &mut self.mesh;
         m.pos[i] = new;
-        for (s, &t) in m.rings[i].tri.iter().enumerate() {
-            m.tri_geom[t as usize] = sc.new_tri[s];
+        for (g, &t) in sc.new_tri.iter().zip(m.rings[i].tri.iter()) {
+            m.tri_geom[t as usize].copy_from(g);
         }
-        for pv in sc.patch.iter() {
+        for pv in sc.patch() {
             m.vgeom[pv.index as usize] = pv.new;
         }
         self.cells.relocate(i, &new);
@@ -950,7 +1008,7 @@ impl<T: EnergyTerm> Engine<T> {
 
     /// Trial geometry of the four quadrilateral vertices.
     fn flip_patch(mesh: &Mesh, ft: &FlipTrial, sc: &mut Scratch) {
-        sc.patch.clear();
+        sc.patch_len = 0;
         for (n, &v) in [ft.i, ft.k, ft.m, ft.p].iter().enumerate() {
             let g = vertex_geometry_with(&ft.rings[n], |_, t| {
                 if t == ft.t1 {
@@ -961,7 +1019,7 @@ impl<T: EnergyTerm> Engine<T> {
                     &mesh.tri_geom[t as usize]
                 }
             });
-            let _ = sc.patch.push(PatchVertex {
+            sc.push(PatchVertex {
                 index: v,
                 old: mesh.vgeom[v as usize],
                 new: g,
@@ -974,7 +1032,7 @@ impl<T: EnergyTerm> Engine<T> {
         let Some(ft) = self.flip_prepare(b, count) else {
             return (Outcome::Invalid, Delta::ZERO);
         };
-        self.scratch.patch.clear();
+        self.scratch.patch_len = 0;
         if self.req.flip >= GeometryLevel::MovedVertex {
             Self::flip_patch(&self.mesh, &ft, &mut self.scratch);
         }
@@ -983,7 +1041,7 @@ impl<T: EnergyTerm> Engine<T> {
                 bond: b,
                 old: [ft.i, ft.k],
                 new: [ft.m, ft.p],
-                patch: &self.scratch.patch,
+                patch: self.scratch.patch(),
             };
             self.terms.bond_flip(&self.mesh, &flip)
         };
@@ -1004,7 +1062,7 @@ impl<T: EnergyTerm> Engine<T> {
         if !Self::metropolis(dw, rng) {
             return (Outcome::Rejected, delta);
         }
-        if self.scratch.patch.is_empty() {
+        if self.scratch.patch_len == 0 {
             Self::flip_patch(&self.mesh, &ft, &mut self.scratch);
         }
         self.commit_flip(b, ft);
@@ -1055,7 +1113,7 @@ impl<T: EnergyTerm> Engine<T> {
         m.tri_geom[ft.t1 as usize] = ft.geom_a;
         m.tri_geom[ft.t2 as usize] = ft.geom_b;
         m.bonds[b] = [ft.m.min(ft.p), ft.m.max(ft.p)];
-        for pv in sc.patch.iter() {
+        for pv in sc.patch() {
             m.vgeom[pv.index as usize] = pv.new;
         }
         if cfg!(debug_assertions) || self.config.check_invariants {

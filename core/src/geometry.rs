@@ -34,32 +34,29 @@ use crate::math::{norm2, Vec3};
 ///
 /// Besides the normal, cotangents and area it holds each corner's share of
 /// the vertex sums (`h_i` and `A_i` of the cotangent formula), so that
-/// re-summing a vertex after a move only adds cached numbers.
+/// re-summing a vertex after a move only adds cached numbers. A corner's
+/// four shares are stored side by side (`[h_x, h_y, h_z, A]`) because the
+/// vertex sums add them as one 4-vector: this is the innermost operation of
+/// every vertex move, and the layout lets the compiler use packed adds.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C)]
 pub struct TriGeom {
+    /// Per corner `v` (followed by `x, y`): its share of `h`,
+    /// `½ (cot_y (r_x − r_v) + cot_x (r_y − r_v))`, as the first three
+    /// entries, and its share of the mixed area,
+    /// `⅛ (cot_y |r_x − r_v|² + cot_x |r_y − r_v|²)`, as the fourth.
+    pub corner: [[f64; 4]; 3],
     /// Outward unit normal.
     pub normal: Vec3,
-    /// Cotangent of the interior angle at each corner.
-    pub cot: [f64; 3],
     /// Triangle area.
     pub area: f64,
-    /// Contribution of this triangle to `h` of each corner vertex:
-    /// `½ (cot_y (r_x − r_v) + cot_x (r_y − r_v))` for corner `v` followed by `x, y`.
-    pub corner_h: [Vec3; 3],
-    /// Contribution to the mixed area of each corner vertex:
-    /// `⅛ (cot_y |r_x − r_v|² + cot_x |r_y − r_v|²)`.
-    pub corner_area: [f64; 3],
+    /// Cotangent of the interior angle at each corner.
+    pub cot: [f64; 3],
 }
 
 impl Default for TriGeom {
     fn default() -> Self {
-        TriGeom {
-            normal: Vec3::zeros(),
-            cot: [0.0; 3],
-            area: 0.0,
-            corner_h: [Vec3::zeros(); 3],
-            corner_area: [0.0; 3],
-        }
+        TriGeom::ZERO
     }
 }
 
@@ -72,6 +69,14 @@ impl Default for TriGeom {
 pub const DEGENERATE_DOUBLE_AREA: f64 = 1e-12;
 
 impl TriGeom {
+    /// All zeros (a placeholder; [`TriGeom::is_degenerate`] is true for it).
+    pub const ZERO: TriGeom = TriGeom {
+        corner: [[0.0; 4]; 3],
+        normal: Vec3::new(0.0, 0.0, 0.0),
+        area: 0.0,
+        cot: [0.0; 3],
+    };
+
     /// Computes the geometry of the triangle `(a, b, c)` (counter-clockwise
     /// seen from outside).
     #[inline]
@@ -86,28 +91,51 @@ impl TriGeom {
         let cot_b = -ab.dot(&bc) * inv;
         let cot_c = ac.dot(&bc) * inv;
         let (lab, lac, lbc) = (norm2(&ab), norm2(&ac), norm2(&bc));
+        let h0 = (ab * cot_c + ac * cot_b) * 0.5;
+        let h1 = (bc * cot_a - ab * cot_c) * 0.5;
+        let h2 = (ac * cot_b + bc * cot_a) * -0.5;
         TriGeom {
+            corner: [
+                [h0.x, h0.y, h0.z, 0.125 * (cot_c * lab + cot_b * lac)],
+                [h1.x, h1.y, h1.z, 0.125 * (cot_a * lbc + cot_c * lab)],
+                [h2.x, h2.y, h2.z, 0.125 * (cot_b * lac + cot_a * lbc)],
+            ],
             normal: cross * inv,
-            cot: [cot_a, cot_b, cot_c],
             area: 0.5 * len,
-            corner_h: [
-                (ab * cot_c + ac * cot_b) * 0.5,
-                (bc * cot_a - ab * cot_c) * 0.5,
-                (ac * cot_b + bc * cot_a) * -0.5,
-            ],
-            corner_area: [
-                0.125 * (cot_c * lab + cot_b * lac),
-                0.125 * (cot_a * lbc + cot_c * lab),
-                0.125 * (cot_b * lac + cot_a * lbc),
-            ],
+            cot: [cot_a, cot_b, cot_c],
         }
+    }
+
+    /// `*self = *other`, field by field: a whole-struct assignment of these
+    /// 152 bytes compiles to a `memcpy` call, and the engine does six of them
+    /// per accepted vertex move.
+    #[inline(always)]
+    pub fn copy_from(&mut self, other: &TriGeom) {
+        self.corner = other.corner;
+        self.normal = other.normal;
+        self.area = other.area;
+        self.cot = other.cot;
+    }
+
+    /// Corner `q`'s share of the vertex vector `h` (see [`TriGeom::corner`]).
+    #[inline]
+    pub fn corner_h(&self, q: usize) -> Vec3 {
+        let c = &self.corner[q];
+        Vec3::new(c[0], c[1], c[2])
+    }
+
+    /// Corner `q`'s share of the mixed vertex area (see [`TriGeom::corner`]).
+    #[inline]
+    pub fn corner_area(&self, q: usize) -> f64 {
+        self.corner[q][3]
     }
 
     /// True when the triangle has (numerically) no area, so that its normal
     /// and cotangents are undefined.
     #[inline]
     pub fn is_degenerate(&self) -> bool {
-        !(2.0 * self.area > DEGENERATE_DOUBLE_AREA) || !self.area.is_finite()
+        // one comparison chain: NaN fails the first, +inf the second
+        !(2.0 * self.area > DEGENERATE_DOUBLE_AREA && self.area < f64::INFINITY)
     }
 }
 
@@ -127,52 +155,66 @@ pub struct VertexGeom {
     pub normal: Vec3,
 }
 
+impl VertexGeom {
+    /// All zeros (a placeholder).
+    pub const ZERO: VertexGeom = VertexGeom {
+        area: 0.0,
+        curvature: 0.0,
+        normal: Vec3::new(0.0, 0.0, 0.0),
+    };
+}
+
 impl Default for VertexGeom {
     fn default() -> Self {
-        VertexGeom {
-            area: 0.0,
-            curvature: 0.0,
-            normal: Vec3::zeros(),
-        }
+        VertexGeom::ZERO
     }
 }
 
 /// Running sums for one vertex; see [`VertexAccumulator::add`].
+///
+/// Plain arrays rather than vectors so that the four `h`/area lanes are
+/// added as one packed operation. The order of the additions is the order of
+/// the calls, so a vertex summed over its ring in ring order gives the same
+/// bits whichever code path does it.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct VertexAccumulator {
-    h: Vec3,
-    area: f64,
-    normal_sum: Vec3,
+    ha: [f64; 4],
+    n: [f64; 3],
 }
 
 impl VertexAccumulator {
     #[inline]
     pub(crate) fn new() -> Self {
         VertexAccumulator {
-            h: Vec3::zeros(),
-            area: 0.0,
-            normal_sum: Vec3::zeros(),
+            ha: [0.0; 4],
+            n: [0.0; 3],
         }
     }
 
     /// Adds the contribution of triangle `g` to its corner `q`.
     #[inline(always)]
     pub(crate) fn add(&mut self, g: &TriGeom, q: usize) {
-        self.h += g.corner_h[q];
-        self.area += g.corner_area[q];
-        self.normal_sum += g.normal;
+        let c = &g.corner[q];
+        for k in 0..4 {
+            self.ha[k] += c[k];
+        }
+        self.n[0] += g.normal.x;
+        self.n[1] += g.normal.y;
+        self.n[2] += g.normal.z;
     }
 
     #[inline]
     pub(crate) fn finish(&self) -> VertexGeom {
-        let nlen = libm::sqrt(norm2(&self.normal_sum));
-        let hlen = libm::sqrt(norm2(&self.h));
+        let [hx, hy, hz, area] = self.ha;
+        let [nx, ny, nz] = self.n;
+        let nlen = libm::sqrt(nx * nx + ny * ny + nz * nz);
+        let hlen = libm::sqrt(hx * hx + hy * hy + hz * hz);
         // h points inward on convex regions; inward is −normal_sum.
-        let sigma = if self.h.dot(&self.normal_sum) <= 0.0 { 1.0 } else { -1.0 };
+        let sigma = if hx * nx + hy * ny + hz * nz <= 0.0 { 1.0 } else { -1.0 };
         VertexGeom {
-            area: self.area,
-            curvature: sigma * hlen / self.area,
-            normal: self.normal_sum / nlen,
+            area,
+            curvature: sigma * hlen / area,
+            normal: Vec3::new(nx / nlen, ny / nlen, nz / nlen),
         }
     }
 }
@@ -185,10 +227,10 @@ mod tests {
     #[test]
     fn corner_contributions_sum_to_the_triangle_area() {
         let g = TriGeom::new(&vec3(0.1, 0.0, 0.3), &vec3(1.3, 0.2, 0.0), &vec3(0.4, 1.1, -0.2));
-        let s: f64 = g.corner_area.iter().sum();
+        let s: f64 = (0..3).map(|q| g.corner_area(q)).sum();
         assert!((s - g.area).abs() < 1e-15);
         // Σ_corners h = 0 for a single triangle (translation invariance)
-        let h = g.corner_h[0] + g.corner_h[1] + g.corner_h[2];
+        let h = g.corner_h(0) + g.corner_h(1) + g.corner_h(2);
         assert!(h.norm() < 1e-15);
     }
 
