@@ -195,8 +195,8 @@ impl VertexAccumulator {
     #[inline(always)]
     pub(crate) fn add(&mut self, g: &TriGeom, q: usize) {
         let c = &g.corner[q];
-        for k in 0..4 {
-            self.ha[k] += c[k];
+        for (a, x) in self.ha.iter_mut().zip(c) {
+            *a += x;
         }
         self.n[0] += g.normal.x;
         self.n[1] += g.normal.y;
