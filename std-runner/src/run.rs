@@ -29,6 +29,7 @@ use crate::analyze::read_observables;
 use crate::checkpoint::{self, FrameRecord, RunState};
 use crate::error::{Error, Result};
 use crate::observables::{self, FrameContext, Observables};
+use crate::placement;
 use crate::scene::{self, MeshSource, Orient, ProteinSource, Scene};
 use crate::terms::{self, Terms};
 use crate::vtu;
@@ -104,14 +105,20 @@ pub fn initial_mesh(scene: &mut Scene, rng: &mut Xoshiro256PlusPlus) -> Result<M
         }
     };
     if let ProteinSource::Random { count, c0 } = scene.proteins {
-        mesh.place_random_proteins(count, c0, rng).map_err(|e| {
-            Error::range(
-                &file,
-                "proteins.count",
-                count,
-                &format!("0 ..= {} ({e})", mesh.n_vertices()),
-            )
-        })?;
+        if let Some(seeded) = placement::seeded_vertices(&mesh, count, &scene.placement) {
+            for v in seeded {
+                mesh.set_protein(v, Some(c0));
+            }
+        } else {
+            mesh.place_random_proteins(count, c0, rng).map_err(|e| {
+                Error::range(
+                    &file,
+                    "proteins.count",
+                    count,
+                    &format!("0 ..= {} ({e})", mesh.n_vertices()),
+                )
+            })?;
+        }
     }
     let z = scene.substrate_height.unwrap_or(default_z);
     let min_z = mesh.min_z();

@@ -12,6 +12,7 @@ use minicell::{Displacement, MoveParams, VertexOrder};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
+use crate::placement::Placement;
 
 /// The paper's time unit: τ = 2000 MC sweeps.
 pub const SWEEPS_PER_TAU: u64 = 2000;
@@ -75,6 +76,14 @@ pub struct ProteinSpec {
     /// `c0`, the spontaneous curvature `C1 + C2` on protein vertices (default 1).
     #[serde(alias = "c0")]
     pub spontaneous_curvature: Option<f64>,
+    /// `random` (default, MODEL.md §2.2), `patches` or `ring`: see
+    /// [`crate::placement`].
+    pub placement: Option<String>,
+    /// `placement = "patches"`: the number of patches (default 1).
+    pub patches: Option<u64>,
+    /// `placement = "patches" | "ring"`: height above the lowest vertex of
+    /// the patch centres / the ring (default: a quarter of the mesh height).
+    pub height: Option<f64>,
 }
 
 /// `[substrate]`.
@@ -323,6 +332,10 @@ pub struct Scene {
     pub mesh: MeshSource,
     /// Proteins.
     pub proteins: ProteinSource,
+    /// Where random-source proteins go (seeded placements, see
+    /// [`crate::placement`]).
+    #[serde(default)]
+    pub placement: Placement,
     /// Substrate height `z_ad` (resolved once the mesh is built; `None` before).
     pub substrate_height: Option<f64>,
     /// Hard wall at the substrate.
@@ -577,6 +590,7 @@ fn resolve(path: &Path, f: SceneFile) -> Result<Scene> {
             ProteinSource::Random { count, c0 }
         }
     };
+    let placement = resolve_placement(&cx, &f.proteins, &mesh)?;
 
     let base_physics = physics_from(&cx, "physics", &f.physics, None)?;
 
@@ -713,6 +727,7 @@ fn resolve(path: &Path, f: SceneFile) -> Result<Scene> {
         seed: f.seed,
         mesh,
         proteins,
+        placement,
         substrate_height: None,
         wall: false,
         moves,
@@ -727,6 +742,58 @@ fn resolve(path: &Path, f: SceneFile) -> Result<Scene> {
     }
     scene.wall = f.substrate.wall.unwrap_or_else(|| scene.uses_substrate());
     Ok(scene)
+}
+
+/// `proteins.placement` / `patches` / `height`.
+fn resolve_placement(cx: &Ctx<'_>, p: &ProteinSpec, mesh: &MeshSource) -> Result<Placement> {
+    let name = p.placement.as_deref().unwrap_or("random");
+    let name = cx.choice("proteins.placement", name, &["random", "patches", "ring"])?;
+    if name == "random" {
+        if p.patches.is_some() || p.height.is_some() {
+            return Err(Error::input(format!(
+                "{}: proteins.patches / proteins.height need proteins.placement = \"patches\" or \"ring\"",
+                cx.file.display()
+            )));
+        }
+        return Ok(Placement::Random);
+    }
+    let MeshSource::Dipyramid { nshell } = mesh else {
+        return Err(Error::input(format!(
+            "{}: proteins.placement = \"{name}\" needs a dipyramid mesh (with mesh.input the proteins come from the file)",
+            cx.file.display()
+        )));
+    };
+    let full = 2.0 * -minicell::builder::dipyramid_bottom(*nshell);
+    let height = match p.height {
+        Some(h) => cx.finite(
+            "proteins.height",
+            h,
+            (0.0..=full).contains(&h),
+            &format!("0 ..= {full} (the mesh height)"),
+        )?,
+        None => 0.25 * full,
+    };
+    Ok(match name {
+        "ring" => {
+            if p.patches.is_some() {
+                return Err(Error::input(format!(
+                    "{}: proteins.patches is for placement = \"patches\", not \"ring\"",
+                    cx.file.display()
+                )));
+            }
+            Placement::Ring { height }
+        }
+        _ => {
+            let patches = p.patches.unwrap_or(1);
+            if !(1..=64).contains(&patches) {
+                return Err(cx.range("proteins.patches", patches, "1 ..= 64"));
+            }
+            Placement::Patches {
+                patches: patches as usize,
+                height,
+            }
+        }
+    })
 }
 
 fn physics_from(cx: &Ctx<'_>, prefix: &str, p: &PhysicsSpec, base: Option<&PhysicsSpec>) -> Result<Physics> {
@@ -929,6 +996,36 @@ mod tests {
         let e = p("seed = 1\n[mesh]\nnshell = 5\n[run]\nsweeps = 1\n[physics]\nshear_rate = 0.01\nshear_direction = \"along\"\n")
             .unwrap_err();
         assert!(e.message.contains("active_force > 0"), "{}", e.message);
+    }
+
+    #[test]
+    fn seeded_placements_parse_and_bad_ones_name_the_key() {
+        let s = p("seed = 1\n[mesh]\nnshell = 17\n[proteins]\ncount = 50\nplacement = \"patches\"\npatches = 2\nheight = 4.0\n[run]\nsweeps = 1\n")
+            .unwrap();
+        assert_eq!(
+            s.placement,
+            Placement::Patches {
+                patches: 2,
+                height: 4.0
+            }
+        );
+        let s = p("seed = 1\n[mesh]\nnshell = 17\n[proteins]\ncount = 50\nplacement = \"ring\"\n[run]\nsweeps = 1\n")
+            .unwrap();
+        let h = 2.0 * -minicell::builder::dipyramid_bottom(17);
+        assert_eq!(s.placement, Placement::Ring { height: 0.25 * h });
+        let s = p("seed = 1\n[mesh]\nnshell = 5\n[run]\nsweeps = 1\n").unwrap();
+        assert_eq!(s.placement, Placement::Random);
+        for (patch, key) in [
+            ("placement = \"blob\"\n", "proteins.placement = \"blob\""),
+            ("placement = \"patches\"\npatches = 0\n", "proteins.patches = 0"),
+            ("placement = \"ring\"\nheight = -1.0\n", "proteins.height = -1"),
+            ("patches = 2\n", "proteins.patches"),
+            ("placement = \"ring\"\npatches = 2\n", "proteins.patches"),
+        ] {
+            let text = format!("seed = 1\n[mesh]\nnshell = 5\n[proteins]\ncount = 5\n{patch}[run]\nsweeps = 1\n");
+            let e = p(&text).unwrap_err();
+            assert!(e.message.contains(key), "{key}: {}", e.message);
+        }
     }
 
     #[test]

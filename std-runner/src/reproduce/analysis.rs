@@ -1,0 +1,1218 @@
+//! The measured criteria of issue 8 per group, computed from the
+//! `observables.csv` (and, for the two-arc arcs, `clusters.csv`) of every
+//! shear run, with per-seed outcomes and the seed statistics.
+//!
+//! Windows (in frames of a run with `n` frames, frame 0 = the start):
+//! *start* = the first [`START_FRAMES`]; *early* = frames 1 ..= max(3,
+//! ⌈[`EARLY_FRACTION`]·(n − 1)⌉); *late* = the last ⌈f·n⌉ with f =
+//! [`Group::late_fraction`] (0.25; Fig. S1: 0.5). Rates are per τ = 2000
+//! sweeps. A run with fewer than [`MIN_FRAMES`] frames gives no values.
+
+use std::collections::HashMap;
+use std::path::Path;
+
+use serde::Serialize;
+
+use super::groups::{Condition, Group, FIG_S1_RATES};
+use super::phenotype::PhenotypeRecord;
+use super::shear;
+use super::stats::{decide, Stat, Verdict};
+use super::Plan;
+use crate::analyze::read_observables;
+use crate::error::{Error, Result};
+use crate::observables::{ClusterRow, Observables};
+
+/// Frames of the start window.
+pub const START_FRAMES: usize = 3;
+/// The early window's share of the run.
+pub const EARLY_FRACTION: f64 = 0.1;
+/// Fewest frames a run needs to be analysed.
+pub const MIN_FRAMES: usize = 3;
+/// φ above which the polar vesicle faces the flow (U-turn done), degrees.
+pub const PHI_FACING: f64 = 120.0;
+/// φ the polar vesicle must keep against the flow, degrees.
+pub const PHI_UPSTREAM: f64 = 150.0;
+/// Largest φ at the start of the along-polarity run, degrees.
+pub const PHI_ALONG_START_MAX: f64 = 45.0;
+/// Range of φ at the start of the perpendicular run, degrees.
+pub const PHI_PERP_START: (f64, f64) = (45.0, 135.0);
+/// Frames φ must stay above [`PHI_FACING`] to count as having turned.
+pub const SUSTAIN_FRAMES: usize = 3;
+/// Fraction of frames with φ > [`PHI_UPSTREAM`] for "stays upstream".
+pub const UPSTREAM_MIN_FRACTION: f64 = 0.9;
+/// Lag (frames) of the polarity autocorrelation in the migration test.
+pub const AUTOCORR_LAG_FRAMES: usize = 50;
+/// Least polarity autocorrelation at that lag for persistent migration.
+pub const AUTOCORR_MIN: f64 = 0.5;
+/// Least net CoM displacement (l_min) for migration.
+pub const MIN_NET_DISPLACEMENT: f64 = 2.0;
+/// Largest lag searched for the polarity persistence time (frames).
+pub const MAX_LAG_FRAMES: usize = 2000;
+/// θ_ax (degrees) above which the long axis is "perpendicular to the flow".
+pub const THETA_AX_PERP: f64 = 60.0;
+/// Two-arc arcs: least size of each of the two largest clusters / N_c for a
+/// frame to enter the arc averages.
+pub const ARC_MIN_FRACTION: f64 = 0.15;
+/// Two-arc arcs: largest size ratio of the two ("about the same size").
+pub const ARC_MAX_SIZE_RATIO: f64 = 1.5;
+/// Weakly spread / pancake: largest |Δr| without shear relative to the mean
+/// drift along the flow with shear, for "no net drift".
+pub const NO_DRIFT_RATIO: f64 = 0.5;
+/// Pancake: largest late |F_act,xy| / (N_c F) under shear for "no polarization".
+pub const PANCAKE_MAX_POLARIZATION: f64 = 0.25;
+
+/// Every analysis threshold by name.
+pub fn thresholds() -> serde_json::Value {
+    serde_json::json!({
+        "START_FRAMES": START_FRAMES,
+        "EARLY_FRACTION": EARLY_FRACTION,
+        "MIN_FRAMES": MIN_FRAMES,
+        "PHI_FACING": PHI_FACING,
+        "PHI_UPSTREAM": PHI_UPSTREAM,
+        "PHI_ALONG_START_MAX": PHI_ALONG_START_MAX,
+        "PHI_PERP_START": [PHI_PERP_START.0, PHI_PERP_START.1],
+        "SUSTAIN_FRAMES": SUSTAIN_FRAMES,
+        "UPSTREAM_MIN_FRACTION": UPSTREAM_MIN_FRACTION,
+        "AUTOCORR_LAG_FRAMES": AUTOCORR_LAG_FRAMES,
+        "AUTOCORR_MIN": AUTOCORR_MIN,
+        "MIN_NET_DISPLACEMENT": MIN_NET_DISPLACEMENT,
+        "THETA_AX_PERP": THETA_AX_PERP,
+        "ARC_MIN_FRACTION": ARC_MIN_FRACTION,
+        "ARC_MAX_SIZE_RATIO": ARC_MAX_SIZE_RATIO,
+        "NO_DRIFT_RATIO": NO_DRIFT_RATIO,
+        "PANCAKE_MAX_POLARIZATION": PANCAKE_MAX_POLARIZATION,
+        "SEED_MAJORITY": super::stats::SEED_MAJORITY,
+    })
+}
+
+/// One measured quantity of a criterion.
+#[derive(Clone, Debug, Serialize)]
+pub struct Measured {
+    /// Name.
+    pub name: String,
+    /// Unit.
+    pub unit: String,
+    /// Over seeds.
+    pub stat: Stat,
+}
+
+/// One criterion of `verdict.json`.
+#[derive(Clone, Debug, Serialize)]
+pub struct Criterion {
+    /// Stable key, e.g. `polar.along.u_turn`.
+    pub id: String,
+    /// The conditions it compares.
+    pub conditions: Vec<String>,
+    /// What the paper states.
+    pub paper: String,
+    /// The test applied to each seed (and to the seed means).
+    pub rule: String,
+    /// The measured numbers.
+    pub measured: Vec<Measured>,
+    /// The rule per seed (`null`: no data).
+    pub per_seed: Vec<Option<bool>>,
+    /// The rule applied to the seed means.
+    pub on_means: Option<bool>,
+    /// [`decide`] on the above.
+    pub rule_holds: Verdict,
+    /// The verdict: `rule_holds`, unless a precondition failed
+    /// (`inconclusive`) or the criterion is informational (`null`).
+    pub reproduced: Verdict,
+    /// Reported for completeness only.
+    pub informational: bool,
+    /// Why the verdict is what it is, where that is not the rule alone.
+    pub note: Option<String>,
+}
+
+/// A shear run's series.
+#[derive(Clone, Debug, Default)]
+pub struct RunSeries {
+    /// Its frames.
+    pub obs: Vec<Observables>,
+    /// Its cluster rows (two-arc only).
+    pub clusters: Vec<ClusterRow>,
+    /// `summary.json` status.
+    pub status: Option<String>,
+}
+
+/// Everything the analysis reads.
+#[derive(Clone, Debug)]
+pub struct Loaded {
+    /// The group.
+    pub group: Group,
+    /// Its conditions.
+    pub conditions: Vec<Condition>,
+    /// Seed indices analysed.
+    pub seeds: Vec<usize>,
+    /// Phenotype record per analysed seed (`None` for Fig. S1).
+    pub phenotypes: Vec<Option<PhenotypeRecord>>,
+    /// Runs by (condition, seed index).
+    pub runs: HashMap<(String, usize), RunSeries>,
+    /// Sweeps per frame.
+    pub frame_sweeps: u64,
+    /// Set when the shear runs are shorter than the full protocol.
+    pub budget_note: Option<String>,
+}
+
+impl Loaded {
+    /// The series of a condition and seed (empty if it is missing).
+    pub fn rows(&self, cond: &str, k: usize) -> &[Observables] {
+        self.runs.get(&(cond.to_string(), k)).map_or(&[], |r| &r.obs[..])
+    }
+
+    fn n_proteins(&self, i: usize) -> Option<usize> {
+        self.phenotypes.get(i).and_then(|p| p.as_ref()).map(|p| p.n_proteins)
+    }
+}
+
+fn status(dir: &Path) -> Option<String> {
+    let text = std::fs::read_to_string(dir.join("summary.json")).ok()?;
+    let v: serde_json::Value = serde_json::from_str(&text).ok()?;
+    v.get("status")?.as_str().map(str::to_string)
+}
+
+/// Reads the runs of `seeds` (with their phenotype records).
+pub fn load(plan: &Plan, seeds: &[usize], phenotypes: Vec<Option<PhenotypeRecord>>) -> Result<Loaded> {
+    let conditions = plan.group.conditions();
+    let mut runs = HashMap::new();
+    for &k in seeds {
+        for c in &conditions {
+            let d = shear::run_path(plan, &c.name, k);
+            let p = d.join("observables.csv");
+            if !p.exists() {
+                continue;
+            }
+            let obs = read_observables(&p)?;
+            let clusters = if plan.group == Group::TwoArc && c.name == "along" {
+                let cp = d.join("clusters.csv");
+                let mut r =
+                    csv::Reader::from_path(&cp).map_err(|e| Error::runtime(format!("{}: {e}", cp.display())))?;
+                r.deserialize()
+                    .collect::<std::result::Result<Vec<ClusterRow>, _>>()
+                    .map_err(|e| Error::input(format!("{}: {e}", cp.display())))?
+            } else {
+                Vec::new()
+            };
+            runs.insert(
+                (c.name.clone(), k),
+                RunSeries {
+                    obs,
+                    clusters,
+                    status: status(&d),
+                },
+            );
+        }
+    }
+    Ok(Loaded {
+        group: plan.group,
+        conditions,
+        seeds: seeds.to_vec(),
+        phenotypes,
+        runs,
+        frame_sweeps: plan.frame_sweeps,
+        budget_note: (plan.sweeps < plan.group.default_sweeps()).then(|| {
+            format!(
+                "shear runs of {} sweeps, shorter than the full protocol's {}",
+                plan.sweeps,
+                plan.group.default_sweeps()
+            )
+        }),
+    })
+}
+
+// ---------------------------------------------------------------------------
+// series helpers
+// ---------------------------------------------------------------------------
+
+const DEG: f64 = 180.0 / std::f64::consts::PI;
+
+/// Which frames a mean uses.
+#[derive(Clone, Copy, Debug)]
+pub enum Window {
+    /// The first [`START_FRAMES`].
+    Start,
+    /// Frames 1 ..= max(3, ⌈EARLY_FRACTION·(n − 1)⌉).
+    Early,
+    /// The last ⌈f·n⌉ frames.
+    Late(f64),
+    /// The first ⌈f·n⌉ frames.
+    First(f64),
+}
+
+/// The frame range of a window in a run of `n` frames.
+pub fn window(n: usize, w: Window) -> std::ops::Range<usize> {
+    match w {
+        Window::Start => 0..n.min(START_FRAMES),
+        Window::Early => {
+            if n < 2 {
+                return 0..0;
+            }
+            let e = ((EARLY_FRACTION * (n - 1) as f64).ceil() as usize).max(3).min(n - 1);
+            1..e + 1
+        }
+        Window::Late(f) => {
+            let m = ((f * n as f64).ceil() as usize).clamp(1, n.max(1));
+            n.saturating_sub(m)..n
+        }
+        Window::First(f) => 0..((f * n as f64).ceil() as usize).clamp(1, n.max(1)).min(n),
+    }
+}
+
+/// The mean of `f` over a window (`None` without values or frames).
+pub fn mean_in(rows: &[Observables], w: Window, f: impl Fn(&Observables) -> Option<f64>) -> Option<f64> {
+    if rows.len() < MIN_FRAMES {
+        return None;
+    }
+    let v: Vec<f64> = rows[window(rows.len(), w)]
+        .iter()
+        .filter_map(f)
+        .filter(|x| x.is_finite())
+        .collect();
+    (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+}
+
+fn duration(rows: &[Observables]) -> Option<f64> {
+    if rows.len() < MIN_FRAMES {
+        return None;
+    }
+    let t = rows[rows.len() - 1].time_tau - rows[0].time_tau;
+    (t > 0.0).then_some(t)
+}
+
+/// Net x–y CoM displacement between two frames.
+fn displacement_between(rows: &[Observables], a: usize, b: usize) -> [f64; 2] {
+    [rows[b].com_x - rows[a].com_x, rows[b].com_y - rows[a].com_y]
+}
+
+/// Net x–y CoM displacement over the run.
+pub fn displacement(rows: &[Observables]) -> Option<[f64; 2]> {
+    duration(rows).map(|_| displacement_between(rows, 0, rows.len() - 1))
+}
+
+/// |Δr_xy| per τ over the run.
+pub fn net_rate(rows: &[Observables]) -> Option<f64> {
+    Some(norm(displacement(rows)?) / duration(rows)?)
+}
+
+/// Δr_xy · v per τ over the run.
+pub fn rate_along(rows: &[Observables], v: [f64; 2]) -> Option<f64> {
+    let d = displacement(rows)?;
+    Some((d[0] * v[0] + d[1] * v[1]) / duration(rows)?)
+}
+
+/// Δr_xy · v per τ over the first ⌈f·n⌉ frames.
+fn early_rate_along(rows: &[Observables], v: [f64; 2], f: f64) -> Option<f64> {
+    if rows.len() < MIN_FRAMES {
+        return None;
+    }
+    let r = window(rows.len(), Window::First(f));
+    let (a, b) = (r.start, r.end.max(2) - 1);
+    let t = rows[b].time_tau - rows[a].time_tau;
+    let d = displacement_between(rows, a, b);
+    (t > 0.0).then(|| (d[0] * v[0] + d[1] * v[1]) / t)
+}
+
+fn norm(v: [f64; 2]) -> f64 {
+    (v[0] * v[0] + v[1] * v[1]).sqrt()
+}
+
+/// The run's flow direction (+x for an unsheared run).
+pub fn flow(rows: &[Observables]) -> [f64; 2] {
+    rows.first().map_or([1.0, 0.0], |r| [r.flow_x, r.flow_y])
+}
+
+/// φ in degrees per frame.
+pub fn phi_deg(rows: &[Observables]) -> Vec<Option<f64>> {
+    rows.iter().map(|r| r.phi.map(|p| p * DEG)).collect()
+}
+
+/// The time (τ from the run start) from which φ stays above `limit` for
+/// [`SUSTAIN_FRAMES`] frames; `None` if it never does.
+pub fn time_above(rows: &[Observables], limit: f64) -> Option<f64> {
+    if rows.len() < MIN_FRAMES {
+        return None;
+    }
+    let phi = phi_deg(rows);
+    let n = rows.len();
+    let need = SUSTAIN_FRAMES.min(n);
+    (0..=n - need)
+        .find(|&i| phi[i..i + need].iter().all(|p| p.is_some_and(|x| x > limit)))
+        .map(|i| rows[i].time_tau - rows[0].time_tau)
+}
+
+/// Mean of cos(θ(t + lag) − θ(t)) of the polarity angle.
+pub fn autocorrelation(rows: &[Observables], lag: usize) -> Option<f64> {
+    let a: Vec<Option<f64>> = rows.iter().map(|r| r.polarity_angle).collect();
+    let mut s = 0.0;
+    let mut n = 0usize;
+    for t in 0..a.len().saturating_sub(lag) {
+        if let (Some(x), Some(y)) = (a[t], a[t + lag]) {
+            s += (y - x).cos();
+            n += 1;
+        }
+    }
+    (n > 0).then(|| s / n as f64)
+}
+
+/// The lag (τ) at which the polarity autocorrelation first falls below 1/e.
+fn persistence_time(rows: &[Observables]) -> Option<f64> {
+    let max = ((rows.len().saturating_sub(1)) / 2).min(MAX_LAG_FRAMES);
+    let dt = rows.get(1).map(|r| r.time_tau - rows[0].time_tau)?;
+    (1..=max)
+        .find(|&l| autocorrelation(rows, l).is_some_and(|c| c < (-1.0f64).exp()))
+        .map(|l| l as f64 * dt)
+}
+
+fn lag_for(rows: &[Observables]) -> usize {
+    AUTOCORR_LAG_FRAMES.min((rows.len().saturating_sub(1)) / 2).max(1)
+}
+
+// ---------------------------------------------------------------------------
+// criteria
+// ---------------------------------------------------------------------------
+
+struct Ctx<'a> {
+    l: &'a Loaded,
+    late: f64,
+}
+
+impl Ctx<'_> {
+    /// Per seed, in seed order.
+    fn per_seed(&self, f: impl Fn(usize, usize) -> Option<f64>) -> Vec<Option<f64>> {
+        self.l.seeds.iter().enumerate().map(|(i, &k)| f(i, k)).collect()
+    }
+
+    fn late_mean(&self, cond: &str, k: usize, f: impl Fn(&Observables) -> Option<f64>) -> Option<f64> {
+        mean_in(self.l.rows(cond, k), Window::Late(self.late), f)
+    }
+}
+
+fn m(name: &str, unit: &str, v: &[Option<f64>]) -> Measured {
+    Measured {
+        name: name.into(),
+        unit: unit.into(),
+        stat: Stat::of(v),
+    }
+}
+
+fn mean_of(v: &[Option<f64>]) -> Option<f64> {
+    Stat::of(v).mean
+}
+
+/// Applies `rule` to each seed's values (`None` if one is missing) and to
+/// the seed means.
+fn judge(columns: &[&[Option<f64>]], rule: impl Fn(&[f64]) -> bool) -> (Vec<Option<bool>>, Option<bool>) {
+    let n = columns.first().map_or(0, |c| c.len());
+    let per_seed = (0..n)
+        .map(|i| {
+            let vals: Option<Vec<f64>> = columns.iter().map(|c| c[i]).collect();
+            vals.map(|v| rule(&v))
+        })
+        .collect();
+    let means: Option<Vec<f64>> = columns.iter().map(|c| mean_of(c)).collect();
+    (per_seed, means.map(|v| rule(&v)))
+}
+
+#[allow(clippy::too_many_arguments)]
+fn criterion(
+    id: &str,
+    conditions: &[&str],
+    paper: &str,
+    rule: &str,
+    measured: Vec<Measured>,
+    judged: (Vec<Option<bool>>, Option<bool>),
+    informational: bool,
+) -> Criterion {
+    let (per_seed, on_means) = judged;
+    let holds = decide(&per_seed, on_means);
+    Criterion {
+        id: id.into(),
+        conditions: conditions.iter().map(|s| s.to_string()).collect(),
+        paper: paper.into(),
+        rule: rule.into(),
+        measured,
+        per_seed,
+        on_means,
+        rule_holds: holds,
+        reproduced: if informational { Verdict::NotApplicable } else { holds },
+        informational,
+        note: None,
+    }
+}
+
+fn polar(c: &Ctx<'_>) -> Vec<Criterion> {
+    let l = c.l;
+    let mut out = Vec::new();
+    // --- no shear: persistent migration
+    let net = c.per_seed(|_, k| displacement(l.rows("none", k)).map(norm));
+    let rate = c.per_seed(|_, k| net_rate(l.rows("none", k)));
+    let along_x = c.per_seed(|_, k| rate_along(l.rows("none", k), [1.0, 0.0]));
+    let ac = c.per_seed(|_, k| {
+        let r = l.rows("none", k);
+        (r.len() >= MIN_FRAMES)
+            .then(|| autocorrelation(r, lag_for(r)))
+            .flatten()
+    });
+    let lag_tau = c.per_seed(|_, k| {
+        let r = l.rows("none", k);
+        (r.len() >= MIN_FRAMES).then(|| lag_for(r) as f64 * l.frame_sweeps as f64 / 2000.0)
+    });
+    let pers = c.per_seed(|_, k| persistence_time(l.rows("none", k)));
+    out.push(criterion(
+        "polar.none.persistent_migration",
+        &["none"],
+        "Without shear the polar vesicle migrates persistently along its polarity (+x), slowly meandering (P Fig. 2, Movie 1).",
+        &format!(
+            "net CoM displacement ≥ {MIN_NET_DISPLACEMENT} l_min and polarity autocorrelation ⟨cos(θ(t+L) − θ(t))⟩ ≥ {AUTOCORR_MIN} at L = min({AUTOCORR_LAG_FRAMES} frames, half the run)"
+        ),
+        vec![
+            m("net CoM displacement per τ", "l_min/τ", &rate),
+            m("displacement along the initial polarity (+x) per τ", "l_min/τ", &along_x),
+            m("net CoM displacement", "l_min", &net),
+            m("polarity autocorrelation at lag L", "1", &ac),
+            m("lag L", "τ", &lag_tau),
+            m("polarity persistence time (autocorrelation < 1/e)", "τ", &pers),
+        ],
+        judge(&[&net, &ac], |v| v[0] >= MIN_NET_DISPLACEMENT && v[1] >= AUTOCORR_MIN),
+        false,
+    ));
+    // --- U-turn and turning to face the flow
+    let phi_start = |cond: &'static str| {
+        c.per_seed(move |_, k| mean_in(l.rows(cond, k), Window::Start, |r| r.phi.map(|p| p * DEG)))
+    };
+    let phi_end = |cond: &'static str| c.per_seed(move |_, k| c.late_mean(cond, k, |r| r.phi.map(|p| p * DEG)));
+    let t_face = |cond: &'static str| c.per_seed(move |_, k| time_above(l.rows(cond, k), PHI_FACING));
+    let never = |cond: &'static str| {
+        c.per_seed(move |_, k| {
+            let r = l.rows(cond, k);
+            (r.len() >= MIN_FRAMES).then(|| f64::from(u8::from(time_above(r, PHI_FACING).is_none())))
+        })
+    };
+    let (s, e, t) = (phi_start("along"), phi_end("along"), t_face("along"));
+    out.push(criterion(
+        "polar.along.u_turn",
+        &["along"],
+        "Shear along the polarity: the aggregate rotates and the trajectory makes a U-turn; φ goes from ≈ 0° to facing the flow (φ → 180°).",
+        &format!("φ(start) < {PHI_ALONG_START_MAX}° and late mean φ > {PHI_FACING}°"),
+        vec![
+            m("φ at the start", "deg", &s),
+            m("φ late mean", "deg", &e),
+            m(&format!("time to exceed {PHI_FACING}° (seeds that turned)"), "τ", &t),
+            m("seeds that never exceeded it (1 = never)", "1", &never("along")),
+        ],
+        judge(&[&s, &e], |v| v[0] < PHI_ALONG_START_MAX && v[1] > PHI_FACING),
+        false,
+    ));
+    let (s, e, t) = (
+        phi_start("perpendicular"),
+        phi_end("perpendicular"),
+        t_face("perpendicular"),
+    );
+    out.push(criterion(
+        "polar.perpendicular.turns_to_face_flow",
+        &["perpendicular"],
+        "Shear perpendicular to the polarity: the aggregate rotates to face the flow (φ: 90° → 180°).",
+        &format!(
+            "{}° ≤ φ(start) ≤ {}° and late mean φ > {PHI_FACING}°",
+            PHI_PERP_START.0, PHI_PERP_START.1
+        ),
+        vec![
+            m("φ at the start", "deg", &s),
+            m("φ late mean", "deg", &e),
+            m(&format!("time to exceed {PHI_FACING}° (seeds that turned)"), "τ", &t),
+            m("seeds that never exceeded it (1 = never)", "1", &never("perpendicular")),
+        ],
+        judge(&[&s, &e], |v| {
+            (PHI_PERP_START.0..=PHI_PERP_START.1).contains(&v[0]) && v[1] > PHI_FACING
+        }),
+        false,
+    ));
+    // --- against: stays upstream, slower
+    let frac = c.per_seed(|_, k| {
+        let p = phi_deg(l.rows("against", k));
+        (p.len() >= MIN_FRAMES)
+            .then(|| p.iter().filter(|x| x.is_some_and(|v| v > PHI_UPSTREAM)).count() as f64 / p.len() as f64)
+    });
+    let min_phi = c.per_seed(|_, k| {
+        let r = l.rows("against", k);
+        (r.len() >= MIN_FRAMES)
+            .then(|| phi_deg(r).into_iter().flatten().reduce(f64::min))
+            .flatten()
+    });
+    out.push(criterion(
+        "polar.against.stays_upstream",
+        &["against"],
+        "Shear against the polarity: the direction stays stable upstream, φ ≈ 180° throughout.",
+        &format!("φ > {PHI_UPSTREAM}° in at least {UPSTREAM_MIN_FRACTION} of the frames"),
+        vec![
+            m(&format!("fraction of frames with φ > {PHI_UPSTREAM}°"), "1", &frac),
+            m("smallest φ", "deg", &min_phi),
+            m("φ late mean", "deg", &phi_end("against")),
+        ],
+        judge(&[&frac], |v| v[0] >= UPSTREAM_MIN_FRACTION),
+        false,
+    ));
+    let v_against = c.per_seed(|_, k| net_rate(l.rows("against", k)));
+    let speed = |cond: &'static str| c.per_seed(move |_, k| mean_in(l.rows(cond, k), Window::Late(1.0), |r| r.vcm));
+    out.push(criterion(
+        "polar.against.slower",
+        &["against", "none"],
+        "Shear against the polarity: the speed is greatly reduced compared with no shear.",
+        "net CoM displacement per τ with shear against < without shear (paired by seed)",
+        vec![
+            m("net displacement per τ, against", "l_min/τ", &v_against),
+            m("net displacement per τ, none", "l_min/τ", &rate),
+            m("mean frame-to-frame CoM speed, against", "l_min/τ", &speed("against")),
+            m("mean frame-to-frame CoM speed, none", "l_min/τ", &speed("none")),
+        ],
+        judge(&[&v_against, &rate], |v| v[0] < v[1]),
+        false,
+    ));
+    // --- adhesion with vs without shear
+    let w = |cond: &'static str| c.per_seed(move |_, k| c.late_mean(cond, k, |r| Some(r.w_ad)));
+    let a = |cond: &'static str| c.per_seed(move |_, k| c.late_mean(cond, k, |r| r.adhered_area));
+    let (w0, a0, wp, ap) = (w("none"), a("none"), w("perpendicular"), a("perpendicular"));
+    out.push(criterion(
+        "polar.perpendicular.adhesion",
+        &["perpendicular", "none"],
+        "Long times, shear perpendicular to the polarity: W_ad more negative and adhered area larger with shear than without (P Fig. 2 inset, frame 8000).",
+        "late W_ad(perpendicular) < W_ad(none) and late A_ad(perpendicular) > A_ad(none) (paired by seed)",
+        vec![
+            m("late W_ad, none", "k_BT", &w0),
+            m("late W_ad, perpendicular", "k_BT", &wp),
+            m("late W_ad, along", "k_BT", &w("along")),
+            m("late W_ad, against", "k_BT", &w("against")),
+            m("late A_ad, none", "l_min²", &a0),
+            m("late A_ad, perpendicular", "l_min²", &ap),
+            m("late A_ad, along", "l_min²", &a("along")),
+            m("late A_ad, against", "l_min²", &a("against")),
+        ],
+        judge(&[&wp, &w0, &ap, &a0], |v| v[0] < v[1] && v[2] > v[3]),
+        false,
+    ));
+    // --- c_avg^pro after switching on a parallel shear
+    let c0 = |cond: &'static str| c.per_seed(move |_, k| l.rows(cond, k).first().and_then(|r| r.c_avg_pro));
+    let early = |cond: &'static str| c.per_seed(move |_, k| mean_in(l.rows(cond, k), Window::Early, |r| r.c_avg_pro));
+    let late = |cond: &'static str| c.per_seed(move |_, k| c.late_mean(cond, k, |r| r.c_avg_pro));
+    let diff = |a: &[Option<f64>], b: &[Option<f64>]| -> Vec<Option<f64>> {
+        a.iter().zip(b).map(|(x, y)| Some((*x)? - (*y)?)).collect()
+    };
+    let drop_along = diff(&early("along"), &c0("along"));
+    let drop_none = diff(&early("none"), &c0("none"));
+    out.push(criterion(
+        "polar.along.c_avg_drop",
+        &["along", "none"],
+        "Shear along the polarity: an early drop of c_avg^pro (the front is flattened).",
+        "early mean c_avg^pro − its start value is lower with shear along than without (paired by seed)",
+        vec![
+            m("c_avg^pro at the start", "1/l_min", &c0("along")),
+            m("early change of c_avg^pro, along", "1/l_min", &drop_along),
+            m("early change of c_avg^pro, none", "1/l_min", &drop_none),
+        ],
+        judge(&[&drop_along, &drop_none], |v| v[0] < v[1]),
+        false,
+    ));
+    let rec = diff(&late("along"), &early("along"));
+    let vs_none = diff(&late("along"), &late("none"));
+    out.push(criterion(
+        "polar.along.c_avg_recovery",
+        &["along", "none"],
+        "… then c_avg^pro recovers; at long times it is slightly higher than without shear.",
+        "late mean c_avg^pro > early mean c_avg^pro with shear along (the late difference to no shear is reported)",
+        vec![
+            m("late − early c_avg^pro, along", "1/l_min", &rec),
+            m("late c_avg^pro, along − none", "1/l_min", &vs_none),
+        ],
+        judge(&[&rec], |v| v[0] > 0.0),
+        false,
+    ));
+    out
+}
+
+fn two_arc(c: &Ctx<'_>) -> Vec<Criterion> {
+    let l = c.l;
+    let mut out = Vec::new();
+    let x = [1.0, 0.0];
+    let y = [0.0, 1.0];
+    let d_along = c.per_seed(|_, k| rate_along(l.rows("along", k), flow(l.rows("along", k))));
+    let d_perp = c.per_seed(|_, k| rate_along(l.rows("perpendicular", k), flow(l.rows("perpendicular", k))));
+    let n_x = c.per_seed(|_, k| rate_along(l.rows("none", k), x));
+    let n_y = c.per_seed(|_, k| rate_along(l.rows("none", k), y));
+    out.push(criterion(
+        "two-arc.drift_with_flow",
+        &["along", "perpendicular", "none"],
+        "With shear (along or perpendicular to the body axis) the CoM moves with the flow.",
+        "displacement along the flow per τ > 0 and > the unsheared run's displacement along the same direction, for both sheared conditions (paired by seed)",
+        vec![
+            m("along the flow per τ, shear along the body axis (+x)", "l_min/τ", &d_along),
+            m("along the flow per τ, shear perpendicular (+y)", "l_min/τ", &d_perp),
+            m("along +x per τ, none", "l_min/τ", &n_x),
+            m("along +y per τ, none", "l_min/τ", &n_y),
+        ],
+        judge(&[&d_along, &n_x, &d_perp, &n_y], |v| {
+            v[0] > 0.0 && v[0] > v[1] && v[2] > 0.0 && v[2] > v[3]
+        }),
+        false,
+    ));
+    let net0 = c.per_seed(|_, k| net_rate(l.rows("none", k)));
+    out.push(criterion(
+        "two-arc.none.non_motile",
+        &["none", "along"],
+        "Without shear the two-arc vesicle is essentially non-motile.",
+        "|Δr| per τ without shear < the drift along the flow per τ with shear along the body axis (paired by seed)",
+        vec![
+            m("net displacement per τ, none", "l_min/τ", &net0),
+            m("along the flow per τ, shear along", "l_min/τ", &d_along),
+        ],
+        judge(&[&net0, &d_along], |v| v[0] < v[1]),
+        false,
+    ));
+    let th_start = |cond: &'static str| {
+        c.per_seed(move |_, k| mean_in(l.rows(cond, k), Window::Start, |r| Some(r.theta_ax * DEG)))
+    };
+    let th_late = |cond: &'static str| c.per_seed(move |_, k| c.late_mean(cond, k, |r| Some(r.theta_ax * DEG)));
+    let (s, e) = (th_start("along"), th_late("along"));
+    out.push(criterion(
+        "two-arc.along.theta_ax_to_90",
+        &["along"],
+        "Shear along the body axis: the long axis rotates to perpendicular to the flow (θ_ax → 90°), the stable state.",
+        &format!("late mean θ_ax > {THETA_AX_PERP}°"),
+        vec![m("θ_ax at the start", "deg", &s), m("θ_ax late mean", "deg", &e)],
+        judge(&[&e], |v| v[0] > THETA_AX_PERP),
+        false,
+    ));
+    let (s, e) = (th_start("perpendicular"), th_late("perpendicular"));
+    out.push(criterion(
+        "two-arc.perpendicular.theta_ax_stays_90",
+        &["perpendicular"],
+        "Shear perpendicular to the body axis: θ_ax stays ≈ 90°.",
+        &format!("late mean θ_ax > {THETA_AX_PERP}°"),
+        vec![m("θ_ax at the start", "deg", &s), m("θ_ax late mean", "deg", &e)],
+        judge(&[&e], |v| v[0] > THETA_AX_PERP),
+        false,
+    ));
+    let ea = c.per_seed(|_, k| early_rate_along(l.rows("along", k), x, 0.25));
+    let ep = c.per_seed(|_, k| early_rate_along(l.rows("perpendicular", k), y, 0.25));
+    out.push(criterion(
+        "two-arc.along.faster_initially",
+        &["along", "perpendicular"],
+        "Shear along the body axis moves the vesicle initially faster than perpendicular shear.",
+        "displacement along the flow per τ over the first quarter of the run: along > perpendicular (paired by seed)",
+        vec![
+            m("first-quarter drift along the flow, along", "l_min/τ", &ea),
+            m("first-quarter drift along the flow, perpendicular", "l_min/τ", &ep),
+        ],
+        judge(&[&ea, &ep], |v| v[0] > v[1]),
+        false,
+    ));
+    // arcs
+    let arcs: Vec<Option<ArcStats>> = l
+        .seeds
+        .iter()
+        .enumerate()
+        .map(|(i, &k)| {
+            let run = l.runs.get(&("along".to_string(), k))?;
+            arc_stats(run, l.n_proteins(i)?, flow(&run.obs))
+        })
+        .collect();
+    let pick = |f: fn(&ArcStats) -> f64| arcs.iter().map(|a| a.as_ref().map(f)).collect::<Vec<_>>();
+    let (r1, r2, e1, e2, nf) = (
+        pick(|a| a.r_down),
+        pick(|a| a.r_up),
+        pick(|a| a.eff_down),
+        pick(|a| a.eff_up),
+        pick(|a| a.frames as f64),
+    );
+    out.push(criterion(
+        "two-arc.along.arc_radii",
+        &["along"],
+        "Circle fits of the two arcs: the downstream arc (arc-1) is flatter, e.g. R1 = 10.2 vs R2 = 7.4.",
+        &format!(
+            "mean R of the downstream arc > upstream arc, over frames where both of the two largest clusters hold ≥ {ARC_MIN_FRACTION}·N_c and differ in size by ≤ {ARC_MAX_SIZE_RATIO}×; downstream = the larger F_k·v"
+        ),
+        vec![
+            m("R downstream (arc-1)", "l_min", &r1),
+            m("R upstream (arc-2)", "l_min", &r2),
+            m("frames used", "frames", &nf),
+        ],
+        judge(&[&r1, &r2], |v| v[0] > v[1]),
+        false,
+    ));
+    out.push(criterion(
+        "two-arc.along.arc_efficiency",
+        &["along"],
+        "Shear-induced polarization: arc-1 (downstream) is more efficient, |F_k,x|/N_k larger.",
+        "mean |F_k·v|/N_k of the downstream arc > upstream arc (same frames as the radii)",
+        vec![
+            m("|F_k·v|/N_k downstream", "k_BT/l_min", &e1),
+            m("|F_k·v|/N_k upstream", "k_BT/l_min", &e2),
+        ],
+        judge(&[&e1, &e2], |v| v[0] > v[1]),
+        false,
+    ));
+    let pol = c.per_seed(|i, k| {
+        let nc = l.n_proteins(i)? as f64 * l.group.active_force();
+        let r = l.rows("along", k);
+        let v = flow(r);
+        mean_in(r, Window::Early, |o| Some((o.fact_x * v[0] + o.fact_y * v[1]) / nc))
+    });
+    out.push(criterion(
+        "two-arc.along.shear_polarization",
+        &["along"],
+        "Shear along the body axis: net F_act,x > 0 early (shear-induced polarization).",
+        "early mean F_act·v / (N_c F) > 0",
+        vec![m("early F_act·v / (N_c F)", "1", &pol)],
+        judge(&[&pol], |v| v[0] > 0.0),
+        false,
+    ));
+    out
+}
+
+/// Time-averaged arc quantities of a two-arc run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ArcStats {
+    /// Mean circle-fit radius of the downstream arc.
+    pub r_down: f64,
+    /// … of the upstream arc.
+    pub r_up: f64,
+    /// Mean |F_k·v|/N_k downstream.
+    pub eff_down: f64,
+    /// … upstream.
+    pub eff_up: f64,
+    /// Frames used.
+    pub frames: usize,
+}
+
+/// The arc averages of a run (`None` if no frame qualifies).
+pub fn arc_stats(run: &RunSeries, n_proteins: usize, v: [f64; 2]) -> Option<ArcStats> {
+    let mut by_frame: HashMap<u64, Vec<&ClusterRow>> = HashMap::new();
+    for r in &run.clusters {
+        by_frame.entry(r.frame).or_default().push(r);
+    }
+    let (mut s, mut n) = ([0.0; 4], 0usize);
+    for o in &run.obs {
+        let Some(rows) = by_frame.get(&o.frame) else { continue };
+        let mut rows = rows.clone();
+        rows.sort_by_key(|r| std::cmp::Reverse(r.size));
+        if rows.len() < 2 {
+            continue;
+        }
+        let (a, b) = (rows[0], rows[1]);
+        let min = ARC_MIN_FRACTION * n_proteins as f64;
+        if (b.size as f64) < min || a.size as f64 > ARC_MAX_SIZE_RATIO * b.size as f64 {
+            continue;
+        }
+        let (Some(ra), Some(rb)) = (a.arc_radius, b.arc_radius) else {
+            continue;
+        };
+        let pa = a.fx * v[0] + a.fy * v[1];
+        let pb = b.fx * v[0] + b.fy * v[1];
+        let ((rd, pd, nd), (ru, pu, nu)) = if pa >= pb {
+            ((ra, pa, a.size), (rb, pb, b.size))
+        } else {
+            ((rb, pb, b.size), (ra, pa, a.size))
+        };
+        s[0] += rd;
+        s[1] += ru;
+        s[2] += pd.abs() / nd as f64;
+        s[3] += pu.abs() / nu as f64;
+        n += 1;
+    }
+    (n > 0).then(|| {
+        let k = n as f64;
+        ArcStats {
+            r_down: s[0] / k,
+            r_up: s[1] / k,
+            eff_down: s[2] / k,
+            eff_up: s[3] / k,
+            frames: n,
+        }
+    })
+}
+
+fn spread(c: &Ctx<'_>) -> Vec<Criterion> {
+    let l = c.l;
+    let g = l.group.name();
+    let mut out = Vec::new();
+    let dx = c.per_seed(|_, k| rate_along(l.rows("x", k), [1.0, 0.0]));
+    let dy = c.per_seed(|_, k| rate_along(l.rows("y", k), [0.0, 1.0]));
+    let nx = c.per_seed(|_, k| rate_along(l.rows("none", k), [1.0, 0.0]));
+    let ny = c.per_seed(|_, k| rate_along(l.rows("none", k), [0.0, 1.0]));
+    let net0 = c.per_seed(|_, k| net_rate(l.rows("none", k)));
+    let paper_drift = if l.group == Group::Pancake {
+        "With shear the pancake slides with the flow."
+    } else {
+        "With shear the weakly spread vesicle moves with the flow (mixed rolling and sliding)."
+    };
+    out.push(criterion(
+        &format!("{g}.none.no_drift"),
+        &["none", "x", "y"],
+        "Without shear: no net drift (stays in place / non-motile).",
+        &format!(
+            "|Δr| per τ without shear ≤ {NO_DRIFT_RATIO} × the mean drift along the flow per τ of the +x and +y runs (paired by seed)"
+        ),
+        vec![
+            m("net displacement per τ, none", "l_min/τ", &net0),
+            m("along the flow per τ, +x", "l_min/τ", &dx),
+            m("along the flow per τ, +y", "l_min/τ", &dy),
+        ],
+        judge(&[&net0, &dx, &dy], |v| v[0] <= NO_DRIFT_RATIO * 0.5 * (v[1] + v[2])),
+        false,
+    ));
+    out.push(criterion(
+        &format!("{g}.drift_with_flow"),
+        &["x", "y", "none"],
+        paper_drift,
+        "displacement along the flow per τ > 0 and > the unsheared run's displacement along the same direction, for +x and +y (paired by seed)",
+        vec![
+            m("along +x per τ, shear +x", "l_min/τ", &dx),
+            m("along +y per τ, shear +y", "l_min/τ", &dy),
+            m("along +x per τ, none", "l_min/τ", &nx),
+            m("along +y per τ, none", "l_min/τ", &ny),
+        ],
+        judge(&[&dx, &nx, &dy, &ny], |v| {
+            v[0] > 0.0 && v[0] > v[1] && v[2] > 0.0 && v[2] > v[3]
+        }),
+        false,
+    ));
+    let w = |cond: &'static str| c.per_seed(move |_, k| c.late_mean(cond, k, |r| Some(r.w_ad)));
+    let a = |cond: &'static str| c.per_seed(move |_, k| c.late_mean(cond, k, |r| r.adhered_area));
+    let (w0, wx, wy) = (w("none"), w("x"), w("y"));
+    let weakly = l.group == Group::WeaklySpread;
+    out.push(criterion(
+        &format!("{g}.adhesion_with_shear"),
+        &["x", "y", "none"],
+        if weakly {
+            "With shear the adhesion is weaker (W_ad less negative)."
+        } else {
+            "Not stated in the paper for the pancake (reported for completeness)."
+        },
+        "late W_ad with shear (+x and +y) > without shear, i.e. less negative (paired by seed)",
+        vec![
+            m("late W_ad, none", "k_BT", &w0),
+            m("late W_ad, +x", "k_BT", &wx),
+            m("late W_ad, +y", "k_BT", &wy),
+            m("late A_ad, none", "l_min²", &a("none")),
+            m("late A_ad, +x", "l_min²", &a("x")),
+            m("late A_ad, +y", "l_min²", &a("y")),
+        ],
+        judge(&[&wx, &wy, &w0], |v| v[0] > v[2] && v[1] > v[2]),
+        !weakly,
+    ));
+    if !weakly {
+        let pol = |cond: &'static str| {
+            c.per_seed(move |i, k| {
+                let full = l.n_proteins(i)? as f64 * l.group.active_force();
+                c.late_mean(cond, k, |r| Some(r.fact_xy / full))
+            })
+        };
+        let (p0, px, py) = (pol("none"), pol("x"), pol("y"));
+        out.push(criterion(
+            "pancake.no_polarization",
+            &["x", "y", "none"],
+            "With shear the pancake shows no significant polarization (the active force does not contribute).",
+            &format!("late mean |F_act,xy| / (N_c F) ≤ {PANCAKE_MAX_POLARIZATION} with shear +x and +y"),
+            vec![
+                m("late |F_act,xy| / (N_c F), none", "1", &p0),
+                m("late |F_act,xy| / (N_c F), +x", "1", &px),
+                m("late |F_act,xy| / (N_c F), +y", "1", &py),
+            ],
+            judge(&[&px, &py], |v| {
+                v[0] <= PANCAKE_MAX_POLARIZATION && v[1] <= PANCAKE_MAX_POLARIZATION
+            }),
+            false,
+        ));
+    }
+    out
+}
+
+/// Fig. S1's condition name for row `row` and shear rate `a`.
+pub fn fig_s1_name(row: char, a: f64) -> String {
+    format!("row-{row}_a{a}")
+}
+
+fn fig_s1(c: &Ctx<'_>) -> Vec<Criterion> {
+    let mut out = Vec::new();
+    let area = |row: char, a: f64| {
+        let name = fig_s1_name(row, a);
+        c.per_seed(move |_, k| c.late_mean(&name, k, |r| r.adhered_area))
+    };
+    let what = |row: char| match row {
+        'a' => "protein-free",
+        'b' => "passive 3.45 %",
+        'c' => "active F = 0.5, 3.45 %",
+        _ => "passive 6.91 %",
+    };
+    for row in ['a', 'b', 'c', 'd'] {
+        let cols: Vec<Vec<Option<f64>>> = FIG_S1_RATES.iter().map(|&a| area(row, a)).collect();
+        let refs: Vec<&[Option<f64>]> = cols.iter().map(|v| &v[..]).collect();
+        out.push(criterion(
+            &format!("fig-s1.row_{row}.area_falls_with_a"),
+            &FIG_S1_RATES.map(|a| fig_s1_name(row, a)).iter().map(String::as_str).collect::<Vec<_>>(),
+            "The adhered area decreases monotonically with the shear rate a, in every row.",
+            "late A_ad strictly decreasing over a = 0, 0.005, 0.01, 0.012 (per seed: the seed's four runs share the protein placement)",
+            FIG_S1_RATES
+                .iter()
+                .zip(&cols)
+                .map(|(a, v)| m(&format!("late A_ad, row {row} ({}), a = {a}", what(row)), "l_min²", v))
+                .collect(),
+            judge(&refs, |v| v.windows(2).all(|w| w[1] < w[0])),
+            false,
+        ));
+    }
+    let pair = |id: &str, hi: char, lo: char, paper: &str, rates: &[f64]| {
+        let his: Vec<Vec<Option<f64>>> = rates.iter().map(|&a| area(hi, a)).collect();
+        let los: Vec<Vec<Option<f64>>> = rates.iter().map(|&a| area(lo, a)).collect();
+        let mut cols: Vec<&[Option<f64>]> = Vec::new();
+        let mut measured = Vec::new();
+        for (k, &a) in rates.iter().enumerate() {
+            cols.push(&his[k]);
+            cols.push(&los[k]);
+            let d: Vec<Option<f64>> = his[k].iter().zip(&los[k]).map(|(x, y)| Some((*x)? - (*y)?)).collect();
+            measured.push(m(&format!("A_ad(row {hi}) − A_ad(row {lo}), a = {a}"), "l_min²", &d));
+        }
+        let names: Vec<String> = rates
+            .iter()
+            .flat_map(|&a| [fig_s1_name(hi, a), fig_s1_name(lo, a)])
+            .collect();
+        criterion(
+            id,
+            &names.iter().map(String::as_str).collect::<Vec<_>>(),
+            paper,
+            &format!(
+                "late A_ad(row {hi}) > A_ad(row {lo}) at every a in {{{}}}",
+                rates.iter().map(|a| a.to_string()).collect::<Vec<_>>().join(", ")
+            ),
+            measured,
+            judge(&cols, |v| v.chunks(2).all(|p| p[0] > p[1])),
+            false,
+        )
+    };
+    out.push(pair(
+        "fig-s1.density_spreads_more",
+        'd',
+        'b',
+        "At fixed a, a higher protein density spreads more (d > b).",
+        &FIG_S1_RATES,
+    ));
+    out.push(pair(
+        "fig-s1.active_spreads_more",
+        'c',
+        'b',
+        "At fixed a, active proteins spread more than passive ones at the same density (c > b).",
+        &FIG_S1_RATES,
+    ));
+    let top = FIG_S1_RATES[FIG_S1_RATES.len() - 1];
+    out.push(pair(
+        "fig-s1.passive_mitigate_lifting",
+        'b',
+        'a',
+        "Passive proteins mitigate the lifting (b vs a).",
+        &[top],
+    ));
+    let zc = |a: f64| {
+        let name = fig_s1_name('a', a);
+        c.per_seed(move |_, k| c.late_mean(&name, k, |r| Some(r.com_z)))
+    };
+    let nad = |a: f64| {
+        let name = fig_s1_name('a', a);
+        c.per_seed(move |_, k| c.late_mean(&name, k, |r| r.n_adhered.map(|n| n as f64)))
+    };
+    let (z0, z1, n0, n1) = (zc(0.0), zc(top), nad(0.0), nad(top));
+    out.push(criterion(
+        "fig-s1.row_a.lifts",
+        &[&fig_s1_name('a', 0.0), &fig_s1_name('a', top)],
+        "The protein-free vesicle lifts and tends to detach at the largest a.",
+        &format!("late CoM height higher and N_ad lower at a = {top} than at a = 0 (row a)"),
+        vec![
+            m("late com_z, row a, a = 0", "l_min", &z0),
+            m(&format!("late com_z, row a, a = {top}"), "l_min", &z1),
+            m("late N_ad, row a, a = 0", "vertices", &n0),
+            m(&format!("late N_ad, row a, a = {top}"), "vertices", &n1),
+        ],
+        judge(&[&z1, &z0, &n1, &n0], |v| v[0] > v[1] && v[2] < v[3]),
+        false,
+    ));
+    out
+}
+
+/// The criteria of the loaded group. A criterion whose seeds include one
+/// with an unformed phenotype is `inconclusive` whatever its rule says.
+pub fn criteria(l: &Loaded) -> Vec<Criterion> {
+    let c = Ctx {
+        l,
+        late: l.group.late_fraction(),
+    };
+    let mut out = match l.group {
+        Group::Polar => polar(&c),
+        Group::TwoArc => two_arc(&c),
+        Group::WeaklySpread | Group::Pancake => spread(&c),
+        Group::FigS1 => fig_s1(&c),
+    };
+    let unformed: Vec<usize> = l
+        .seeds
+        .iter()
+        .zip(&l.phenotypes)
+        .filter(|(_, p)| p.as_ref().is_some_and(|p| !p.formed))
+        .map(|(&k, _)| k)
+        .collect();
+    let unfinished: Vec<String> = l
+        .runs
+        .iter()
+        .filter(|(_, r)| r.status.as_deref() != Some("finished"))
+        .map(|((c, k), _)| shear::run_name(c, *k))
+        .collect();
+    let missing: Vec<String> = l
+        .seeds
+        .iter()
+        .flat_map(|&k| l.conditions.iter().map(move |c| (c.name.clone(), k)))
+        .filter(|key| !l.runs.contains_key(key))
+        .map(|(c, k)| shear::run_name(&c, k))
+        .collect();
+    for cr in &mut out {
+        let mut notes = Vec::new();
+        if !unformed.is_empty() && !cr.informational {
+            cr.reproduced = Verdict::Inconclusive;
+            notes.push(format!(
+                "the phenotype did not form (criterion not met within the sweep budget) for seed(s) {unformed:?}"
+            ));
+        }
+        if cr.per_seed.iter().any(Option::is_none) {
+            notes.push("some seeds have no value (missing or too short runs)".into());
+        }
+        if let Some(b) = &l.budget_note {
+            notes.push(b.clone());
+        }
+        if l.seeds.len() < 3 {
+            notes.push(format!("only {} seed(s); the issue asks for ≥ 3", l.seeds.len()));
+        }
+        let mine: Vec<&String> = unfinished
+            .iter()
+            .chain(&missing)
+            .filter(|n| cr.conditions.iter().any(|c| n.starts_with(&format!("{c}_seed-"))))
+            .collect();
+        if !mine.is_empty() {
+            notes.push(format!("unfinished or missing runs: {mine:?}"));
+        }
+        if !notes.is_empty() {
+            cr.note = Some(notes.join("; "));
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(frame: u64, x: f64, y: f64, phi_deg: Option<f64>) -> Observables {
+        let names = "frame stage sweep time_tau com_x com_y com_z vcm_x vcm_y vcm fact_x fact_y fact_z fact_xy \
+            polarity_angle fsh_x fsh_y fsh_z fsh_node_max flow_x flow_y phi phi_signed theta_ax c_avg_pro h_avg_pro \
+            w_b w_d w_ad w_conservative n_adhered adhered_area adhered_triangle_area axis_x axis_y elongation \
+            n_clusters largest_cluster second_cluster protein_bonds acc_vertex acc_flip acc_exchange flip_degree_cap \
+            area volume reduced_volume min_z height energy_drift work_sum";
+        let header: Vec<&str> = names.split_whitespace().collect();
+        let values: Vec<String> = header
+            .iter()
+            .map(|h| match *h {
+                "frame" | "stage" | "n_clusters" | "largest_cluster" | "second_cluster" | "protein_bonds" => {
+                    if *h == "frame" {
+                        frame.to_string()
+                    } else {
+                        "0".into()
+                    }
+                }
+                "sweep" => (frame * 2000).to_string(),
+                "time_tau" => (frame as f64).to_string(),
+                "com_x" => x.to_string(),
+                "com_y" => y.to_string(),
+                "fact_x" | "fact_xy" | "flow_x" | "axis_x" | "elongation" => "1".into(),
+                "polarity_angle" | "com_z" | "theta_ax" => "0".into(),
+                h if h.starts_with("vcm") || h.starts_with("acc_") || h.starts_with("phi") => String::new(),
+                "c_avg_pro"
+                | "h_avg_pro"
+                | "n_adhered"
+                | "adhered_area"
+                | "adhered_triangle_area"
+                | "flip_degree_cap"
+                | "energy_drift"
+                | "work_sum" => String::new(),
+                _ => "0".into(),
+            })
+            .collect();
+        let text = format!("{}\n{}\n", header.join(","), values.join(","));
+        let mut rdr = csv::Reader::from_reader(text.as_bytes());
+        let mut r: Observables = rdr.deserialize().next().unwrap().unwrap();
+        r.phi = phi_deg.map(|p| p / DEG);
+        r
+    }
+
+    #[test]
+    fn windows_cover_the_documented_frames() {
+        assert_eq!(window(10, Window::Start), 0..3);
+        assert_eq!(window(10, Window::Early), 1..4);
+        assert_eq!(window(101, Window::Early), 1..11);
+        assert_eq!(window(8, Window::Late(0.25)), 6..8);
+        assert_eq!(window(8, Window::First(0.25)), 0..2);
+        assert_eq!(window(1, Window::Early), 0..0);
+    }
+
+    #[test]
+    fn u_turn_time_and_rates() {
+        // φ rises linearly 0° → 180° over 19 frames, CoM moves 1 l_min/τ along +x
+        let rows: Vec<Observables> = (0..20)
+            .map(|k| row(k, k as f64, 0.0, Some(180.0 * k as f64 / 19.0)))
+            .collect();
+        // φ > 120° from frame 13 (123.2°) on
+        assert_eq!(time_above(&rows, 120.0), Some(13.0));
+        assert_eq!(time_above(&rows, 181.0), None);
+        assert!((net_rate(&rows).unwrap() - 1.0).abs() < 1e-12);
+        assert!((rate_along(&rows, [0.0, 1.0]).unwrap()).abs() < 1e-12);
+        assert!((autocorrelation(&rows, 5).unwrap() - 1.0).abs() < 1e-12);
+        let late = mean_in(&rows, Window::Late(0.25), |r| r.phi.map(|p| p * DEG)).unwrap();
+        assert!(late > 150.0, "{late}");
+    }
+
+    #[test]
+    fn arc_stats_name_the_downstream_arc_by_its_pull() {
+        let obs = vec![row(0, 0.0, 0.0, None), row(1, 0.0, 0.0, None)];
+        let cl = |frame, cluster, size, fx, r| ClusterRow {
+            frame,
+            sweep: frame * 2000,
+            cluster,
+            size,
+            fx,
+            fy: 0.0,
+            fz: 0.0,
+            cx: 0.0,
+            cy: 0.0,
+            cz: 0.0,
+            arc_radius: Some(r),
+            arc_rms: Some(0.1),
+        };
+        let run = RunSeries {
+            obs,
+            clusters: vec![
+                cl(0, 0, 20, -10.0, 7.0),
+                cl(0, 1, 18, 12.0, 10.0),
+                cl(1, 0, 21, 11.0, 11.0),
+                cl(1, 1, 19, -9.0, 7.5),
+                cl(1, 2, 3, 0.0, 1.0),
+            ],
+            status: None,
+        };
+        let a = arc_stats(&run, 50, [1.0, 0.0]).unwrap();
+        assert_eq!(a.frames, 2);
+        assert!(
+            (a.r_down - 10.5).abs() < 1e-12 && (a.r_up - 7.25).abs() < 1e-12,
+            "{a:?}"
+        );
+        assert!(a.eff_down > a.eff_up);
+        // arcs too unequal: 30 vs 8 proteins
+        let lopsided = RunSeries {
+            clusters: vec![cl(0, 0, 30, 1.0, 5.0), cl(0, 1, 8, -1.0, 5.0)],
+            ..run
+        };
+        assert!(arc_stats(&lopsided, 50, [1.0, 0.0]).is_none());
+    }
+}

@@ -1,0 +1,584 @@
+//! The phenotype stage (MODEL.md §2.4 steps 1–4): from the dipyramid with
+//! random proteins at the group's (E_ad, F, ρ), without shear, run block by
+//! block (a block is [`CHECK_EVERY_FRAMES`] frames) until the phenotype
+//! criterion of [`criteria`] holds or the maximum number of
+//! sweeps is reached; orient the final state and save it as
+//! `phenotypes/seed-K.vtu` with `phenotypes/seed-K.json`.
+//!
+//! Each seed is an ordinary `minicell run` in `phenotypes/seed-K/`
+//! (scene `phenotypes/seed-K.toml`), driven with `--stop-after` block by
+//! block and continued with `resume`, so an interrupted phenotype stage
+//! continues where it stopped, bit for bit.
+
+use std::collections::HashMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use indicatif::ProgressBar;
+use minicell::{builder, Mesh, Vec3};
+use serde::{Deserialize, Serialize};
+
+use super::criteria::{self, Evaluation, FrameData, FrameMetrics, Phenotype, Tracker, CHECK_EVERY_FRAMES};
+use super::csvtail::CsvTail;
+use super::groups::{self, Group};
+use super::Plan;
+use crate::checkpoint;
+use crate::error::{Error, Result};
+use crate::observables::{self, ClusterRow, Observables};
+use crate::run::{self, RunEnd, RunOptions};
+
+/// Snapshot cadence of the phenotype run, in frames.
+pub const PHENOTYPE_SNAPSHOT_EVERY: u64 = 100;
+
+/// How a phenotype is oriented before it is saved (MODEL.md §2.4 step 3).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Orientation {
+    /// No rotation.
+    None,
+    /// The x–y total active force along +x.
+    Polarity,
+    /// The body axis (gyration tensor) along x.
+    BodyAxis,
+}
+
+/// The phenotype of a group (`None` for Fig. S1).
+pub fn phenotype_of(group: Group) -> Option<Phenotype> {
+    match group {
+        Group::Polar => Some(Phenotype::PolarCrescent),
+        Group::TwoArc => Some(Phenotype::TwoArc),
+        Group::WeaklySpread => Some(Phenotype::WeaklySpread),
+        Group::Pancake => Some(Phenotype::Pancake),
+        Group::FigS1 => None,
+    }
+}
+
+/// How a group's phenotype is oriented.
+pub fn orientation_of(group: Group) -> Orientation {
+    match group {
+        Group::Polar => Orientation::Polarity,
+        Group::TwoArc => Orientation::BodyAxis,
+        _ => Orientation::None,
+    }
+}
+
+/// `phenotypes/seed-K.json`: what made a phenotype snapshot.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PhenotypeRecord {
+    /// The group.
+    pub group: String,
+    /// Seed index K.
+    pub seed_index: usize,
+    /// The phenotype run's seed.
+    pub seed: u64,
+    /// The snapshot file (next to this JSON).
+    pub vtu: String,
+    /// Dipyramid subdivision of the initial mesh.
+    pub nshell: usize,
+    /// Vertices.
+    pub n_vertices: usize,
+    /// Proteins N_c.
+    pub n_proteins: usize,
+    /// Substrate height z_ad (the shear runs must use the same).
+    pub substrate_height: f64,
+    /// E_ad.
+    pub adhesion_strength: f64,
+    /// F.
+    pub active_force: f64,
+    /// Sweeps per frame.
+    pub frame_sweeps: u64,
+    /// The criterion could not hold before this many sweeps.
+    pub min_sweeps: u64,
+    /// The run stopped at this many sweeps at the latest.
+    pub max_sweeps: u64,
+    /// Sweeps done (the snapshot's age).
+    pub sweeps: u64,
+    /// The phenotype criterion held at the end.
+    pub formed: bool,
+    /// Protein-exchange trials per vertex per sweep during the phenotype run.
+    pub exchange_rate: f64,
+    /// Whether the exchange move was used (rate > 0).
+    pub exchange_used: bool,
+    /// The phenotype.
+    pub phenotype: Phenotype,
+    /// The criterion in words.
+    pub criterion: String,
+    /// The criterion's state at the end (quantities, streak, window tests).
+    pub evaluation: Evaluation,
+    /// The thresholds in force.
+    pub thresholds: serde_json::Value,
+    /// The rotation applied before saving.
+    pub orientation: Orientation,
+    /// Its angle (radians, about z through the CoM).
+    pub rotation_rad: f64,
+    /// The phenotype run's scene (TOML).
+    pub scene: String,
+    /// Wall time of the phenotype run, all calls together (s).
+    pub wall_time_s: f64,
+    /// Crate version that wrote it.
+    pub minicell_version: String,
+    /// Git commit of that build.
+    pub git_hash: String,
+}
+
+impl PhenotypeRecord {
+    /// Reads `path`, naming it in errors.
+    pub fn read(path: &Path) -> Result<PhenotypeRecord> {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, "read", &e))?;
+        serde_json::from_str(&text).map_err(|e| {
+            Error::input(format!(
+                "{}: not a phenotype record written by `minicell reproduce --stage phenotype`: {e}",
+                path.display()
+            ))
+        })
+    }
+}
+
+/// `phenotypes/seed-K.vtu`, `.json`, `.toml` and the run directory `seed-K/`.
+pub fn paths(dir: &Path, k: usize) -> (PathBuf, PathBuf, PathBuf, PathBuf) {
+    let p = dir.join("phenotypes");
+    (
+        p.join(format!("seed-{k}.vtu")),
+        p.join(format!("seed-{k}.json")),
+        p.join(format!("seed-{k}.toml")),
+        p.join(format!("seed-{k}")),
+    )
+}
+
+/// The scene text of seed K's phenotype run.
+pub fn scene_text(plan: &Plan, k: usize) -> String {
+    let g = plan.group;
+    let nc = groups::scaled_proteins(g.proteins(), plan.n_vertices);
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "# minicell reproduce {}: phenotype stage, seed index {k} (MODEL.md §2.4 step 2: no shear)",
+        g.name()
+    );
+    let _ = writeln!(
+        s,
+        "description = \"{}: phenotype, E_ad = {}, F = {}, N_c = {nc}, no shear\"",
+        g.title(),
+        g.adhesion(),
+        g.active_force()
+    );
+    let _ = writeln!(s, "seed = {}\n", plan.phenotype_seed(k));
+    let _ = writeln!(s, "[mesh]\nnshell = {}\n", plan.nshell);
+    let placement = if plan.seeded { g.seeded_placement() } else { "" };
+    let _ = writeln!(
+        s,
+        "[proteins]\ncount = {nc}\nspontaneous_curvature = {:?}\n{placement}",
+        groups::C0
+    );
+    let _ = writeln!(s, "[substrate]\nheight = {:?}\n", plan.substrate_height());
+    physics(&mut s, g.active_force(), g.adhesion());
+    moves(&mut s, plan.exchange);
+    let _ = writeln!(
+        s,
+        "[run]\nsweeps = {}\nframe_sweeps = {}\nsnapshot_every = {PHENOTYPE_SNAPSHOT_EVERY}",
+        plan.phenotype_max_sweeps, plan.frame_sweeps
+    );
+    s
+}
+
+/// `[physics]` without shear.
+pub(super) fn physics(s: &mut String, force: f64, adhesion: f64) {
+    let _ = writeln!(
+        s,
+        "[physics]\nbending_rigidity = {:?}\nbinding_energy = {:?}\nactive_force = {force:?}\nadhesion_strength = {adhesion:?}\nadhesion_cutoff = {:?}",
+        groups::KAPPA,
+        groups::BINDING,
+        groups::ADHESION_CUTOFF
+    );
+}
+
+/// `[moves]` with the given exchange rate.
+pub(super) fn moves(s: &mut String, exchange: f64) {
+    let _ = writeln!(
+        s,
+        "\n[moves]\nstep_size = {:?}\nmax_bond_length = {:?}\nprotein_exchanges_per_vertex = {exchange:?}\n",
+        groups::STEP_SIZE,
+        groups::MAX_BOND
+    );
+}
+
+/// Σ n̂_out over the protein vertices (the direction of the total active force).
+pub fn polarity(mesh: &Mesh) -> Vec3 {
+    let mut s = Vec3::zeros();
+    for i in 0..mesh.n_vertices() {
+        if mesh.is_protein(i) {
+            s += mesh.vertex_geometry(i).normal;
+        }
+    }
+    s
+}
+
+/// Rotates `mesh` about z through its CoM as `how` says; returns the angle.
+/// A polarity (or body axis) with no x–y component leaves it unrotated.
+pub fn orient(mesh: &mut Mesh, how: Orientation) -> f64 {
+    let angle = match how {
+        Orientation::None => return 0.0,
+        Orientation::Polarity => {
+            let p = polarity(mesh);
+            if p.x == 0.0 && p.y == 0.0 {
+                return 0.0;
+            }
+            -p.y.atan2(p.x)
+        }
+        Orientation::BodyAxis => {
+            let a = observables::body_axis(mesh.positions()).axis;
+            -a[1].atan2(a[0])
+        }
+    };
+    let c = mesh.center_of_mass();
+    mesh.rotate_about_z(angle, c.x, c.y);
+    angle
+}
+
+/// A small VTU of a phenotype: positions (shortest round-trip text, so
+/// they read back bit for bit), triangles, `spontaneous_curvature`,
+/// `protein`, `cluster_id`, and the sweep count as field data.
+pub fn phenotype_vtu(mesh: &Mesh, sweep: u64, seed: u64) -> String {
+    let n = mesh.n_vertices();
+    let nt = mesh.n_triangles();
+    let cl = observables::clusters(mesh);
+    let mut s = String::with_capacity(120 * n);
+    s.push_str("<?xml version=\"1.0\"?>\n");
+    let _ = writeln!(
+        s,
+        "<!-- minicell {} (git {}) phenotype snapshot, seed {seed}, sweep {sweep} -->",
+        env!("CARGO_PKG_VERSION"),
+        crate::GIT_HASH
+    );
+    s.push_str("<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n  <UnstructuredGrid>\n    <FieldData>\n");
+    let _ = writeln!(
+        s,
+        "      <DataArray type=\"UInt64\" Name=\"sweep\" NumberOfTuples=\"1\" format=\"ascii\">{sweep}</DataArray>"
+    );
+    s.push_str("    </FieldData>\n");
+    let _ = writeln!(s, "    <Piece NumberOfPoints=\"{n}\" NumberOfCells=\"{nt}\">");
+    s.push_str("      <PointData Scalars=\"spontaneous_curvature\">\n");
+    let list = |s: &mut String, ty: &str, name: &str, items: Vec<String>| {
+        let _ = writeln!(s, "        <DataArray type=\"{ty}\" Name=\"{name}\" format=\"ascii\">");
+        for chunk in items.chunks(12) {
+            let _ = writeln!(s, "          {}", chunk.join(" "));
+        }
+        s.push_str("        </DataArray>\n");
+    };
+    list(
+        &mut s,
+        "Float64",
+        "spontaneous_curvature",
+        (0..n).map(|i| format!("{}", mesh.spontaneous_curvature(i))).collect(),
+    );
+    list(
+        &mut s,
+        "UInt8",
+        "protein",
+        (0..n).map(|i| (mesh.is_protein(i) as u8).to_string()).collect(),
+    );
+    list(
+        &mut s,
+        "Int32",
+        "cluster_id",
+        cl.id.iter().map(|c| c.to_string()).collect(),
+    );
+    s.push_str("      </PointData>\n      <Points>\n        <DataArray type=\"Float64\" Name=\"Points\" NumberOfComponents=\"3\" format=\"ascii\">\n");
+    for p in mesh.positions() {
+        let _ = writeln!(s, "          {} {} {}", p.x, p.y, p.z);
+    }
+    s.push_str("        </DataArray>\n      </Points>\n      <Cells>\n");
+    list(
+        &mut s,
+        "Int64",
+        "connectivity",
+        mesh.triangles()
+            .iter()
+            .map(|t| format!("{} {} {}", t[0], t[1], t[2]))
+            .collect(),
+    );
+    list(
+        &mut s,
+        "Int64",
+        "offsets",
+        (1..=nt).map(|k| (3 * k).to_string()).collect(),
+    );
+    list(&mut s, "UInt8", "types", (0..nt).map(|_| "5".to_string()).collect());
+    s.push_str("      </Cells>\n    </Piece>\n  </UnstructuredGrid>\n</VTKFile>\n");
+    s
+}
+
+/// Reads the new frames of a run directory into the tracker.
+struct FrameReader {
+    obs: CsvTail,
+    clusters: CsvTail,
+    pending: HashMap<u64, Vec<ClusterRow>>,
+    pending_obs: Vec<Observables>,
+    force: f64,
+}
+
+impl FrameReader {
+    fn new(run_dir: &Path, force: f64) -> FrameReader {
+        FrameReader {
+            obs: CsvTail::new(&run_dir.join("observables.csv")),
+            clusters: CsvTail::new(&run_dir.join("clusters.csv")),
+            pending: HashMap::new(),
+            pending_obs: Vec::new(),
+            force,
+        }
+    }
+
+    /// Feeds every frame whose observables and cluster rows are both on disk.
+    fn feed(&mut self, t: &mut Tracker) -> Result<()> {
+        self.pending_obs.extend(self.obs.read_new::<Observables>()?);
+        for r in self.clusters.read_new::<ClusterRow>()? {
+            self.pending.entry(r.frame).or_default().push(r);
+        }
+        // a frame's rows are written before the next frame's; everything but
+        // possibly the very last frame is complete once the next one appears,
+        // and a block ends with a checkpoint written after both files.
+        for o in self.pending_obs.drain(..) {
+            let cl = self.pending.remove(&o.frame).unwrap_or_default();
+            t.push(FrameData::from_rows(&o, &cl, self.force));
+        }
+        Ok(())
+    }
+}
+
+/// Per-frame series of a phenotype run (for the plots): time (τ), per-frame
+/// quantities and whether the per-frame test passed.
+#[derive(Clone, Debug, Default)]
+pub struct PhenotypeSeries {
+    /// Frame times in τ.
+    pub time_tau: Vec<f64>,
+    /// Per-frame quantities.
+    pub metrics: Vec<FrameMetrics>,
+    /// Per-frame test results.
+    pub passed: Vec<bool>,
+}
+
+/// Reads the per-frame series of seed K's phenotype run (empty if absent).
+pub fn series(plan: &Plan, k: usize) -> Result<PhenotypeSeries> {
+    let Some(kind) = phenotype_of(plan.group) else {
+        return Ok(PhenotypeSeries::default());
+    };
+    let (_, _, _, run_dir) = paths(&plan.dir, k);
+    let mut t = Tracker::new(kind, plan.phenotype_min_sweeps, criteria::STREAK_FRAMES);
+    FrameReader::new(&run_dir, plan.group.active_force()).feed(&mut t)?;
+    let tau = crate::scene::SWEEPS_PER_TAU as f64;
+    Ok(PhenotypeSeries {
+        time_tau: t.frames().iter().map(|f| f.sweep as f64 / tau).collect(),
+        metrics: t.metrics().to_vec(),
+        passed: t.passed().to_vec(),
+    })
+}
+
+fn wall_time(run_dir: &Path) -> f64 {
+    std::fs::read_to_string(run_dir.join("summary.json"))
+        .ok()
+        .and_then(|s| serde_json::from_str::<serde_json::Value>(&s).ok())
+        .and_then(|v| v.get("wall_time_total_s").and_then(|x| x.as_f64()))
+        .unwrap_or(0.0)
+}
+
+/// Forms (or finds) seed K's phenotype. `Ok(None)`: interrupted by Ctrl-C.
+pub fn form(plan: &Plan, k: usize, bar: &ProgressBar) -> Result<Option<PhenotypeRecord>> {
+    let kind = phenotype_of(plan.group).expect("a group with a phenotype");
+    let (vtu_path, json_path, scene_path, run_dir) = paths(&plan.dir, k);
+    let text = scene_text(plan, k);
+    if json_path.exists() {
+        let rec = PhenotypeRecord::read(&json_path)?;
+        if rec.scene != text {
+            return Err(Error::input(format!(
+                "{}: made with other options (scene, seed or budget differ from this command's; allowed: the same options, a new -o DIR, or --force to form the phenotypes again)",
+                json_path.display()
+            )));
+        }
+        if vtu_path.exists() {
+            bar.finish_and_clear();
+            return Ok(Some(rec));
+        }
+    }
+    std::fs::create_dir_all(plan.dir.join("phenotypes"))
+        .map_err(|e| Error::io(&plan.dir.join("phenotypes"), "create", &e))?;
+    checkpoint::write_atomic(&scene_path, text.as_bytes())?;
+    let force = plan.group.active_force();
+    let mut tracker = Tracker::new(kind, plan.phenotype_min_sweeps, criteria::STREAK_FRAMES);
+    let mut reader = FrameReader::new(&run_dir, force);
+    let ck = run_dir.join("checkpoint");
+    let mut fresh = !ck.exists();
+    if !fresh {
+        let have = std::fs::read_to_string(run_dir.join("scene.toml")).unwrap_or_default();
+        if have != text {
+            return Err(Error::input(format!(
+                "{}: holds a phenotype run of other options (allowed: the same options, a new -o DIR, or --force)",
+                run_dir.display()
+            )));
+        }
+        reader.feed(&mut tracker)?;
+    }
+    let block = CHECK_EVERY_FRAMES * plan.frame_sweeps;
+    let opts = |stop: u64| RunOptions {
+        force: true,
+        check_invariants: false,
+        stop_after: Some(stop),
+        quiet: true,
+        progress: Some(bar.clone()),
+        label: Some(format!("{} phenotype seed-{k}", plan.group.name())),
+    };
+    let mut finished = false;
+    let formed = loop {
+        let done = tracker.frames().last().map_or(0, |f| f.sweep);
+        let e = tracker.evaluate();
+        if let Some(e) = &e {
+            bar.set_prefix(format!(
+                "seed-{k} streak {}/{}{}",
+                e.streak.min(e.streak_required),
+                e.streak_required,
+                if e.window_ok { "" } else { " (window)" }
+            ));
+            // Decide only at block ends: a stage interrupted mid-block must stop
+            // where the uninterrupted one does, or the snapshot would differ.
+            if e.formed && done % block == 0 {
+                break true;
+            }
+        }
+        if finished || done >= plan.phenotype_max_sweeps {
+            break false;
+        }
+        let stop = (done / block + 1) * block;
+        bar.reset();
+        let end = if fresh {
+            fresh = false;
+            run::run_text(&scene_path, &text, &run_dir, &opts(stop))?
+        } else {
+            run::resume(&run_dir, &opts(stop))?
+        };
+        reader.feed(&mut tracker)?;
+        match end {
+            RunEnd::Interrupted(_) => return Ok(None),
+            RunEnd::Stopped(_) => {}
+            RunEnd::Finished => finished = true,
+        }
+    };
+    bar.finish_and_clear();
+    let st = checkpoint::read(&ck)?;
+    let sweeps = st.engine.sweeps;
+    let mut mesh = Mesh::from_data(st.engine.mesh.clone())
+        .map_err(|e| Error::runtime(format!("{}: cannot rebuild the mesh: {e}", ck.display())))?;
+    let how = orientation_of(plan.group);
+    let angle = orient(&mut mesh, how);
+    let seed = plan.phenotype_seed(k);
+    checkpoint::write_atomic(&vtu_path, phenotype_vtu(&mesh, sweeps, seed).as_bytes())?;
+    let eval = tracker.evaluate().ok_or_else(|| {
+        Error::runtime(format!(
+            "{}: the phenotype run wrote no frames",
+            run_dir.join("observables.csv").display()
+        ))
+    })?;
+    let rec = PhenotypeRecord {
+        group: plan.group.name().into(),
+        seed_index: k,
+        seed,
+        vtu: format!("seed-{k}.vtu"),
+        nshell: plan.nshell,
+        n_vertices: mesh.n_vertices(),
+        n_proteins: mesh.n_proteins(),
+        substrate_height: plan.substrate_height(),
+        adhesion_strength: plan.group.adhesion(),
+        active_force: force,
+        frame_sweeps: plan.frame_sweeps,
+        min_sweeps: plan.phenotype_min_sweeps,
+        max_sweeps: plan.phenotype_max_sweeps,
+        sweeps,
+        formed,
+        exchange_rate: plan.exchange,
+        exchange_used: plan.exchange > 0.0,
+        phenotype: kind,
+        criterion: kind.describe(),
+        evaluation: eval,
+        thresholds: criteria::thresholds(),
+        orientation: how,
+        rotation_rad: angle,
+        scene: text,
+        wall_time_s: wall_time(&run_dir),
+        minicell_version: env!("CARGO_PKG_VERSION").into(),
+        git_hash: crate::GIT_HASH.into(),
+    };
+    let json = serde_json::to_string_pretty(&rec).map_err(|e| Error::runtime(format!("phenotype JSON: {e}")))?;
+    checkpoint::write_atomic(&json_path, json.as_bytes())?;
+    Ok(Some(rec))
+}
+
+/// The dipyramid's bottom apex: the substrate of every scene.
+pub fn substrate_height(nshell: usize) -> f64 {
+    builder::dipyramid_bottom(nshell)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::vtu;
+
+    /// A dipyramid with proteins on the vertices of largest x: a hand-built
+    /// polar configuration whose polarity points along +x before rotation.
+    fn one_sided(nshell: usize, angle: f64) -> Mesh {
+        let mut m = builder::dipyramid(nshell).unwrap();
+        let mut idx: Vec<usize> = (0..m.n_vertices()).collect();
+        idx.sort_by(|&a, &b| m.position(b).x.total_cmp(&m.position(a).x));
+        for &i in &idx[..8] {
+            m.set_protein(i, Some(1.0));
+        }
+        m.rotate_about_z(angle, 0.3, -0.2);
+        m
+    }
+
+    #[test]
+    fn orienting_a_polar_state_points_its_polarity_along_plus_x() {
+        for angle in [0.0, 1.0, 2.5, -2.0] {
+            let mut m = one_sided(6, angle);
+            let before = polarity(&m);
+            assert!(before.x.hypot(before.y) > 1.0, "{before:?}");
+            let com = m.center_of_mass();
+            let a = orient(&mut m, Orientation::Polarity);
+            assert!((a + before.y.atan2(before.x)).abs() < 1e-12, "rotated by {a}");
+            let p = polarity(&m);
+            assert!(p.x > 0.0 && p.y.abs() < 1e-9 * p.x, "{p:?}");
+            // about the CoM, z untouched
+            let c = m.center_of_mass();
+            assert!((c - com).norm() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn orienting_the_body_axis_puts_it_along_x() {
+        // stretch a dipyramid along a diagonal: an elongated body
+        let mut m = builder::dipyramid(6).unwrap();
+        let pos: Vec<Vec3> = m.positions().iter().map(|p| Vec3::new(1.6 * p.x, p.y, p.z)).collect();
+        m.set_positions_unchecked(&pos);
+        m.rotate_about_z(0.7, 0.0, 0.0);
+        orient(&mut m, Orientation::BodyAxis);
+        let a = observables::body_axis(m.positions()).axis;
+        assert!(a[1].abs() < 1e-9, "{a:?}");
+    }
+
+    #[test]
+    fn the_phenotype_vtu_reads_back_bit_for_bit() {
+        let m = one_sided(5, 0.37);
+        let xml = phenotype_vtu(&m, 1234, 9);
+        let d = vtu::parse(Path::new("p.vtu"), &xml).unwrap();
+        assert_eq!(d.sweep, Some(1234));
+        assert_eq!(d.triangles.as_slice(), m.triangles());
+        for (a, b) in d.points.iter().zip(m.positions()) {
+            assert_eq!(
+                [a.x.to_bits(), a.y.to_bits(), a.z.to_bits()],
+                [b.x.to_bits(), b.y.to_bits(), b.z.to_bits()]
+            );
+        }
+        let back = vtu::to_mesh(Path::new("p.vtu"), &d).unwrap();
+        assert_eq!(back.n_proteins(), 8);
+        for i in 0..m.n_vertices() {
+            assert_eq!(back.is_protein(i), m.is_protein(i));
+        }
+    }
+}

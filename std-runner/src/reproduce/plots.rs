@@ -1,0 +1,452 @@
+//! The PNG figures of a reproduction, in `DIR/plots/`:
+//!
+//! * `phenotype.png` — the phenotype criterion's quantities (largest and
+//!   second cluster / N_c, |F_act,xy| / (N_c F), whether the per-frame test
+//!   passed) vs time, one panel per seed, with the group's thresholds dashed;
+//! * `phi.png` — φ(t), one panel per condition, one line per seed;
+//! * `trajectories.png` — CoM x–y displacement from the start, one panel per
+//!   condition, one line per seed;
+//! * `adhesion.png` — adhered area A_ad(t), per condition and seed;
+//! * `c_avg_pro.png` (polar) — c_avg^pro(t); `theta_ax.png` (two-arc) — θ_ax(t);
+//! * `adhered_area_vs_a.png` (Fig. S1) — late A_ad vs a per row, seed mean
+//!   with min–max bars; `adhered_area_time.png` — A_ad(t) per row and a
+//!   (first seed).
+
+use std::path::{Path, PathBuf};
+
+use plotters::prelude::*;
+
+use super::analysis::{fig_s1_name, mean_in, Loaded, Window};
+use super::criteria;
+use super::groups::{Group, FIG_S1_RATES};
+use super::phenotype::PhenotypeSeries;
+use super::stats::Stat;
+use crate::error::{Error, Result};
+use crate::observables::Observables;
+use crate::plot::register_fonts;
+
+const PALETTE: [RGBColor; 8] = [
+    RGBColor(31, 119, 180),
+    RGBColor(214, 39, 40),
+    RGBColor(44, 160, 44),
+    RGBColor(255, 127, 14),
+    RGBColor(148, 103, 189),
+    RGBColor(23, 190, 207),
+    RGBColor(140, 86, 75),
+    RGBColor(127, 127, 127),
+];
+
+fn perr<E: std::fmt::Display>(path: &Path) -> impl Fn(E) -> Error + '_ {
+    move |e| Error::runtime(format!("{}: cannot draw: {e}", path.display()))
+}
+
+fn padded(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for v in values.filter(|v| v.is_finite()) {
+        lo = lo.min(v);
+        hi = hi.max(v);
+    }
+    if !lo.is_finite() {
+        return (0.0, 1.0);
+    }
+    let pad = if hi > lo {
+        0.05 * (hi - lo)
+    } else {
+        lo.abs().max(1.0) * 0.05
+    };
+    (lo - pad, hi + pad)
+}
+
+/// One labelled line (non-finite points break it).
+pub struct Line {
+    /// Legend text ("" for none).
+    pub label: String,
+    /// Points.
+    pub points: Vec<(f64, f64)>,
+}
+
+/// One chart of a figure.
+pub struct Panel {
+    /// Title.
+    pub title: String,
+    /// x axis label.
+    pub xlabel: String,
+    /// y axis label.
+    pub ylabel: String,
+    /// Lines.
+    pub lines: Vec<Line>,
+    /// Dashed horizontal reference lines.
+    pub hlines: Vec<f64>,
+    /// Same scale on both axes (trajectories).
+    pub equal: bool,
+    /// Fixed y range.
+    pub y_range: Option<(f64, f64)>,
+}
+
+/// Draws `panels` in a grid of `cols` columns into `path`.
+pub fn draw(path: &Path, panels: &[Panel], cols: usize) -> Result<()> {
+    register_fonts();
+    let cols = cols.clamp(1, panels.len().max(1));
+    let rows = panels.len().div_ceil(cols).max(1);
+    let root = BitMapBackend::new(path, (560 * cols as u32, 420 * rows as u32)).into_drawing_area();
+    root.fill(&WHITE).map_err(perr(path))?;
+    let areas = root.split_evenly((rows, cols));
+    for (p, area) in panels.iter().zip(areas.iter()) {
+        let xs = p.lines.iter().flat_map(|l| l.points.iter().map(|q| q.0));
+        let ys = p.lines.iter().flat_map(|l| l.points.iter().map(|q| q.1));
+        let (mut x0, mut x1) = padded(xs);
+        let (mut y0, mut y1) = match p.y_range {
+            Some(r) => r,
+            None => padded(ys.chain(p.hlines.iter().copied())),
+        };
+        if p.equal {
+            let half = ((x1 - x0).max(y1 - y0) / 2.0).max(0.5);
+            let (mx, my) = ((x0 + x1) / 2.0, (y0 + y1) / 2.0);
+            (x0, x1, y0, y1) = (mx - half, mx + half, my - half, my + half);
+        }
+        let mut chart = ChartBuilder::on(area)
+            .caption(&p.title, ("sans-serif", 17))
+            .margin(8)
+            .x_label_area_size(36)
+            .y_label_area_size(60)
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(perr(path))?;
+        chart
+            .configure_mesh()
+            .x_desc(p.xlabel.as_str())
+            .y_desc(p.ylabel.as_str())
+            .label_style(("sans-serif", 13))
+            .draw()
+            .map_err(perr(path))?;
+        for &h in &p.hlines {
+            chart
+                .draw_series(DashedLineSeries::new(
+                    vec![(x0, h), (x1, h)],
+                    6,
+                    4,
+                    BLACK.mix(0.5).stroke_width(1),
+                ))
+                .map_err(perr(path))?;
+        }
+        let mut legend = false;
+        for (k, l) in p.lines.iter().enumerate() {
+            let c = PALETTE[k % PALETTE.len()];
+            let mut segs: Vec<Vec<(f64, f64)>> = vec![Vec::new()];
+            for &q in &l.points {
+                if q.0.is_finite() && q.1.is_finite() {
+                    segs.last_mut().expect("non-empty").push(q);
+                } else if !segs.last().expect("non-empty").is_empty() {
+                    segs.push(Vec::new());
+                }
+            }
+            for (j, seg) in segs.iter().enumerate() {
+                let s = chart
+                    .draw_series(LineSeries::new(seg.clone(), c.stroke_width(2)))
+                    .map_err(perr(path))?;
+                if j == 0 && !l.label.is_empty() {
+                    legend = true;
+                    s.label(l.label.clone())
+                        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2)));
+                }
+                if seg.len() < 30 {
+                    chart
+                        .draw_series(seg.iter().map(|&q| Circle::new(q, 3, c.filled())))
+                        .map_err(perr(path))?;
+                }
+            }
+        }
+        if legend {
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .label_font(("sans-serif", 12))
+                .draw()
+                .map_err(perr(path))?;
+        }
+    }
+    root.present().map_err(perr(path))?;
+    Ok(())
+}
+
+fn time_lines(l: &Loaded, cond: &str, f: &dyn Fn(&Observables) -> Option<f64>) -> Vec<Line> {
+    l.seeds
+        .iter()
+        .map(|&k| Line {
+            label: format!("seed {k}"),
+            points: l
+                .rows(cond, k)
+                .iter()
+                .map(|r| (r.time_tau, f(r).unwrap_or(f64::NAN)))
+                .collect(),
+        })
+        .collect()
+}
+
+fn per_condition(
+    l: &Loaded,
+    what: &str,
+    ylabel: &str,
+    hlines: &[f64],
+    y_range: Option<(f64, f64)>,
+    f: &dyn Fn(&Observables) -> Option<f64>,
+) -> Vec<Panel> {
+    l.conditions
+        .iter()
+        .map(|c| Panel {
+            title: format!("{what}: {}", c.label),
+            xlabel: "time (τ = 2000 sweeps)".into(),
+            ylabel: ylabel.into(),
+            lines: time_lines(l, &c.name, f),
+            hlines: hlines.to_vec(),
+            equal: false,
+            y_range,
+        })
+        .collect()
+}
+
+/// Writes the group's figures; returns the files.
+pub fn group_plots(dir: &Path, l: &Loaded, phenos: &[(usize, PhenotypeSeries)]) -> Result<Vec<PathBuf>> {
+    let out = dir.join("plots");
+    std::fs::create_dir_all(&out).map_err(|e| Error::io(&out, "create", &e))?;
+    let mut files = Vec::new();
+    let mut save = |name: &str, panels: Vec<Panel>, cols: usize| -> Result<()> {
+        if panels.is_empty() || panels.iter().all(|p| p.lines.iter().all(|l| l.points.is_empty())) {
+            return Ok(());
+        }
+        let p = out.join(name);
+        draw(&p, &panels, cols)?;
+        files.push(p);
+        Ok(())
+    };
+    let deg = 180.0 / std::f64::consts::PI;
+    if !phenos.is_empty() {
+        let mut panels = Vec::new();
+        for (k, s) in phenos {
+            let pts = |f: &dyn Fn(&criteria::FrameMetrics) -> f64| {
+                s.time_tau
+                    .iter()
+                    .zip(&s.metrics)
+                    .map(|(&t, m)| (t, f(m)))
+                    .collect::<Vec<_>>()
+            };
+            let mut lines = vec![
+                Line {
+                    label: "largest cluster / N_c".into(),
+                    points: pts(&|m| m.largest_fraction),
+                },
+                Line {
+                    label: "second cluster / N_c".into(),
+                    points: pts(&|m| m.second_fraction),
+                },
+                Line {
+                    label: "|F_act,xy| / (N_c F)".into(),
+                    points: pts(&|m| m.force_fraction),
+                },
+            ];
+            lines.push(Line {
+                label: "per-frame test passed".into(),
+                points: s
+                    .time_tau
+                    .iter()
+                    .zip(&s.passed)
+                    .map(|(&t, &p)| (t, if p { 1.05 } else { f64::NAN }))
+                    .collect(),
+            });
+            panels.push(Panel {
+                title: format!("phenotype run, seed {k}"),
+                xlabel: "time (τ)".into(),
+                ylabel: "fraction".into(),
+                lines,
+                hlines: match l.group {
+                    Group::Polar => vec![criteria::DOMINANT_FRACTION, criteria::POLAR_MIN_FORCE_FRACTION],
+                    Group::TwoArc => vec![criteria::TWO_ARC_MIN_ARC_FRACTION, criteria::MAX_NET_FORCE_FRACTION],
+                    Group::Pancake => vec![criteria::DOMINANT_FRACTION, criteria::MAX_NET_FORCE_FRACTION],
+                    _ => vec![criteria::WEAK_MAX_LARGEST_FRACTION],
+                },
+                equal: false,
+                y_range: Some((0.0, 1.1)),
+            });
+        }
+        save("phenotype.png", panels, 3)?;
+    }
+    if l.group == Group::FigS1 {
+        return fig_s1_plots(&out, l).map(|mut v| {
+            files.append(&mut v);
+            files
+        });
+    }
+    let cols = l.conditions.len().min(4);
+    save(
+        "phi.png",
+        per_condition(l, "φ", "φ (degrees)", &[120.0, 150.0], Some((0.0, 180.0)), &|r| {
+            r.phi.map(|p| p * deg)
+        }),
+        cols,
+    )?;
+    let traj: Vec<Panel> = l
+        .conditions
+        .iter()
+        .map(|c| Panel {
+            title: format!("CoM from the start: {}", c.label),
+            xlabel: "Δx (l_min)".into(),
+            ylabel: "Δy (l_min)".into(),
+            lines: l
+                .seeds
+                .iter()
+                .map(|&k| {
+                    let r = l.rows(&c.name, k);
+                    let (x0, y0) = r.first().map_or((0.0, 0.0), |o| (o.com_x, o.com_y));
+                    Line {
+                        label: format!("seed {k}"),
+                        points: r.iter().map(|o| (o.com_x - x0, o.com_y - y0)).collect(),
+                    }
+                })
+                .collect(),
+            hlines: Vec::new(),
+            equal: true,
+            y_range: None,
+        })
+        .collect();
+    save("trajectories.png", traj, cols)?;
+    save(
+        "adhesion.png",
+        per_condition(l, "A_ad", "adhered area (l_min²)", &[], None, &|r| r.adhered_area),
+        cols,
+    )?;
+    match l.group {
+        Group::Polar => save(
+            "c_avg_pro.png",
+            per_condition(l, "c_avg^pro", "C = C1 + C2 over proteins", &[], None, &|r| r.c_avg_pro),
+            cols,
+        )?,
+        Group::TwoArc => save(
+            "theta_ax.png",
+            per_condition(l, "θ_ax", "θ_ax (degrees)", &[60.0], Some((0.0, 90.0)), &|r| {
+                Some(r.theta_ax * deg)
+            }),
+            cols,
+        )?,
+        _ => {}
+    }
+    Ok(files)
+}
+
+fn fig_s1_plots(out: &Path, l: &Loaded) -> Result<Vec<PathBuf>> {
+    register_fonts();
+    let mut files = Vec::new();
+    let late = l.group.late_fraction();
+    let p = out.join("adhered_area_vs_a.png");
+    let series: Vec<(char, Vec<(f64, Stat)>)> = ['a', 'b', 'c', 'd']
+        .iter()
+        .map(|&row| {
+            let v = FIG_S1_RATES
+                .iter()
+                .map(|&a| {
+                    let name = fig_s1_name(row, a);
+                    let vals: Vec<Option<f64>> = l
+                        .seeds
+                        .iter()
+                        .map(|&k| mean_in(l.rows(&name, k), Window::Late(late), |r| r.adhered_area))
+                        .collect();
+                    (a, Stat::of(&vals))
+                })
+                .collect();
+            (row, v)
+        })
+        .collect();
+    let all = series
+        .iter()
+        .flat_map(|(_, v)| v.iter().flat_map(|(_, s)| [s.min, s.max]).flatten());
+    let (y0, y1) = padded(all);
+    {
+        let root = BitMapBackend::new(&p, (900, 650)).into_drawing_area();
+        root.fill(&WHITE).map_err(perr(&p))?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(
+                "Fig. S1: late adhered area vs shear rate (mean over seeds, bars: min–max)",
+                ("sans-serif", 18),
+            )
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(70)
+            .build_cartesian_2d(-0.0008..0.0128, y0..y1)
+            .map_err(perr(&p))?;
+        chart
+            .configure_mesh()
+            .x_desc("shear rate a (k_BT/l_min²)")
+            .y_desc("A_ad (l_min²)")
+            .label_style(("sans-serif", 13))
+            .draw()
+            .map_err(perr(&p))?;
+        let names = [
+            ('a', "row a: protein-free"),
+            ('b', "row b: passive 3.45 %"),
+            ('c', "row c: active F = 0.5, 3.45 %"),
+            ('d', "row d: passive 6.91 %"),
+        ];
+        for (k, (row, v)) in series.iter().enumerate() {
+            let c = PALETTE[k];
+            let dx = (k as f64 - 1.5) * 0.00012;
+            let pts: Vec<(f64, f64)> = v.iter().filter_map(|(a, s)| s.mean.map(|m| (a + dx, m))).collect();
+            let label = names.iter().find(|n| n.0 == *row).map_or("", |n| n.1);
+            chart
+                .draw_series(LineSeries::new(pts.clone(), c.stroke_width(2)))
+                .map_err(perr(&p))?
+                .label(label)
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2)));
+            chart
+                .draw_series(pts.iter().map(|&q| Circle::new(q, 4, c.filled())))
+                .map_err(perr(&p))?;
+            for (a, s) in v {
+                if let (Some(lo), Some(hi)) = (s.min, s.max) {
+                    chart
+                        .draw_series(std::iter::once(PathElement::new(
+                            vec![(a + dx, lo), (a + dx, hi)],
+                            c.stroke_width(2),
+                        )))
+                        .map_err(perr(&p))?;
+                }
+            }
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 13))
+            .draw()
+            .map_err(perr(&p))?;
+        root.present().map_err(perr(&p))?;
+    }
+    files.push(p);
+    if let Some(&k) = l.seeds.first() {
+        let panels: Vec<Panel> = ['a', 'b', 'c', 'd']
+            .iter()
+            .map(|&row| Panel {
+                title: format!("row {row}, seed {k}: A_ad(t)"),
+                xlabel: "time (τ)".into(),
+                ylabel: "A_ad (l_min²)".into(),
+                lines: FIG_S1_RATES
+                    .iter()
+                    .map(|&a| Line {
+                        label: format!("a = {a}"),
+                        points: l
+                            .rows(&fig_s1_name(row, a), k)
+                            .iter()
+                            .map(|r| (r.time_tau, r.adhered_area.unwrap_or(f64::NAN)))
+                            .collect(),
+                    })
+                    .collect(),
+                hlines: Vec::new(),
+                equal: false,
+                y_range: None,
+            })
+            .collect();
+        let p = out.join("adhered_area_time.png");
+        if panels.iter().any(|p| p.lines.iter().any(|l| !l.points.is_empty())) {
+            draw(&p, &panels, 2)?;
+            files.push(p);
+        }
+    }
+    Ok(files)
+}
