@@ -6,7 +6,7 @@
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use clap::{Parser, Subcommand};
+use clap::{Args, Parser, Subcommand};
 use minicell_runner::collect::{self, CollectOptions};
 use minicell_runner::plot::PhaseOptions;
 use minicell_runner::reproduce::{self, Outcome};
@@ -142,62 +142,7 @@ enum Command {
     },
     /// Reproduce a scene group of the paper (MODEL.md §9): phenotypes, shear runs, analysis,
     /// plots, verdict.json and a report.md fragment (see docs/REPRODUCTION.md).
-    Reproduce {
-        /// The scene group: polar, two-arc, weakly-spread, pancake or fig-s1.
-        name: String,
-        /// Output directory (default: out/reproduce/NAME).
-        #[arg(short = 'o', long = "output")]
-        output: Option<PathBuf>,
-        /// Independent seeds (phenotypes, and one shear run per condition each).
-        #[arg(long, default_value_t = reproduce::DEFAULT_SEEDS, value_name = "K")]
-        seeds: usize,
-        /// Which stages to run: phenotype, shear (then analyze), analyze, or all.
-        #[arg(long, default_value = "all", value_name = "STAGE")]
-        stage: String,
-        /// Runs at a time (default: the number of CPUs).
-        #[arg(short, long)]
-        jobs: Option<usize>,
-        /// Base seed (default: the group's seed of scenes/; the runs' seeds derive from it).
-        #[arg(long)]
-        seed: Option<u64>,
-        /// Phenotype stage: the criterion may hold from this many sweeps on (default 400000).
-        #[arg(long, value_name = "SWEEPS")]
-        phenotype_min_sweeps: Option<u64>,
-        /// Phenotype stage: give up (phenotype "not formed") after this many sweeps (default 10000000).
-        #[arg(long, value_name = "SWEEPS")]
-        phenotype_max_sweeps: Option<u64>,
-        /// Shear stage: sweeps of every run (default: the group's full duration, see docs/REPRODUCTION.md).
-        #[arg(long, value_name = "SWEEPS")]
-        sweeps: Option<u64>,
-        /// Sweeps per frame (τ = 2000 is the paper's time unit).
-        #[arg(long, default_value_t = 2000, value_name = "SWEEPS")]
-        frame_sweeps: u64,
-        /// Phenotype stage: protein-exchange trials per vertex per sweep (0 = the paper's move set;
-        /// the shear stage never uses the move).
-        #[arg(long, default_value_t = reproduce::DEFAULT_EXCHANGE, value_name = "RATE")]
-        exchange: f64,
-        /// Phenotype stage: `seeded` places the proteins as the group's aggregate (polar: one
-        /// patch facing +x; two-arc: two opposite patches; pancake: a ring; weakly-spread:
-        /// random), `random` as MODEL.md §2.2.
-        #[arg(long, default_value = "seeded", value_name = "HOW")]
-        placement: String,
-        /// Start the shear stage from the phenotypes in DIR (seed-K.vtu + seed-K.json, e.g.
-        /// data/phenotypes/NAME) instead of forming them.
-        #[arg(long, value_name = "DIR")]
-        from_phenotypes: Option<PathBuf>,
-        /// Leave the seeds whose phenotype did not form out of the shear stage and the analysis.
-        #[arg(long)]
-        skip_unformed: bool,
-        /// For tests: the dipyramid subdivision (17 = the paper's 1447-vertex mesh; protein counts scale with N).
-        #[arg(long, default_value_t = 17, value_name = "N")]
-        nshell: usize,
-        /// Replace the results of the stages this call runs.
-        #[arg(long)]
-        force: bool,
-        /// No progress bars.
-        #[arg(short, long)]
-        quiet: bool,
-    },
+    Reproduce(ReproduceArgs),
 }
 
 fn report_end(end: RunEnd, dir: &std::path::Path) -> ExitCode {
@@ -318,6 +263,89 @@ fn sweep_command(
         );
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// The options of `minicell reproduce` (see docs/REPRODUCTION.md).
+#[derive(Args)]
+struct ReproduceArgs {
+    /// The scene group: polar, two-arc, weakly-spread, pancake or fig-s1.
+    name: String,
+    /// Output directory (default: out/reproduce/NAME).
+    #[arg(short = 'o', long = "output")]
+    output: Option<PathBuf>,
+    /// Independent seeds (phenotypes, and one shear run per condition each).
+    #[arg(long, default_value_t = reproduce::DEFAULT_SEEDS, value_name = "K")]
+    seeds: usize,
+    /// Which stages to run: phenotype, shear (then analyze), analyze, or all.
+    #[arg(long, default_value = "all", value_name = "STAGE")]
+    stage: String,
+    /// Runs at a time (default: the number of CPUs).
+    #[arg(short, long)]
+    jobs: Option<usize>,
+    /// Base seed (default: the group's seed of scenes/; the runs' seeds derive from it).
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Phenotype stage: the criterion may hold from this many sweeps on (default 400000).
+    #[arg(long, value_name = "SWEEPS")]
+    phenotype_min_sweeps: Option<u64>,
+    /// Phenotype stage: give up (phenotype "not formed") after this many sweeps (default 10000000).
+    #[arg(long, value_name = "SWEEPS")]
+    phenotype_max_sweeps: Option<u64>,
+    /// Shear stage: sweeps of every run (default: the group's full duration, see docs/REPRODUCTION.md).
+    #[arg(long, value_name = "SWEEPS")]
+    sweeps: Option<u64>,
+    /// Sweeps per frame (τ = 2000 is the paper's time unit).
+    #[arg(long, default_value_t = 2000, value_name = "SWEEPS")]
+    frame_sweeps: u64,
+    /// Phenotype stage: protein-exchange trials per vertex per sweep (0 = the paper's move set;
+    /// the shear stage never uses the move).
+    #[arg(long, default_value_t = reproduce::DEFAULT_EXCHANGE, value_name = "RATE")]
+    exchange: f64,
+    /// Phenotype stage: `seeded` places the proteins as the group's aggregate (polar: one
+    /// patch facing +x; two-arc: two opposite patches; pancake: a ring; weakly-spread:
+    /// random), `random` as MODEL.md §2.2.
+    #[arg(long, default_value = "seeded", value_name = "HOW")]
+    placement: String,
+    /// Start the shear stage from the phenotypes in DIR (seed-K.vtu + seed-K.json, e.g.
+    /// data/phenotypes/NAME) instead of forming them.
+    #[arg(long, value_name = "DIR")]
+    from_phenotypes: Option<PathBuf>,
+    /// Leave the seeds whose phenotype did not form out of the shear stage and the analysis.
+    #[arg(long)]
+    skip_unformed: bool,
+    /// For tests: the dipyramid subdivision (17 = the paper's 1447-vertex mesh; protein counts scale with N).
+    #[arg(long, default_value_t = 17, value_name = "N")]
+    nshell: usize,
+    /// Replace the results of the stages this call runs.
+    #[arg(long)]
+    force: bool,
+    /// No progress bars.
+    #[arg(short, long)]
+    quiet: bool,
+}
+
+impl ReproduceArgs {
+    fn into_options(self) -> reproduce::Options {
+        reproduce::Options {
+            group: self.name,
+            dir: self.output,
+            seeds: self.seeds,
+            stage: self.stage,
+            jobs: self.jobs.unwrap_or(0),
+            seed: self.seed,
+            phenotype_min_sweeps: self.phenotype_min_sweeps,
+            phenotype_max_sweeps: self.phenotype_max_sweeps,
+            sweeps: self.sweeps,
+            frame_sweeps: self.frame_sweeps,
+            exchange: self.exchange,
+            placement: self.placement,
+            from_phenotypes: self.from_phenotypes,
+            skip_unformed: self.skip_unformed,
+            nshell: self.nshell,
+            force: self.force,
+            quiet: self.quiet,
+        }
+    }
 }
 
 fn main() -> ExitCode {
@@ -444,46 +472,9 @@ fn main() -> ExitCode {
                 ExitCode::SUCCESS
             })
         }
-        Command::Reproduce {
-            name,
-            output,
-            seeds,
-            stage,
-            jobs,
-            seed,
-            phenotype_min_sweeps,
-            phenotype_max_sweeps,
-            sweeps,
-            frame_sweeps,
-            exchange,
-            placement,
-            from_phenotypes,
-            skip_unformed,
-            nshell,
-            force,
-            quiet,
-        } => {
+        Command::Reproduce(args) => {
             run::install_ctrlc_handler();
-            let opts = reproduce::Options {
-                group: name,
-                dir: output,
-                seeds,
-                stage,
-                jobs: jobs.unwrap_or(0),
-                seed,
-                phenotype_min_sweeps,
-                phenotype_max_sweeps,
-                sweeps,
-                frame_sweeps,
-                exchange,
-                placement,
-                from_phenotypes,
-                skip_unformed,
-                nshell,
-                force,
-                quiet,
-            };
-            reproduce::reproduce(&opts).map(|o| reproduce_end(&o))
+            reproduce::reproduce(&args.into_options()).map(|o| reproduce_end(&o))
         }
         Command::Check { scene } => check::check(&scene).map(|report| {
             print!("{report}");

@@ -19,9 +19,11 @@
 //! * `clusters.png` — cluster count and largest cluster vs time, and the
 //!   cluster-size histogram of the last frame.
 
+use std::ops::Range;
 use std::path::{Path, PathBuf};
 use std::sync::Once;
 
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
@@ -43,14 +45,19 @@ pub fn register_fonts() {
     });
 }
 
-type Area<'a> = DrawingArea<BitMapBackend<'a>, Shift>;
+/// A drawing area of a PNG figure.
+pub(crate) type Area<'a> = DrawingArea<BitMapBackend<'a>, Shift>;
 
-fn perr<E: std::fmt::Display>(path: &Path) -> impl Fn(E) -> Error + '_ {
+/// A chart with f64 axes on an [`Area`].
+pub(crate) type Chart<'a, 'b> = ChartContext<'a, BitMapBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// Maps a drawing error to an [`Error`] naming the figure.
+pub(crate) fn perr<E: std::fmt::Display>(path: &Path) -> impl Fn(E) -> Error + '_ {
     move |e| Error::runtime(format!("{}: cannot draw: {e}", path.display()))
 }
 
 /// A padded range covering the finite values.
-fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
+pub(crate) fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for v in values.filter(|v| v.is_finite()) {
         lo = lo.min(v);
@@ -67,14 +74,153 @@ fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     (lo - pad, hi + pad)
 }
 
-const PALETTE: [RGBColor; 6] = [
+/// Line colours; the figures of one run cycle through the first
+/// [`RUN_COLOURS`], those of a reproduction through all.
+pub(crate) const PALETTE: [RGBColor; 8] = [
     RGBColor(31, 119, 180),
     RGBColor(214, 39, 40),
     RGBColor(44, 160, 44),
     RGBColor(255, 127, 14),
     RGBColor(148, 103, 189),
     RGBColor(23, 190, 207),
+    RGBColor(140, 86, 75),
+    RGBColor(127, 127, 127),
 ];
+
+/// How many colours of [`PALETTE`] the figures of one run use.
+const RUN_COLOURS: usize = 6;
+
+/// The `k`-th line colour of a run's figure.
+fn run_colour(k: usize) -> RGBColor {
+    PALETTE[k % RUN_COLOURS]
+}
+
+/// A white canvas of `size` pixels drawing into `path`.
+pub(crate) fn canvas(path: &Path, size: (u32, u32)) -> Result<Area<'_>> {
+    let root = BitMapBackend::new(path, size).into_drawing_area();
+    root.fill(&WHITE).map_err(perr(path))?;
+    Ok(root)
+}
+
+/// Sizes of a chart's frame, in pixels.
+#[derive(Clone, Copy)]
+pub(crate) struct Frame {
+    caption: u32,
+    margin: u32,
+    x_area: u32,
+    y_area: u32,
+}
+
+impl Frame {
+    /// The caption's font size, the margin, and the x and y label areas.
+    pub(crate) const fn new(caption: u32, margin: u32, x_area: u32, y_area: u32) -> Self {
+        Frame {
+            caption,
+            margin,
+            x_area,
+            y_area,
+        }
+    }
+}
+
+/// A captioned chart with f64 axes spanning `x` and `y`.
+pub(crate) fn cartesian<'a, 'b>(
+    area: &'a Area<'b>,
+    path: &Path,
+    title: &str,
+    frame: Frame,
+    x: Range<f64>,
+    y: Range<f64>,
+) -> Result<Chart<'a, 'b>> {
+    ChartBuilder::on(area)
+        .caption(title, ("sans-serif", frame.caption))
+        .margin(frame.margin)
+        .x_label_area_size(frame.x_area)
+        .y_label_area_size(frame.y_area)
+        .build_cartesian_2d(x, y)
+        .map_err(perr(path))
+}
+
+/// The chart's mesh with axis descriptions and labels of `label_size`.
+pub(crate) fn draw_mesh(
+    chart: &mut Chart<'_, '_>,
+    path: &Path,
+    x_desc: &str,
+    y_desc: &str,
+    label_size: u32,
+) -> Result<()> {
+    chart
+        .configure_mesh()
+        .x_desc(x_desc)
+        .y_desc(y_desc)
+        .label_style(("sans-serif", label_size))
+        .draw()
+        .map_err(perr(path))
+}
+
+/// The legend of the labelled series, in a font of `size`.
+pub(crate) fn draw_legend<'a, 'b: 'a>(chart: &mut Chart<'a, 'b>, path: &Path, size: u32) -> Result<()> {
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .label_font(("sans-serif", size))
+        .draw()
+        .map_err(perr(path))
+}
+
+/// A thin dashed black line from `a` to `b` of opacity `alpha`.
+pub(crate) fn dashed(chart: &mut Chart<'_, '_>, path: &Path, a: (f64, f64), b: (f64, f64), alpha: f64) -> Result<()> {
+    chart
+        .draw_series(DashedLineSeries::new(
+            vec![a, b],
+            6,
+            4,
+            BLACK.mix(alpha).stroke_width(1),
+        ))
+        .map_err(perr(path))?;
+    Ok(())
+}
+
+/// Draws `pts` as a line of colour `c` that a non-finite point breaks, with
+/// dots of radius 3 on the pieces `dots` accepts; the first piece carries
+/// `label` (none if empty) with a legend line `legend_len` pixels long.
+/// Returns whether a label was added.
+pub(crate) fn broken_line(
+    chart: &mut Chart<'_, '_>,
+    path: &Path,
+    label: &str,
+    pts: &[(f64, f64)],
+    c: RGBColor,
+    legend_len: i32,
+    dots: impl Fn(&[(f64, f64)]) -> bool,
+) -> Result<bool> {
+    let mut segments: Vec<Vec<(f64, f64)>> = vec![Vec::new()];
+    for &p in pts {
+        if p.0.is_finite() && p.1.is_finite() {
+            segments.last_mut().expect("non-empty").push(p);
+        } else if !segments.last().expect("non-empty").is_empty() {
+            segments.push(Vec::new());
+        }
+    }
+    let mut labelled = false;
+    for (j, seg) in segments.iter().enumerate() {
+        let s = chart
+            .draw_series(LineSeries::new(seg.clone(), c.stroke_width(2)))
+            .map_err(perr(path))?;
+        if j == 0 && !label.is_empty() {
+            labelled = true;
+            s.label(label)
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + legend_len, y)], c.stroke_width(2)));
+        }
+        if dots(seg) {
+            chart
+                .draw_series(seg.iter().map(|&p| Circle::new(p, 3, c.filled())))
+                .map_err(perr(path))?;
+        }
+    }
+    Ok(labelled)
+}
 
 /// A viridis-like colour ramp, `t` in [0, 1].
 fn ramp(t: f64) -> RGBColor {
@@ -109,65 +255,20 @@ fn time_panel(
 ) -> Result<()> {
     let (x0, x1) = range(lines.iter().flat_map(|(_, v)| v.iter().map(|p| p.0)));
     let (y0, y1) = range(lines.iter().flat_map(|(_, v)| v.iter().map(|p| p.1)));
-    let mut chart = ChartBuilder::on(area)
-        .caption(title, ("sans-serif", 20))
-        .margin(10)
-        .x_label_area_size(40)
-        .y_label_area_size(70)
-        .build_cartesian_2d(x0..x1, y0..y1)
-        .map_err(perr(path))?;
-    chart
-        .configure_mesh()
-        .x_desc("time (τ = 2000 sweeps)")
-        .y_desc(ylabel)
-        .label_style(("sans-serif", 14))
-        .draw()
-        .map_err(perr(path))?;
+    let mut chart = cartesian(area, path, title, Frame::new(20, 10, 40, 70), x0..x1, y0..y1)?;
+    draw_mesh(&mut chart, path, "time (τ = 2000 sweeps)", ylabel, 14)?;
     for &s in stage_starts {
-        chart
-            .draw_series(DashedLineSeries::new(
-                vec![(s, y0), (s, y1)],
-                6,
-                4,
-                BLACK.mix(0.4).stroke_width(1),
-            ))
-            .map_err(perr(path))?;
+        dashed(&mut chart, path, (s, y0), (s, y1), 0.4)?;
     }
     for (k, (label, pts)) in lines.iter().enumerate() {
-        let c = PALETTE[k % PALETTE.len()];
         // a non-finite value breaks the line (used for angle wrap-arounds)
-        let mut segments: Vec<Vec<(f64, f64)>> = vec![Vec::new()];
-        for &p in pts {
-            if p.0.is_finite() && p.1.is_finite() {
-                segments.last_mut().expect("non-empty").push(p);
-            } else if !segments.last().expect("non-empty").is_empty() {
-                segments.push(Vec::new());
-            }
-        }
-        let n: usize = segments.iter().map(Vec::len).sum();
-        for (j, seg) in segments.iter().enumerate() {
-            let s = chart
-                .draw_series(LineSeries::new(seg.clone(), c.stroke_width(2)))
-                .map_err(perr(path))?;
-            if j == 0 && !label.is_empty() {
-                s.label(*label)
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
-            }
-            if n < 40 || seg.len() == 1 {
-                chart
-                    .draw_series(seg.iter().map(|&p| Circle::new(p, 3, c.filled())))
-                    .map_err(perr(path))?;
-            }
-        }
+        let n = pts.iter().filter(|p| p.0.is_finite() && p.1.is_finite()).count();
+        broken_line(&mut chart, path, label, pts, run_colour(k), 20, |seg| {
+            n < 40 || seg.len() == 1
+        })?;
     }
     if lines.iter().any(|(l, _)| !l.is_empty()) {
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 14))
-            .draw()
-            .map_err(perr(path))?;
+        draw_legend(&mut chart, path, 14)?;
     }
     Ok(())
 }
@@ -214,8 +315,7 @@ pub fn plot(dir: &Path, frames: Option<&[u64]>) -> Result<Vec<PathBuf>> {
     // energies
     let p = out.join("energies.png");
     {
-        let root = BitMapBackend::new(&p, (1000, 1000)).into_drawing_area();
-        root.fill(&WHITE).map_err(perr(&p))?;
+        let root = canvas(&p, (1000, 1000))?;
         let a = root.split_evenly((3, 1));
         time_panel(
             &a[0],
@@ -253,8 +353,7 @@ pub fn plot(dir: &Path, frames: Option<&[u64]>) -> Result<Vec<PathBuf>> {
     // adhesion
     let p = out.join("adhesion.png");
     {
-        let root = BitMapBackend::new(&p, (1000, 700)).into_drawing_area();
-        root.fill(&WHITE).map_err(perr(&p))?;
+        let root = canvas(&p, (1000, 700))?;
         let a = root.split_evenly((2, 1));
         time_panel(
             &a[0],
@@ -279,8 +378,7 @@ pub fn plot(dir: &Path, frames: Option<&[u64]>) -> Result<Vec<PathBuf>> {
     // phi
     let p = out.join("phi.png");
     {
-        let root = BitMapBackend::new(&p, (1000, 600)).into_drawing_area();
-        root.fill(&WHITE).map_err(perr(&p))?;
+        let root = canvas(&p, (1000, 600))?;
         let deg = 180.0 / std::f64::consts::PI;
         time_panel(
             &root,
@@ -316,8 +414,7 @@ pub fn plot(dir: &Path, frames: Option<&[u64]>) -> Result<Vec<PathBuf>> {
 }
 
 fn trajectory(p: &Path, rows: &[Observables]) -> Result<()> {
-    let root = BitMapBackend::new(p, (1000, 900)).into_drawing_area();
-    root.fill(&WHITE).map_err(perr(p))?;
+    let root = canvas(p, (1000, 900))?;
     let (main, bar) = root.split_horizontally(860);
     let (mut x0, mut x1) = range(rows.iter().map(|r| r.com_x));
     let (mut y0, mut y1) = range(rows.iter().map(|r| r.com_y));
@@ -334,23 +431,15 @@ fn trajectory(p: &Path, rows: &[Observables]) -> Result<()> {
     } else {
         (0.0, 1.0)
     };
-    let mut chart = ChartBuilder::on(&main)
-        .caption(
-            "centre-of-mass trajectory (colour: speed), arrows: x–y total active force",
-            ("sans-serif", 18),
-        )
-        .margin(10)
-        .x_label_area_size(40)
-        .y_label_area_size(60)
-        .build_cartesian_2d(x0..x1, y0..y1)
-        .map_err(perr(p))?;
-    chart
-        .configure_mesh()
-        .x_desc("x (l_min)")
-        .y_desc("y (l_min)")
-        .label_style(("sans-serif", 14))
-        .draw()
-        .map_err(perr(p))?;
+    let mut chart = cartesian(
+        &main,
+        p,
+        "centre-of-mass trajectory (colour: speed), arrows: x–y total active force",
+        Frame::new(18, 10, 40, 60),
+        x0..x1,
+        y0..y1,
+    )?;
+    draw_mesh(&mut chart, p, "x (l_min)", "y (l_min)", 14)?;
     let fmax = rows.iter().map(|r| r.fact_xy).fold(0.0, f64::max);
     if fmax > 0.0 {
         let scale = 0.4 * half / fmax;
@@ -498,8 +587,7 @@ fn cross_sections(dir: &Path, p: &Path, frames: Option<&[u64]>) -> Result<bool> 
             .unwrap_or_default();
         profiles.push((snaps[k].0, pts));
     }
-    let root = BitMapBackend::new(p, (1200, 600)).into_drawing_area();
-    root.fill(&WHITE).map_err(perr(p))?;
+    let root = canvas(p, (1200, 600))?;
     let halves = root.split_evenly((1, 2));
     for (panel, title, xlabel) in [
         (0, "x–z section at y = y_cm", "x − x_cm (l_min)"),
@@ -513,20 +601,15 @@ fn cross_sections(dir: &Path, p: &Path, frames: Option<&[u64]>) -> Result<bool> 
         let (v0, v1) = range(all.map(|q| q[1]).chain(z_ad));
         let half = ((h1 - h0).max(v1 - v0)) / 2.0;
         let (hm, vm) = ((h0 + h1) / 2.0, (v0 + v1) / 2.0);
-        let mut chart = ChartBuilder::on(&halves[panel])
-            .caption(title, ("sans-serif", 18))
-            .margin(10)
-            .x_label_area_size(40)
-            .y_label_area_size(50)
-            .build_cartesian_2d(hm - half..hm + half, vm - half..vm + half)
-            .map_err(perr(p))?;
-        chart
-            .configure_mesh()
-            .x_desc(xlabel)
-            .y_desc("z (l_min)")
-            .label_style(("sans-serif", 14))
-            .draw()
-            .map_err(perr(p))?;
+        let mut chart = cartesian(
+            &halves[panel],
+            p,
+            title,
+            Frame::new(18, 10, 40, 50),
+            hm - half..hm + half,
+            vm - half..vm + half,
+        )?;
+        draw_mesh(&mut chart, p, xlabel, "z (l_min)", 14)?;
         if let Some(z) = z_ad {
             chart
                 .draw_series(LineSeries::new(
@@ -538,7 +621,7 @@ fn cross_sections(dir: &Path, p: &Path, frames: Option<&[u64]>) -> Result<bool> 
                 .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
         }
         for (k, c) in curves.iter().enumerate() {
-            let col = PALETTE[k % PALETTE.len()];
+            let col = run_colour(k);
             let segs = if panel == 0 { &c.2 } else { &c.3 };
             chart
                 .draw_series(
@@ -549,13 +632,7 @@ fn cross_sections(dir: &Path, p: &Path, frames: Option<&[u64]>) -> Result<bool> 
                 .label(format!("frame {} (t = {} τ)", c.0, c.1))
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(2)));
         }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 13))
-            .draw()
-            .map_err(perr(p))?;
+        draw_legend(&mut chart, p, 13)?;
     }
     root.present().map_err(perr(p))?;
     curvature_profile(&p.with_file_name("curvature_profile.png"), &profiles)?;
@@ -563,48 +640,38 @@ fn cross_sections(dir: &Path, p: &Path, frames: Option<&[u64]>) -> Result<bool> 
 }
 
 fn curvature_profile(p: &Path, profiles: &[(u64, Vec<(f64, f64)>)]) -> Result<()> {
-    let root = BitMapBackend::new(p, (1000, 600)).into_drawing_area();
-    root.fill(&WHITE).map_err(perr(p))?;
+    let root = canvas(p, (1000, 600))?;
     let (c0, c1) = range(profiles.iter().flat_map(|x| x.1.iter().map(|q| q.1)).chain([0.0, 1.0]));
-    let mut chart = ChartBuilder::on(&root)
-        .caption(
-            "curvature profile of the largest protein cluster: C_i = C1 + C2 vs θ_i (0 = front)",
-            ("sans-serif", 18),
-        )
-        .margin(10)
-        .x_label_area_size(40)
-        .y_label_area_size(60)
-        .build_cartesian_2d(-180.0..180.0, c0..c1)
-        .map_err(perr(p))?;
-    chart
-        .configure_mesh()
-        .x_desc("θ_i (degrees) between r_i − r_cm and the total active force, x–y")
-        .y_desc("C_i (1/l_min)")
-        .label_style(("sans-serif", 14))
-        .draw()
-        .map_err(perr(p))?;
+    let mut chart = cartesian(
+        &root,
+        p,
+        "curvature profile of the largest protein cluster: C_i = C1 + C2 vs θ_i (0 = front)",
+        Frame::new(18, 10, 40, 60),
+        -180.0..180.0,
+        c0..c1,
+    )?;
+    draw_mesh(
+        &mut chart,
+        p,
+        "θ_i (degrees) between r_i − r_cm and the total active force, x–y",
+        "C_i (1/l_min)",
+        14,
+    )?;
     for (k, (frame, pts)) in profiles.iter().enumerate() {
-        let col = PALETTE[k % PALETTE.len()];
+        let col = run_colour(k);
         chart
             .draw_series(pts.iter().map(|&q| Circle::new(q, 4, col.filled())))
             .map_err(perr(p))?
             .label(format!("frame {frame} ({} proteins)", pts.len()))
             .legend(move |(x, y)| Circle::new((x + 10, y), 4, col.filled()));
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 13))
-        .draw()
-        .map_err(perr(p))?;
+    draw_legend(&mut chart, p, 13)?;
     root.present().map_err(perr(p))?;
     Ok(())
 }
 
 fn clusters_plot(dir: &Path, p: &Path, rows: &[Observables], starts: &[f64]) -> Result<()> {
-    let root = BitMapBackend::new(p, (1000, 800)).into_drawing_area();
-    root.fill(&WHITE).map_err(perr(p))?;
+    let root = canvas(p, (1000, 800))?;
     let a = root.split_evenly((2, 1));
     time_panel(
         &a[0],
@@ -640,13 +707,14 @@ fn clusters_plot(dir: &Path, p: &Path, rows: &[Observables], starts: &[f64]) -> 
         Some(f) => format!("cluster-size histogram at frame {f} ({} clusters)", sizes.len()),
         None => "cluster-size histogram (no protein clusters)".into(),
     };
-    let mut chart = ChartBuilder::on(&a[1])
-        .caption(title, ("sans-serif", 20))
-        .margin(10)
-        .x_label_area_size(40)
-        .y_label_area_size(70)
-        .build_cartesian_2d(0.5f64..maxs as f64 + 0.5, 0.0..hmax as f64 * 1.1)
-        .map_err(perr(p))?;
+    let mut chart = cartesian(
+        &a[1],
+        p,
+        &title,
+        Frame::new(20, 10, 40, 70),
+        0.5..maxs as f64 + 0.5,
+        0.0..hmax as f64 * 1.1,
+    )?;
     chart
         .configure_mesh()
         .x_desc("cluster size (protein vertices)")
@@ -670,11 +738,12 @@ fn clusters_plot(dir: &Path, p: &Path, rows: &[Observables], starts: &[f64]) -> 
         .draw()
         .map_err(perr(p))?;
     chart
-        .draw_series(
-            hist.iter().enumerate().skip(1).filter(|(_, &c)| c > 0).map(|(s, &c)| {
-                Rectangle::new([(s as f64 - 0.4, 0.0), (s as f64 + 0.4, c as f64)], PALETTE[0].filled())
-            }),
-        )
+        .draw_series(hist.iter().enumerate().skip(1).filter(|(_, &c)| c > 0).map(|(s, &c)| {
+            Rectangle::new(
+                [(s as f64 - 0.4, 0.0), (s as f64 + 0.4, c as f64)],
+                run_colour(0).filled(),
+            )
+        }))
         .map_err(perr(p))?;
     root.present().map_err(perr(p))?;
     Ok(())

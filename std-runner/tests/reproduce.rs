@@ -48,6 +48,32 @@ fn reproduce(group: &str, dir: &Path, extra: &[&str]) -> std::process::Output {
     ok(&args)
 }
 
+/// `reproduce polar --stage phenotype` into `dir`: one seed, frames of 20
+/// sweeps, a phenotype budget of 100..=12000 sweeps, then `extra` and `-q`.
+fn polar_phenotype_stage<'a>(dir: &'a Path, extra: &[&'a str]) -> Vec<&'a str> {
+    let mut args = vec![
+        "reproduce",
+        "polar",
+        "-o",
+        s(dir),
+        "--stage",
+        "phenotype",
+        "--nshell",
+        "4",
+        "--seeds",
+        "1",
+        "--frame-sweeps",
+        "20",
+        "--phenotype-min-sweeps",
+        "100",
+        "--phenotype-max-sweeps",
+        "12000",
+    ];
+    args.extend_from_slice(extra);
+    args.push("-q");
+    args
+}
+
 fn json(p: &Path) -> Value {
     serde_json::from_str(&fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))).unwrap()
 }
@@ -472,34 +498,12 @@ fn shipped_phenotypes_start_the_shear_stage() {
 #[cfg(unix)]
 #[test]
 fn an_interrupted_phenotype_stage_continues_bit_for_bit() {
+    // random proteins: the seeded patch forms the crescent within a fraction
+    // of a second, before the interrupt could land
+    fn args(dir: &Path) -> Vec<&str> {
+        polar_phenotype_stage(dir, &["--placement", "random"])
+    }
     let t = tempfile::tempdir().unwrap();
-    let args = |dir: &Path| -> Vec<String> {
-        [
-            "reproduce",
-            "polar",
-            "-o",
-            s(dir),
-            "--stage",
-            "phenotype",
-            "--nshell",
-            "4",
-            "--seeds",
-            "1",
-            "--frame-sweeps",
-            "20",
-            "--phenotype-min-sweeps",
-            "100",
-            "--phenotype-max-sweeps",
-            "12000",
-            // random proteins: the seeded patch forms the crescent within a
-            // fraction of a second, before the interrupt could land
-            "--placement",
-            "random",
-            "-q",
-        ]
-        .map(String::from)
-        .to_vec()
-    };
     let (a, b) = (t.path().join("a"), t.path().join("b"));
     let child = bin()
         .args(args(&a))
@@ -528,10 +532,8 @@ fn an_interrupted_phenotype_stage_continues_bit_for_bit() {
     assert_eq!(out.status.code(), Some(130), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(!a.join("phenotypes/seed-0.vtu").exists());
     // the same command continues; the result equals an uninterrupted stage
-    let argv = args(&a);
-    ok(&argv.iter().map(String::as_str).collect::<Vec<_>>());
-    let argv = args(&b);
-    ok(&argv.iter().map(String::as_str).collect::<Vec<_>>());
+    ok(&args(&a));
+    ok(&args(&b));
     let f = "phenotypes/seed-0.vtu";
     assert_eq!(fs::read(a.join(f)).unwrap(), fs::read(b.join(f)).unwrap());
     let strip = |p: &Path| {
@@ -881,61 +883,33 @@ fn criteria_recognise_hand_built_configurations() {
     ends.extend(top(&long, 10, |p| -p.x));
     let arcs = measured(t.path(), "arcs", &with_proteins(long, ends));
 
-    let verdicts = |f: &FrameData| {
-        [
-            Phenotype::PolarCrescent,
-            Phenotype::TwoArc,
-            Phenotype::Pancake,
-            Phenotype::WeaklySpread,
-        ]
-        .map(|k| frame_test(k, f).0)
-    };
-    assert_eq!(ring.clusters.len(), 1, "{:?}", ring.clusters);
-    assert_eq!(
-        verdicts(&ring),
-        [false, false, true, false],
-        "ring: {:?}",
-        frame_test(Phenotype::Pancake, &ring).1
-    );
-    assert_eq!(cap.clusters.len(), 1);
-    assert_eq!(
-        verdicts(&cap),
-        [true, false, false, false],
-        "cap: {:?}",
-        frame_test(Phenotype::PolarCrescent, &cap).1
-    );
-    assert_eq!(arcs.clusters.len(), 2);
-    assert_eq!(
-        verdicts(&arcs),
-        [false, true, false, false],
-        "arcs: {:?}",
-        frame_test(Phenotype::TwoArc, &arcs).1
-    );
+    let kinds = [
+        Phenotype::PolarCrescent,
+        Phenotype::TwoArc,
+        Phenotype::Pancake,
+        Phenotype::WeaklySpread,
+    ];
+    // each configuration: its cluster count and the one phenotype it passes
+    for (name, f, clusters, kind) in [
+        ("ring", &ring, 1, Phenotype::Pancake),
+        ("cap", &cap, 1, Phenotype::PolarCrescent),
+        ("arcs", &arcs, 2, Phenotype::TwoArc),
+    ] {
+        assert_eq!(f.clusters.len(), clusters, "{name}: {:?}", f.clusters);
+        assert_eq!(
+            kinds.map(|k| frame_test(k, f).0),
+            kinds.map(|k| k == kind),
+            "{name}: {:?}",
+            frame_test(kind, f).1
+        );
+    }
 }
 
 #[test]
 fn a_seeded_polar_crescent_forms_and_stops_at_a_block_end() {
     let t = tempfile::tempdir().unwrap();
     let d = t.path().join("p");
-    ok(&[
-        "reproduce",
-        "polar",
-        "-o",
-        s(&d),
-        "--stage",
-        "phenotype",
-        "--nshell",
-        "4",
-        "--seeds",
-        "1",
-        "--frame-sweeps",
-        "20",
-        "--phenotype-min-sweeps",
-        "100",
-        "--phenotype-max-sweeps",
-        "12000",
-        "-q",
-    ]);
+    ok(&polar_phenotype_stage(&d, &[]));
     let rec = json(&d.join("phenotypes/seed-0.json"));
     assert_eq!(rec["formed"], true, "{rec}");
     let sweeps = rec["sweeps"].as_u64().unwrap();

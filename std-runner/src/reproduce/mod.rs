@@ -571,15 +571,7 @@ fn import_phenotypes(plan: &Plan, src: &Path) -> Result<()> {
                 ))
             })?;
             if ext == "json" {
-                let rec = PhenotypeRecord::read(&from)?;
-                if rec.group != plan.group.name() {
-                    return Err(Error::input(format!(
-                        "{}: a phenotype of `{}`, not `{}`",
-                        from.display(),
-                        rec.group,
-                        plan.group.name()
-                    )));
-                }
+                read_phenotype(&from, plan)?;
             }
             if let Ok(have) = std::fs::read(&to) {
                 if have != bytes {
@@ -597,6 +589,20 @@ fn import_phenotypes(plan: &Plan, src: &Path) -> Result<()> {
     Ok(())
 }
 
+/// The phenotype record at `path`, which must be of the plan's group.
+fn read_phenotype(path: &Path, plan: &Plan) -> Result<PhenotypeRecord> {
+    let rec = PhenotypeRecord::read(path)?;
+    if rec.group != plan.group.name() {
+        return Err(Error::input(format!(
+            "{}: a phenotype of `{}`, not `{}`",
+            path.display(),
+            rec.group,
+            plan.group.name()
+        )));
+    }
+    Ok(rec)
+}
+
 /// The phenotype records of seeds 0 .. K (error naming the first missing one).
 fn read_phenotypes(plan: &Plan) -> Result<Vec<PhenotypeRecord>> {
     (0..plan.seeds)
@@ -608,16 +614,7 @@ fn read_phenotypes(plan: &Plan) -> Result<Vec<PhenotypeRecord>> {
                     if json.exists() { vtu } else { json }.display()
                 )));
             }
-            let rec = PhenotypeRecord::read(&json)?;
-            if rec.group != plan.group.name() {
-                return Err(Error::input(format!(
-                    "{}: a phenotype of `{}`, not `{}`",
-                    json.display(),
-                    rec.group,
-                    plan.group.name()
-                )));
-            }
-            Ok(rec)
+            read_phenotype(&json, plan)
         })
         .collect()
 }

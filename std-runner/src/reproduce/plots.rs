@@ -23,39 +23,9 @@ use super::phenotype::PhenotypeSeries;
 use super::stats::Stat;
 use crate::error::{Error, Result};
 use crate::observables::Observables;
-use crate::plot::register_fonts;
-
-const PALETTE: [RGBColor; 8] = [
-    RGBColor(31, 119, 180),
-    RGBColor(214, 39, 40),
-    RGBColor(44, 160, 44),
-    RGBColor(255, 127, 14),
-    RGBColor(148, 103, 189),
-    RGBColor(23, 190, 207),
-    RGBColor(140, 86, 75),
-    RGBColor(127, 127, 127),
-];
-
-fn perr<E: std::fmt::Display>(path: &Path) -> impl Fn(E) -> Error + '_ {
-    move |e| Error::runtime(format!("{}: cannot draw: {e}", path.display()))
-}
-
-fn padded(values: impl Iterator<Item = f64>) -> (f64, f64) {
-    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-    for v in values.filter(|v| v.is_finite()) {
-        lo = lo.min(v);
-        hi = hi.max(v);
-    }
-    if !lo.is_finite() {
-        return (0.0, 1.0);
-    }
-    let pad = if hi > lo {
-        0.05 * (hi - lo)
-    } else {
-        lo.abs().max(1.0) * 0.05
-    };
-    (lo - pad, hi + pad)
-}
+use crate::plot::{
+    broken_line, canvas, cartesian, dashed, draw_legend, draw_mesh, perr, range, register_fonts, Frame, PALETTE,
+};
 
 /// One labelled line (non-finite points break it).
 pub struct Line {
@@ -88,81 +58,33 @@ pub fn draw(path: &Path, panels: &[Panel], cols: usize) -> Result<()> {
     register_fonts();
     let cols = cols.clamp(1, panels.len().max(1));
     let rows = panels.len().div_ceil(cols).max(1);
-    let root = BitMapBackend::new(path, (560 * cols as u32, 420 * rows as u32)).into_drawing_area();
-    root.fill(&WHITE).map_err(perr(path))?;
+    let root = canvas(path, (560 * cols as u32, 420 * rows as u32))?;
     let areas = root.split_evenly((rows, cols));
     for (p, area) in panels.iter().zip(areas.iter()) {
         let xs = p.lines.iter().flat_map(|l| l.points.iter().map(|q| q.0));
         let ys = p.lines.iter().flat_map(|l| l.points.iter().map(|q| q.1));
-        let (mut x0, mut x1) = padded(xs);
+        let (mut x0, mut x1) = range(xs);
         let (mut y0, mut y1) = match p.y_range {
             Some(r) => r,
-            None => padded(ys.chain(p.hlines.iter().copied())),
+            None => range(ys.chain(p.hlines.iter().copied())),
         };
         if p.equal {
             let half = ((x1 - x0).max(y1 - y0) / 2.0).max(0.5);
             let (mx, my) = ((x0 + x1) / 2.0, (y0 + y1) / 2.0);
             (x0, x1, y0, y1) = (mx - half, mx + half, my - half, my + half);
         }
-        let mut chart = ChartBuilder::on(area)
-            .caption(&p.title, ("sans-serif", 17))
-            .margin(8)
-            .x_label_area_size(36)
-            .y_label_area_size(60)
-            .build_cartesian_2d(x0..x1, y0..y1)
-            .map_err(perr(path))?;
-        chart
-            .configure_mesh()
-            .x_desc(p.xlabel.as_str())
-            .y_desc(p.ylabel.as_str())
-            .label_style(("sans-serif", 13))
-            .draw()
-            .map_err(perr(path))?;
+        let mut chart = cartesian(area, path, &p.title, Frame::new(17, 8, 36, 60), x0..x1, y0..y1)?;
+        draw_mesh(&mut chart, path, &p.xlabel, &p.ylabel, 13)?;
         for &h in &p.hlines {
-            chart
-                .draw_series(DashedLineSeries::new(
-                    vec![(x0, h), (x1, h)],
-                    6,
-                    4,
-                    BLACK.mix(0.5).stroke_width(1),
-                ))
-                .map_err(perr(path))?;
+            dashed(&mut chart, path, (x0, h), (x1, h), 0.5)?;
         }
         let mut legend = false;
         for (k, l) in p.lines.iter().enumerate() {
             let c = PALETTE[k % PALETTE.len()];
-            let mut segs: Vec<Vec<(f64, f64)>> = vec![Vec::new()];
-            for &q in &l.points {
-                if q.0.is_finite() && q.1.is_finite() {
-                    segs.last_mut().expect("non-empty").push(q);
-                } else if !segs.last().expect("non-empty").is_empty() {
-                    segs.push(Vec::new());
-                }
-            }
-            for (j, seg) in segs.iter().enumerate() {
-                let s = chart
-                    .draw_series(LineSeries::new(seg.clone(), c.stroke_width(2)))
-                    .map_err(perr(path))?;
-                if j == 0 && !l.label.is_empty() {
-                    legend = true;
-                    s.label(l.label.clone())
-                        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2)));
-                }
-                if seg.len() < 30 {
-                    chart
-                        .draw_series(seg.iter().map(|&q| Circle::new(q, 3, c.filled())))
-                        .map_err(perr(path))?;
-                }
-            }
+            legend |= broken_line(&mut chart, path, &l.label, &l.points, c, 18, |seg| seg.len() < 30)?;
         }
         if legend {
-            chart
-                .configure_series_labels()
-                .background_style(WHITE.mix(0.8))
-                .border_style(BLACK)
-                .label_font(("sans-serif", 12))
-                .draw()
-                .map_err(perr(path))?;
+            draw_legend(&mut chart, path, 12)?;
         }
     }
     root.present().map_err(perr(path))?;
@@ -358,27 +280,18 @@ fn fig_s1_plots(out: &Path, l: &Loaded) -> Result<Vec<PathBuf>> {
     let all = series
         .iter()
         .flat_map(|(_, v)| v.iter().flat_map(|(_, s)| [s.min, s.max]).flatten());
-    let (y0, y1) = padded(all);
+    let (y0, y1) = range(all);
     {
-        let root = BitMapBackend::new(&p, (900, 650)).into_drawing_area();
-        root.fill(&WHITE).map_err(perr(&p))?;
-        let mut chart = ChartBuilder::on(&root)
-            .caption(
-                "Fig. S1: late adhered area vs shear rate (mean over seeds, bars: min–max)",
-                ("sans-serif", 18),
-            )
-            .margin(12)
-            .x_label_area_size(40)
-            .y_label_area_size(70)
-            .build_cartesian_2d(-0.0008..0.0128, y0..y1)
-            .map_err(perr(&p))?;
-        chart
-            .configure_mesh()
-            .x_desc("shear rate a (k_BT/l_min²)")
-            .y_desc("A_ad (l_min²)")
-            .label_style(("sans-serif", 13))
-            .draw()
-            .map_err(perr(&p))?;
+        let root = canvas(&p, (900, 650))?;
+        let mut chart = cartesian(
+            &root,
+            &p,
+            "Fig. S1: late adhered area vs shear rate (mean over seeds, bars: min–max)",
+            Frame::new(18, 12, 40, 70),
+            -0.0008..0.0128,
+            y0..y1,
+        )?;
+        draw_mesh(&mut chart, &p, "shear rate a (k_BT/l_min²)", "A_ad (l_min²)", 13)?;
         let names = [
             ('a', "row a: protein-free"),
             ('b', "row b: passive 3.45 %"),
@@ -409,13 +322,7 @@ fn fig_s1_plots(out: &Path, l: &Loaded) -> Result<Vec<PathBuf>> {
                 }
             }
         }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 13))
-            .draw()
-            .map_err(perr(&p))?;
+        draw_legend(&mut chart, &p, 13)?;
         root.present().map_err(perr(&p))?;
     }
     files.push(p);
