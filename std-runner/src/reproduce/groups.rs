@@ -87,6 +87,16 @@ pub struct Condition {
 }
 
 impl Group {
+    /// How the seeded phenotype start places the proteins, in words.
+    pub fn seeded_description(self) -> &'static str {
+        match self {
+            Group::Polar => "the proteins seeded as one compact patch facing +x (`--placement seeded`)",
+            Group::TwoArc => "the proteins seeded as two opposite patches at ±x (`--placement seeded`)",
+            Group::Pancake => "the proteins seeded as a horizontal ring (`--placement seeded`)",
+            Group::WeaklySpread | Group::FigS1 => "random proteins (MODEL.md §2.2; the seeded start of this group)",
+        }
+    }
+
     /// The `[proteins]` lines of the seeded phenotype start (see
     /// [`crate::placement`]): the aggregate where the phenotype has it.
     /// Empty (random proteins) for the weakly-spread vesicle, whose proteins

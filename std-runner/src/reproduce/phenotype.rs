@@ -1,5 +1,6 @@
 //! The phenotype stage (MODEL.md §2.4 steps 1–4): from the dipyramid with
-//! random proteins at the group's (E_ad, F, ρ), without shear, run block by
+//! the group's proteins (seeded as its aggregate, see [`crate::placement`],
+//! or random) at the group's (E_ad, F, ρ), without shear, run block by
 //! block (a block is [`CHECK_EVERY_FRAMES`] frames) until the phenotype
 //! criterion of [`criteria`] holds or the maximum number of
 //! sweeps is reached; orient the final state and save it as

@@ -229,7 +229,8 @@ pub fn markdown(plan: &Plan, l: &Loaded, criteria: &[Criterion], t: &Timing, plo
         exch.dedup();
         let _ = writeln!(
             s,
-            "Phenotype stage: from the dipyramid with random proteins, no shear, {} to {} sweeps, protein exchange rate {} per vertex per sweep (0 = the paper's move set). Criterion: {}.\n",
+            "Phenotype stage: from the dipyramid with {}, no shear, {} to {} sweeps, protein exchange rate {} per vertex per sweep (0 = the paper's move set). Criterion: {}.\n",
+            if plan.seeded { g.seeded_description() } else { "random proteins (MODEL.md §2.2)" },
             plan.phenotype_min_sweeps,
             plan.phenotype_max_sweeps,
             if exch.is_empty() { "—".into() } else { exch.join(", ") },
