@@ -917,3 +917,57 @@ fn a_seeded_polar_crescent_forms_and_stops_at_a_block_end() {
     // the criterion is decided every CHECK_EVERY_FRAMES = 5 frames of 20 sweeps
     assert_eq!(sweeps % 100, 0, "{sweeps}");
 }
+
+/// The phenotypes shipped under `data/phenotypes/` are what their records
+/// say: the paper's mesh, the group's protein count, the record's sweep
+/// count, and — for the oriented ones — the orientation MODEL.md §2.4 step 3
+/// asks for; a polar crescent marked formed has its dominant cluster.
+#[test]
+fn shipped_phenotypes_match_their_records() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../data/phenotypes");
+    let mut seen = 0;
+    for (group, n_c) in [("polar", 50), ("two-arc", 50), ("weakly-spread", 50), ("pancake", 100)] {
+        let dir = root.join(group);
+        let Ok(entries) = fs::read_dir(&dir) else { continue };
+        let mut vtus: Vec<_> = entries
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.extension().is_some_and(|x| x == "vtu"))
+            .collect();
+        vtus.sort();
+        for file in vtus {
+            let rec = json(&file.with_extension("json"));
+            assert_eq!(rec["group"], group, "{}", file.display());
+            let d = vtu::read(&file).unwrap();
+            let mesh = vtu::to_mesh(&file, &d).unwrap();
+            assert_eq!(mesh.n_vertices(), 1447, "{}", file.display());
+            assert_eq!(mesh.n_proteins(), n_c, "{}", file.display());
+            assert!(mesh.check_topology().is_ok());
+            let text = fs::read_to_string(&file).unwrap();
+            let sweeps = rec["sweeps"].as_u64().unwrap();
+            assert!(
+                text.contains(&format!("sweep {sweeps} -->")),
+                "{}: sweep count",
+                file.display()
+            );
+            let formed = rec["formed"].as_bool().unwrap();
+            match group {
+                "polar" => {
+                    let f = phenotype::polarity(&mesh);
+                    let angle = f.y.atan2(f.x).to_degrees();
+                    assert!(angle.abs() < 1e-6, "{}: polarity at {angle}°, not +x", file.display());
+                    if formed {
+                        let c = observables::clusters(&mesh);
+                        assert!(c.members[0].len() as f64 >= 0.6 * n_c as f64, "{}", file.display());
+                    }
+                }
+                "two-arc" => {
+                    let axis = observables::body_axis(mesh.positions()).axis;
+                    assert!(axis[1].abs() < 1e-6, "{}: body axis {axis:?}, not x", file.display());
+                }
+                _ => {}
+            }
+            seen += 1;
+        }
+    }
+    assert!(seen > 0, "no shipped phenotype found under {}", root.display());
+}
