@@ -73,18 +73,25 @@ impl CellList {
 
     const MUL: [u64; 3] = [0x9E37_79B9_7F4A_7C15, 0xC2B2_AE3D_27D4_EB4F, 0x1656_67B1_9E37_79F9];
 
+    /// Bucket of the cube whose "super-cube" (2×2×2 cubes) hashes to `h`
+    /// and whose position within it is `sub` (0..8): the eight cubes of a
+    /// super-cube share one run of eight buckets (32 bytes of `head`), so a
+    /// query's 2×2×2 block touches ~3.4 cache lines on average instead of 8
+    /// scattered ones — what matters once the table outgrows the caches.
     #[inline]
-    fn mix(&self, hx: u64, hy: u64, hz: u64) -> usize {
+    fn mix(&self, hx: u64, hy: u64, hz: u64, sub: usize) -> usize {
         let h = hx ^ hy ^ hz;
-        ((h ^ (h >> 29)) as usize) & self.mask
+        ((((h ^ (h >> 29)) as usize) << 3) | sub) & self.mask
     }
 
     #[inline]
     fn hash(&self, c: [i64; 3]) -> usize {
+        let sub = (c[0] & 1) as usize | ((c[1] & 1) as usize) << 1 | ((c[2] & 1) as usize) << 2;
         self.mix(
-            (c[0] as u64).wrapping_mul(Self::MUL[0]),
-            (c[1] as u64).wrapping_mul(Self::MUL[1]),
-            (c[2] as u64).wrapping_mul(Self::MUL[2]),
+            ((c[0] >> 1) as u64).wrapping_mul(Self::MUL[0]),
+            ((c[1] >> 1) as u64).wrapping_mul(Self::MUL[1]),
+            ((c[2] >> 1) as u64).wrapping_mul(Self::MUL[2]),
+            sub,
         )
     }
 
@@ -92,19 +99,26 @@ impl CellList {
     #[inline]
     fn block(&self, p: &Vec3) -> [usize; 8] {
         let mut parts = [[0u64; 2]; 3];
+        let mut bits = [[0usize; 2]; 3];
         for (axis, x) in [p.x, p.y, p.z].into_iter().enumerate() {
             let u = x * self.inv_side;
             let c = floor_i64(u);
             // lower neighbour if p is in the lower half of its cube
             let lo = if u - (c as f64) < 0.5 { c - 1 } else { c };
-            parts[axis] = [
-                (lo as u64).wrapping_mul(Self::MUL[axis]),
-                ((lo + 1) as u64).wrapping_mul(Self::MUL[axis]),
-            ];
+            for (j, cj) in [lo, lo + 1].into_iter().enumerate() {
+                parts[axis][j] = ((cj >> 1) as u64).wrapping_mul(Self::MUL[axis]);
+                bits[axis][j] = ((cj & 1) as usize) << axis;
+            }
         }
         let mut out = [0usize; 8];
         for (k, o) in out.iter_mut().enumerate() {
-            *o = self.mix(parts[0][k & 1], parts[1][(k >> 1) & 1], parts[2][k >> 2]);
+            let (a, b, c) = (k & 1, (k >> 1) & 1, k >> 2);
+            *o = self.mix(
+                parts[0][a],
+                parts[1][b],
+                parts[2][c],
+                bits[0][a] | bits[1][b] | bits[2][c],
+            );
         }
         out
     }
