@@ -1,38 +1,14 @@
 //! Checkpoint round trip: "run N, save, restore, run M" equals "run N+M"
 //! bit for bit, with the RNG state inside the checkpoint.
 
-use minicell::active_force::ActiveForce;
-use minicell::adhesion::Adhesion;
-use minicell::bending::Bending;
-use minicell::binding::Binding;
-use minicell::rand_core::SeedableRng;
+mod common;
+
 use minicell::rand_xoshiro::Xoshiro256PlusPlus;
-use minicell::shear::Shear;
-use minicell::{builder, vec3, Constraints, Engine, EngineConfig, EngineState};
+use minicell::{builder, Engine, EngineState, VertexOrder};
 
 fn polar_engine(nshell: usize, seed: u64) -> (Engine<impl minicell::EnergyTerm + Clone>, Xoshiro256PlusPlus) {
-    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
-    let mut mesh = builder::dipyramid(nshell).unwrap();
-    mesh.place_random_proteins(mesh.n_vertices() / 29, 1.0, &mut rng)
-        .unwrap();
-    let z_ad = builder::dipyramid_bottom(nshell);
-    let terms = (
-        Bending::new(20.0).unwrap(),
-        Binding::new(1.0).unwrap(),
-        ActiveForce::new(2.0).unwrap(),
-        Adhesion::new(3.0, z_ad, 1.0).unwrap(),
-        Shear::new(0.01, 0.0, vec3(1.0, 0.0, 0.0), z_ad).unwrap(),
-    );
-    let mut config = EngineConfig {
-        constraints: Constraints {
-            wall: Some(z_ad),
-            ..Constraints::default()
-        },
-        ..EngineConfig::default()
-    };
-    config.moves.exchanges_per_vertex = 0.5;
-    config.recenter_xy_every = 7;
-    (Engine::new(mesh, terms, config).unwrap(), rng)
+    let n = builder::dipyramid_vertex_count(nshell);
+    common::all_terms_engine(nshell, n / 29, 3.0, VertexOrder::Sequential, seed)
 }
 
 #[test]

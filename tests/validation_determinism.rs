@@ -8,42 +8,13 @@ mod common;
 use std::process::Command;
 
 use common::state_hash;
-use minicell::active_force::ActiveForce;
-use minicell::adhesion::Adhesion;
-use minicell::bending::Bending;
-use minicell::binding::Binding;
-use minicell::rand_core::SeedableRng;
-use minicell::rand_xoshiro::Xoshiro256PlusPlus;
-use minicell::shear::Shear;
-use minicell::{builder, vec3, Constraints, Engine, EngineConfig, VertexOrder};
+use minicell::{builder, VertexOrder};
 
 const CHILD_ENV: &str = "MINICELL_DETERMINISM_CHILD_SEED";
 
 /// Every term, every move type, random vertex order, xy-recentering.
 fn fingerprint(seed: u64) -> String {
-    let nshell = 5;
-    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
-    let mut mesh = builder::dipyramid(nshell).unwrap();
-    mesh.place_random_proteins(12, 1.0, &mut rng).unwrap();
-    let z_ad = builder::dipyramid_bottom(nshell);
-    let terms = (
-        Bending::new(20.0).unwrap(),
-        Binding::new(1.0).unwrap(),
-        ActiveForce::new(2.0).unwrap(),
-        Adhesion::new(1.0, z_ad, 1.0).unwrap(),
-        Shear::new(0.01, 0.0, vec3(1.0, 0.0, 0.0), z_ad).unwrap(),
-    );
-    let mut config = EngineConfig {
-        constraints: Constraints {
-            wall: Some(z_ad),
-            ..Constraints::default()
-        },
-        ..EngineConfig::default()
-    };
-    config.moves.exchanges_per_vertex = 0.5;
-    config.moves.vertex_order = VertexOrder::Random;
-    config.recenter_xy_every = 7;
-    let mut e = Engine::new(mesh, terms, config).unwrap();
+    let (mut e, mut rng) = common::all_terms_engine(5, 12, 1.0, VertexOrder::Random, seed);
     e.run(300, &mut rng);
     format!(
         "{:016x} {:016x} {:016x} {:?}",

@@ -689,3 +689,53 @@ pub fn degree_histogram(mesh: &Mesh) -> Vec<f64> {
     }
     h
 }
+
+// ----------------------------------------------------------------------
+// an engine that exercises every code path
+// ----------------------------------------------------------------------
+
+/// A dipyramid of `nshell` with `n_proteins` random proteins (drawn from the
+/// returned stream, seeded with `seed`) and all five terms — κ = 20, w = 1,
+/// F = 2, adhesion `e_ad` with δz = 1 at the bottom apex, shear a = 0.01
+/// along +x — with the wall on, protein exchanges at 0.5 per vertex per
+/// sweep, xy re-centring every 7 sweeps and the given vertex order: every
+/// move type and every term in one engine, for the determinism and
+/// checkpoint tests.
+pub fn all_terms_engine(
+    nshell: usize,
+    n_proteins: usize,
+    e_ad: f64,
+    order: minicell::VertexOrder,
+    seed: u64,
+) -> (
+    Engine<impl EnergyTerm + Clone>,
+    minicell::rand_xoshiro::Xoshiro256PlusPlus,
+) {
+    use minicell::rand_core::SeedableRng;
+    use minicell::{
+        active_force::ActiveForce, adhesion::Adhesion, bending::Bending, binding::Binding, builder, shear::Shear, vec3,
+        Constraints, EngineConfig,
+    };
+    let mut rng = minicell::rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed);
+    let mut mesh = builder::dipyramid(nshell).unwrap();
+    mesh.place_random_proteins(n_proteins, 1.0, &mut rng).unwrap();
+    let z_ad = builder::dipyramid_bottom(nshell);
+    let terms = (
+        Bending::new(20.0).unwrap(),
+        Binding::new(1.0).unwrap(),
+        ActiveForce::new(2.0).unwrap(),
+        Adhesion::new(e_ad, z_ad, 1.0).unwrap(),
+        Shear::new(0.01, 0.0, vec3(1.0, 0.0, 0.0), z_ad).unwrap(),
+    );
+    let mut config = EngineConfig {
+        constraints: Constraints {
+            wall: Some(z_ad),
+            ..Constraints::default()
+        },
+        ..EngineConfig::default()
+    };
+    config.moves.exchanges_per_vertex = 0.5;
+    config.moves.vertex_order = order;
+    config.recenter_xy_every = 7;
+    (Engine::new(mesh, terms, config).unwrap(), rng)
+}
