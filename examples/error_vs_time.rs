@@ -5,10 +5,10 @@
 //! cargo run --release --example error_vs_time -- stat  SCENE EQUIL SWEEPS EVERY OUTDIR [NSHELL]
 //! cargo run --release --example error_vs_time -- disc  OUTDIR
 //! cargo run --release --example error_vs_time -- drift SCENE NSHELL SWEEPS OUTDIR
-//! cargo run --release --example error_vs_time -- speed OUT.csv SECONDS REPEATS SCENE[:NSHELL]...
+//! cargo run --release --example error_vs_time -- speed OUT.csv SECONDS REPEATS SCENE[:NSHELL[:RELAX]]...
 //! cargo run --release --example error_vs_time -- termcost OUT.csv REPEATS
 //! cargo run --release --example error_vs_time -- analyse SERIES.csv SCENE DISCARD OUTDIR N
-//! cargo run --release --example error_vs_time -- trials SCENE RELAX NV NF
+//! cargo run --release --example error_vs_time -- trials SCENE RELAX NV NF [NSHELL]
 //! ```
 //!
 //! SCENE: `none`, `bending`, `adhered`, `adhered_shear`, `polar`, `polar_shear`
@@ -475,22 +475,29 @@ fn thread_cpu_ns() -> u64 {
         .unwrap_or(0)
 }
 
-/// `speed OUT.csv SECONDS REPEATS SCENE:NSHELL...`: ms per sweep (wall and
-/// thread CPU time) of each case, measured round-robin so that a change of
-/// machine load hits every case alike; per case the minimum and the median
-/// over the repeats.
+/// `speed OUT.csv SECONDS REPEATS SCENE[:NSHELL[:RELAX]]...`: ms per sweep
+/// (wall and thread CPU time) of each case, measured round-robin so that a
+/// change of machine load hits every case alike; per case the minimum and
+/// the median over the repeats. Each case first runs RELAX untimed sweeps
+/// (default 300) from the dipyramid start: the flip acceptance of a fresh
+/// dipyramid is ~10× below its relaxed value (0.3 % after 20 sweeps, 3.5 %
+/// after 300 at N = 1447), so comparing sizes after a few sweeps compares
+/// unlike states. The flip and vertex acceptance of the timed sweeps go
+/// into the CSV.
 fn speed(args: &[String]) {
     let out = &args[0];
     let secs: f64 = args[1].parse().unwrap();
     let repeats: usize = args[2].parse().unwrap();
     let mut cases = Vec::new();
     for c in &args[3..] {
-        let (scene, nshell) = c
-            .split_once(':')
-            .map_or((c.as_str(), 17), |(a, b)| (a, b.parse().unwrap()));
-        // As benches/kernel.rs: seed 12345, a few relaxation sweeps.
+        let mut parts = c.split(':');
+        let scene = parts.next().unwrap();
+        let nshell: usize = parts.next().map_or(17, |s| s.parse().unwrap());
+        let relax: u64 = parts.next().map_or(300, |s| s.parse().unwrap());
+        // As benches/kernel.rs: seed 12345.
         let (mut e, mut rng, _) = scene_engine(scene, nshell, 12345);
-        e.run(if nshell > 50 { 2 } else { 20 }, &mut rng);
+        e.run(relax, &mut rng);
+        e.reset_stats();
         // Calibrate the batch size to about `secs` of CPU time.
         // (wall clock: schedstat is only updated at scheduler ticks)
         let t = Instant::now();
@@ -512,7 +519,7 @@ fn speed(args: &[String]) {
         }
     }
     let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
-    let mut csv = String::from("case,N,sweeps_per_rep,repeats,wall_ms_min,wall_ms_median,cpu_ms_min,cpu_ms_median,cpu_us_per_vertex_median,sweeps_per_s_cpu_median\n");
+    let mut csv = String::from("case,N,sweeps_per_rep,repeats,wall_ms_min,wall_ms_median,cpu_ms_min,cpu_ms_median,cpu_us_per_vertex_median,sweeps_per_s_cpu_median,vertex_acceptance,flip_acceptance\n");
     let med = |v: &mut Vec<f64>| {
         v.sort_by(|a, b| a.partial_cmp(b).unwrap());
         v[v.len() / 2]
@@ -520,13 +527,16 @@ fn speed(args: &[String]) {
     for (name, e, _, batch, wall, cpu) in cases.iter_mut() {
         let n = e.mesh().n_vertices();
         let (wm, cm) = (med(wall), med(cpu));
+        let st = e.stats();
         writeln!(
             csv,
-            "{name},{n},{batch},{repeats},{:.5},{wm:.5},{:.5},{cm:.5},{:.5},{:.1}",
+            "{name},{n},{batch},{repeats},{:.5},{wm:.5},{:.5},{cm:.5},{:.5},{:.1},{:.4},{:.4}",
             wall[0],
             cpu[0],
             1e3 * cm / n as f64,
-            1e3 / cm
+            1e3 / cm,
+            st.vertex.acceptance(),
+            st.flip.acceptance()
         )
         .unwrap();
     }
@@ -642,7 +652,8 @@ fn termcost(args: &[String]) {
 /// difference of two runs divided by NV (or NF) is the instruction count of
 /// one trial.
 fn trials(args: &[String]) {
-    let (mut e, mut rng, _) = scene_engine(&args[0], 17, 12345);
+    let nshell = args.get(4).map_or(17, |s| s.parse().unwrap());
+    let (mut e, mut rng, _) = scene_engine(&args[0], nshell, 12345);
     let relax: u64 = args[1].parse().unwrap();
     let nv: usize = args[2].parse().unwrap();
     let nf: usize = args[3].parse().unwrap();
@@ -671,11 +682,11 @@ fn main() {
         Some("disc") if args.len() == 2 => disc(&args[1..]),
         Some("drift") if args.len() == 5 => drift(&args[1..]),
         Some("termcost") if args.len() == 3 => termcost(&args[1..]),
-        Some("trials") if args.len() == 5 => trials(&args[1..]),
+        Some("trials") if args.len() == 5 || args.len() == 6 => trials(&args[1..]),
         Some("analyse") if args.len() == 6 => analyse_file(&args[1..]),
         Some("speed") if args.len() >= 5 => speed(&args[1..]),
         _ => {
-            eprintln!("usage: error_vs_time stat SCENE EQUIL SWEEPS EVERY OUTDIR [NSHELL] | disc OUTDIR | drift SCENE NSHELL SWEEPS OUTDIR | speed OUT.csv SECONDS REPEATS SCENE[:NSHELL]... | termcost OUT.csv REPEATS | analyse SERIES.csv SCENE DISCARD OUTDIR N | trials SCENE RELAX NV NF");
+            eprintln!("usage: error_vs_time stat SCENE EQUIL SWEEPS EVERY OUTDIR [NSHELL] | disc OUTDIR | drift SCENE NSHELL SWEEPS OUTDIR | speed OUT.csv SECONDS REPEATS SCENE[:NSHELL[:RELAX]]... | termcost OUT.csv REPEATS | analyse SERIES.csv SCENE DISCARD OUTDIR N | trials SCENE RELAX NV NF [NSHELL]");
             std::process::exit(2);
         }
     }

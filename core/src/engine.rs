@@ -313,6 +313,7 @@ impl From<InvariantError> for EngineError {
 /// trial then never copies a triangle or a patch entry through `memcpy`.
 #[derive(Clone)]
 struct Scratch {
+    nbpos: [Vec3; MAX_DEGREE],
     new_tri: [TriGeom; MAX_DEGREE],
     patch: [PatchVertex; MAX_DEGREE + 1],
     patch_len: usize,
@@ -328,6 +329,7 @@ impl Scratch {
     #[inline]
     fn new() -> Self {
         Scratch {
+            nbpos: [Vec3::new(0.0, 0.0, 0.0); MAX_DEGREE],
             new_tri: [TriGeom::ZERO; MAX_DEGREE],
             patch: [EMPTY_PATCH_VERTEX; MAX_DEGREE + 1],
             patch_len: 0,
@@ -707,22 +709,31 @@ impl<T: EnergyTerm> Engine<T> {
     // ------------------------------------------------------------------
 
     /// The local hard constraints for moving vertex `i` to `new`: bond
-    /// window and wall (MODEL.md §3.1, §3.3).
+    /// window and wall (MODEL.md §3.1, §3.3). The neighbour positions it
+    /// loads are kept in `nbpos` (ring order) for the trial triangles.
     #[inline]
-    fn vertex_move_local_valid(&self, i: usize, new: &Vec3) -> bool {
-        let c = &self.config.constraints;
-        let (lo2, hi2) = (c.min_bond * c.min_bond, c.max_bond * c.max_bond);
-        let pos = self.mesh.positions();
-        for &j in self.mesh.neighbours(i) {
-            let d2 = dist2(new, &pos[j as usize]);
-            if !(d2 >= lo2 && d2 <= hi2) {
+    fn vertex_move_local_valid(
+        mesh: &Mesh,
+        c: &Constraints,
+        i: usize,
+        new: &Vec3,
+        nbpos: &mut [Vec3; MAX_DEGREE],
+    ) -> bool {
+        if let Some(w) = c.wall {
+            if !(new.z >= w) {
                 return false;
             }
         }
-        match c.wall {
-            Some(w) => new.z >= w,
-            None => true,
+        let (lo2, hi2) = (c.min_bond * c.min_bond, c.max_bond * c.max_bond);
+        for (slot, &j) in nbpos.iter_mut().zip(mesh.rings[i].nb.iter()) {
+            let p = mesh.pos[j as usize];
+            let d2 = dist2(new, &p);
+            if !(d2 >= lo2 && d2 <= hi2) {
+                return false;
+            }
+            *slot = p;
         }
+        true
     }
 
     /// Self-avoidance (MODEL.md §3.2) of vertex `i` at `new`.
@@ -734,13 +745,26 @@ impl<T: EnergyTerm> Engine<T> {
 
     /// Trial triangles around `i` (into `sc.new_tri`); false if one is
     /// degenerate.
+    ///
+    /// Triangle `s` of the ring is `(i, nb[s], nb[s+1])`; its stored
+    /// (canonical) corner order is that cycle rotated so that `i` sits at
+    /// corner `q = corner[s]`. Building it from the gathered neighbour
+    /// positions in that rotation passes [`TriGeom::new`] exactly the
+    /// arguments a from-scratch evaluation passes, without reloading the
+    /// triangle's corner list.
     #[inline]
     fn vertex_move_triangles(mesh: &Mesh, i: usize, new: &Vec3, sc: &mut Scratch) -> bool {
-        let iu = i as u32;
-        let pos = |v: u32| if v == iu { *new } else { mesh.pos[v as usize] };
-        for (slot, &t) in sc.new_tri.iter_mut().zip(mesh.rings[i].tri.iter()) {
-            let c = mesh.tris[t as usize];
-            *slot = TriGeom::new(&pos(c[0]), &pos(c[1]), &pos(c[2]));
+        let ring = &mesh.rings[i];
+        let d = ring.len();
+        let nbpos = &sc.nbpos[..d];
+        for (s, (slot, &q)) in sc.new_tri[..d].iter_mut().zip(ring.corner.iter()).enumerate() {
+            let a = &nbpos[s];
+            let b = &nbpos[if s + 1 == d { 0 } else { s + 1 }];
+            *slot = match q {
+                0 => TriGeom::new(new, a, b),
+                1 => TriGeom::new(b, new, a),
+                _ => TriGeom::new(a, b, new),
+            };
             if slot.is_degenerate() {
                 return false;
             }
@@ -824,7 +848,7 @@ impl<T: EnergyTerm> Engine<T> {
     ) -> (Outcome, Delta) {
         let old = self.mesh.pos[i];
         let new = old + d;
-        if !self.vertex_move_local_valid(i, &new) {
+        if !Self::vertex_move_local_valid(&self.mesh, &self.config.constraints, i, &new, &mut self.scratch.nbpos) {
             return (Outcome::Invalid, Delta::ZERO);
         }
         // The self-avoidance search is the dearest constraint and almost
@@ -921,20 +945,20 @@ impl<T: EnergyTerm> Engine<T> {
     fn flip_prepare(&mut self, b: usize, count: bool) -> Option<FlipTrial> {
         let mesh = &self.mesh;
         let [i, k] = mesh.bonds[b];
-        let ri = &mesh.rings[i as usize];
-        let di = ri.len();
-        let a = ri.position(k)?;
-        let an = if a + 1 == di { 0 } else { a + 1 };
-        let ap = if a == 0 { di - 1 } else { a - 1 };
-        let m = ri.nb[an];
-        let p = ri.nb[ap];
-        let (t1, t2) = (ri.tri[a], ri.tri[ap]);
-        // Most flips fail on the new bond's length: test it first.
+        // Most flips fail on the new bond's length: test it first, from the
+        // opposite-vertex table (no 1-ring is loaded for them).
+        let [m, p] = mesh.opp[b];
         let c = &self.config.constraints;
         let d2 = dist2(&mesh.pos[m as usize], &mesh.pos[p as usize]);
         if !(d2 <= c.max_bond * c.max_bond && d2 >= c.min_bond * c.min_bond) {
             return None;
         }
+        let ri = &mesh.rings[i as usize];
+        let di = ri.len();
+        let a = ri.position(k)?;
+        let ap = if a == 0 { di - 1 } else { a - 1 };
+        debug_assert!(ri.nb[if a + 1 == di { 0 } else { a + 1 }] == m && ri.nb[ap] == p);
+        let (t1, t2) = (ri.tri[a], ri.tri[ap]);
         if m == p || mesh.rings[m as usize].position(p).is_some() {
             return None;
         }
@@ -1108,11 +1132,34 @@ impl<T: EnergyTerm> Engine<T> {
         m.rings[ft.k as usize] = rk;
         m.rings[ft.m as usize] = rm;
         m.rings[ft.p as usize] = rp;
-        m.tris[ft.t1 as usize] = ft.tri_a;
-        m.tris[ft.t2 as usize] = ft.tri_b;
+        // The two old triangles hold all five edges of the quadrilateral
+        // but the new one, so their edge ids name every bond the flip
+        // touches; their opposite vertices are re-read from the new rings.
+        let (t1, t2) = (ft.t1 as usize, ft.t2 as usize);
+        let old_edges = [(m.tris[t1], m.tri_bonds[t1]), (m.tris[t2], m.tri_bonds[t2])];
+        let bond_of = |x: u32, y: u32| -> u32 {
+            for (c, ids) in &old_edges {
+                for e in 0..3 {
+                    let (u, v) = (c[e], c[(e + 1) % 3]);
+                    if (u == x && v == y) || (u == y && v == x) {
+                        return ids[e];
+                    }
+                }
+            }
+            b as u32 // the new edge m–p
+        };
+        let ids = |t: [u32; 3]| [bond_of(t[0], t[1]), bond_of(t[1], t[2]), bond_of(t[2], t[0])];
+        let (ids_a, ids_b) = (ids(ft.tri_a), ids(ft.tri_b));
+        m.tri_bonds[t1] = ids_a;
+        m.tri_bonds[t2] = ids_b;
+        m.tris[t1] = ft.tri_a;
+        m.tris[t2] = ft.tri_b;
         m.tri_geom[ft.t1 as usize] = ft.geom_a;
         m.tri_geom[ft.t2 as usize] = ft.geom_b;
         m.bonds[b] = [ft.m.min(ft.p), ft.m.max(ft.p)];
+        for id in ids_a.into_iter().chain(ids_b) {
+            m.opp[id as usize] = m.opposite_from_rings(id as usize);
+        }
         for pv in sc.patch() {
             m.vgeom[pv.index as usize] = pv.new;
         }
@@ -1264,6 +1311,17 @@ impl<T: EnergyTerm> Engine<T> {
                 let rx = &m.rings[x as usize];
                 let k = rx.position(y).expect("orientation broken after a flip");
                 assert_eq!(rx.nb[(k + 1) % rx.len()], v as u32, "orientation broken after a flip");
+                let t = ring.tri[s] as usize;
+                for e in 0..3 {
+                    let (c, id) = (m.tris[t], m.tri_bonds[t][e] as usize);
+                    let (u, w) = (c[e], c[(e + 1) % 3]);
+                    assert_eq!(m.bonds[id], [u.min(w), u.max(w)], "stale edge id after a flip");
+                    assert_eq!(
+                        m.opp[id],
+                        m.opposite_from_rings(id),
+                        "stale opposite vertices after a flip"
+                    );
+                }
             }
             assert!(
                 m.vertex_geometry_from_scratch(v) == m.vgeom[v],

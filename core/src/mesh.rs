@@ -139,6 +139,14 @@ pub struct Mesh {
     pub(crate) c: Vec<f64>,
     pub(crate) tri_geom: Vec<TriGeom>,
     pub(crate) vgeom: Vec<VertexGeom>,
+    /// Derived: `tri_bonds[t][e]` is the bond of edge `(t[e], t[e+1])`.
+    pub(crate) tri_bonds: Vec<[u32; 3]>,
+    /// Derived: for bond `[u, v]`, the two vertices opposite it, `[m, p]`:
+    /// `m` follows and `p` precedes `v` in the 1-ring of `u` (the new bond
+    /// of a flip). A flip trial reads them with the bond itself, so the
+    /// trials that fail on the new bond's length (most of them) never load
+    /// a 1-ring.
+    pub(crate) opp: Vec<[u32; 2]>,
 }
 
 /// The plain data of a mesh (what a snapshot or checkpoint stores); caches
@@ -298,7 +306,10 @@ impl Mesh {
             c: alloc::vec![0.0; n],
             tri_geom: Vec::new(),
             vgeom: Vec::new(),
+            tri_bonds: Vec::new(),
+            opp: Vec::new(),
         };
+        mesh.rebuild_bond_tables();
         mesh.refresh_geometry();
         Ok(mesh)
     }
@@ -318,6 +329,8 @@ impl Mesh {
             c: data.spontaneous_curvature,
             tri_geom: Vec::new(),
             vgeom: Vec::new(),
+            tri_bonds: Vec::new(),
+            opp: Vec::new(),
         };
         for (i, p) in mesh.pos.iter().enumerate() {
             if !(p.x.is_finite() && p.y.is_finite() && p.z.is_finite()) {
@@ -337,9 +350,60 @@ impl Mesh {
             let tris = &mesh.tris;
             ring.normalize(v as u32, |t| tris[t as usize]);
         }
+        if mesh
+            .bonds
+            .iter()
+            .any(|b| b.iter().any(|&v| v as usize >= n) || b[0] == b[1])
+        {
+            return Err(MeshError::BondListMismatch);
+        }
+        if mesh
+            .bonds
+            .iter()
+            .any(|b| mesh.rings[b[0] as usize].position(b[1]).is_none())
+        {
+            return Err(MeshError::BondListMismatch);
+        }
+        mesh.rebuild_bond_tables();
         mesh.check_topology()?;
         mesh.refresh_geometry();
         Ok(mesh)
+    }
+
+    /// The two vertices opposite bond `b` (see [`Mesh::opp`]), from the
+    /// 1-rings. The bond must be in the ring of its first vertex.
+    #[inline]
+    pub(crate) fn opposite_from_rings(&self, b: usize) -> [u32; 2] {
+        let [u, v] = self.bonds[b];
+        let r = &self.rings[u as usize];
+        let d = r.len();
+        let a = r.position(v).unwrap_or(0);
+        [
+            r.nb[if a + 1 == d { 0 } else { a + 1 }],
+            r.nb[if a == 0 { d - 1 } else { a - 1 }],
+        ]
+    }
+
+    /// Rebuilds the derived bond tables ([`Mesh::tri_bonds`],
+    /// [`Mesh::opp`]) from the rings, triangles and bonds. Entries of
+    /// inconsistent input are left at `u32::MAX`, which
+    /// [`Mesh::check_topology`] reports.
+    fn rebuild_bond_tables(&mut self) {
+        self.tri_bonds = alloc::vec![[u32::MAX; 3]; self.tris.len()];
+        self.opp = (0..self.bonds.len()).map(|b| self.opposite_from_rings(b)).collect();
+        for (b, &[u, v]) in self.bonds.iter().enumerate() {
+            let r = &self.rings[u as usize];
+            let Some(a) = r.position(v) else { continue };
+            let d = r.len();
+            // triangle (u, v, m) holds the directed edge u -> v, triangle
+            // (u, p, v) the directed edge v -> u
+            for (t, from) in [(r.tri[a], u), (r.tri[if a == 0 { d - 1 } else { a - 1 }], v)] {
+                if let Some(c) = self.tris.get(t as usize) {
+                    let e = corner_of(c, from);
+                    self.tri_bonds[t as usize][e] = b as u32;
+                }
+            }
+        }
     }
 
     /// The plain data of this mesh (for snapshots and checkpoints).
@@ -687,6 +751,23 @@ impl Mesh {
         }
         for b in &self.bonds {
             if b[0] >= b[1] || b[1] as usize >= n || !self.are_bonded(b[0] as usize, b[1] as usize) {
+                return Err(MeshError::BondListMismatch);
+            }
+        }
+        if self.tri_bonds.len() != nt || self.opp.len() != self.bonds.len() {
+            return Err(MeshError::BondListMismatch);
+        }
+        for (t, c) in self.tris.iter().enumerate() {
+            for e in 0..3 {
+                let id = self.tri_bonds[t][e] as usize;
+                let (x, y) = (c[e], c[(e + 1) % 3]);
+                if id >= self.bonds.len() || self.bonds[id] != [x.min(y), x.max(y)] {
+                    return Err(MeshError::BondListMismatch);
+                }
+            }
+        }
+        for b in 0..self.bonds.len() {
+            if self.opp[b] != self.opposite_from_rings(b) {
                 return Err(MeshError::BondListMismatch);
             }
         }
