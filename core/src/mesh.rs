@@ -876,3 +876,37 @@ where
     }
     acc.finish()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{builder, Engine, EngineConfig};
+    use rand_core::SeedableRng;
+
+    #[test]
+    fn bond_tables_follow_accepted_flips() {
+        // No terms: every valid flip is accepted, so the tables see
+        // thousands of updates.
+        let mut e = Engine::new(builder::dipyramid(8).unwrap(), (), EngineConfig::default()).unwrap();
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(7);
+        e.run(60, &mut rng);
+        assert!(e.stats().flip.accepted > 1000, "{:?}", e.stats().flip);
+        let m = e.mesh();
+        m.check_topology().unwrap();
+        let fresh = Mesh::from_data(m.to_data()).unwrap();
+        assert_eq!(fresh.opp, m.opp);
+        assert_eq!(fresh.tri_bonds, m.tri_bonds);
+    }
+
+    #[test]
+    fn stale_bond_tables_are_reported() {
+        let m0 = builder::dipyramid(4).unwrap();
+        m0.check_topology().unwrap();
+        let mut m = m0.clone();
+        m.opp[3].swap(0, 1);
+        assert_eq!(m.check_topology(), Err(MeshError::BondListMismatch));
+        let mut m = m0.clone();
+        m.tri_bonds[0][1] = m.tri_bonds[0][2];
+        assert_eq!(m.check_topology(), Err(MeshError::BondListMismatch));
+    }
+}
