@@ -658,20 +658,31 @@ fn trials(args: &[String]) {
     let nv: usize = args[2].parse().unwrap();
     let nf: usize = args[3].parse().unwrap();
     e.run(relax, &mut rng);
+    e.reset_stats();
     let n = e.mesh().n_vertices();
     let nb = e.mesh().n_bonds();
     let mut acc = [0usize; 2];
+    let t0 = Instant::now();
     for t in 0..nv {
         let d = e.propose_displacement(&mut rng);
         acc[0] += matches!(e.try_vertex_move(t % n, d, &mut rng), minicell::Outcome::Accepted) as usize;
     }
+    let t1 = Instant::now();
     for _ in 0..nf {
         let b = minicell::math::uniform_index(&mut rng, nb);
         acc[1] += matches!(e.try_flip(b, &mut rng), minicell::Outcome::Accepted) as usize;
     }
+    let t2 = Instant::now();
+    let per = |d: std::time::Duration, k: usize| 1e9 * d.as_secs_f64() / k.max(1) as f64;
     println!(
-        "{} vertex trials ({} accepted), {} flip trials ({} accepted)",
-        nv, acc[0], nf, acc[1]
+        "{} vertex trials ({} accepted, {:.1} ns each), {} flip trials ({} accepted, {} past the length test, {:.1} ns each)",
+        nv,
+        acc[0],
+        per(t1 - t0, nv),
+        nf,
+        acc[1],
+        nf as u64 - e.stats().flip.invalid + e.stats().flip_degree_cap,
+        per(t2 - t1, nf)
     );
 }
 

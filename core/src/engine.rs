@@ -24,7 +24,7 @@ use crate::cells::CellList;
 use crate::error::{InvariantError, ParamError};
 use crate::geometry::{TriGeom, VertexAccumulator, VertexGeom};
 use crate::math::{dist2, uniform, uniform_index, vec3, Vec3};
-use crate::mesh::{canonical_triangle, vertex_geometry_with, Mesh, MeshData, Ring, MAX_DEGREE, MIN_DEGREE};
+use crate::mesh::{canonical_triangle, corner_of, vertex_geometry_with, Mesh, MeshData, Ring, MAX_DEGREE, MIN_DEGREE};
 use crate::term::{BondFlip, Delta, EnergyTerm, GeometryLevel, PatchVertex, ProteinExchange, Requirements, VertexMove};
 
 /// How a vertex displacement is drawn.
@@ -348,7 +348,10 @@ impl Scratch {
     }
 }
 
-/// The trial state of a flip, computed before the decision.
+/// The trial state of a flip, computed before the decision. It lives in
+/// the engine and is filled in place: it holds four rings (~700 bytes),
+/// which a by-value return would copy twice per trial.
+#[derive(Clone)]
 struct FlipTrial {
     i: u32,
     k: u32,
@@ -361,6 +364,24 @@ struct FlipTrial {
     geom_a: TriGeom,
     geom_b: TriGeom,
     rings: [Ring; 4],
+}
+
+impl FlipTrial {
+    fn new() -> Self {
+        FlipTrial {
+            i: 0,
+            k: 0,
+            m: 0,
+            p: 0,
+            t1: 0,
+            t2: 0,
+            tri_a: [0; 3],
+            tri_b: [0; 3],
+            geom_a: TriGeom::ZERO,
+            geom_b: TriGeom::ZERO,
+            rings: Default::default(),
+        }
+    }
 }
 
 /// The Monte Carlo engine: a mesh, its cell list, a set of terms and the
@@ -390,6 +411,8 @@ pub struct Engine<T> {
     work_sum: f64,
     /// Reused trial buffers (kept here so no trial initialises them).
     scratch: Scratch,
+    /// The current flip trial (filled in place by `flip_prepare`).
+    flip: FlipTrial,
 }
 
 impl<T: EnergyTerm> Engine<T> {
@@ -413,6 +436,7 @@ impl<T: EnergyTerm> Engine<T> {
             energy_sum: 0.0,
             work_sum: 0.0,
             scratch: Scratch::new(),
+            flip: FlipTrial::new(),
         };
         e.check_invariants()?;
         Ok(e)
@@ -474,6 +498,7 @@ impl<T: EnergyTerm> Engine<T> {
             energy_sum: self.energy_sum,
             work_sum: self.work_sum,
             scratch: self.scratch,
+            flip: self.flip,
         }
     }
 
@@ -941,35 +966,46 @@ impl<T: EnergyTerm> Engine<T> {
     // bond flips
     // ------------------------------------------------------------------
 
-    /// Topological validity and trial state of flipping bond `b`.
-    fn flip_prepare(&mut self, b: usize, count: bool) -> Option<FlipTrial> {
-        let mesh = &self.mesh;
+    /// Topological validity and trial state of flipping bond `b` (into
+    /// `self.flip`); false if the flip is invalid.
+    #[inline]
+    fn flip_prepare(&mut self, b: usize, count: bool) -> bool {
+        match Self::flip_build(&self.mesh, &self.config.constraints, b, &mut self.flip) {
+            Ok(()) => true,
+            Err(capped) => {
+                if capped && count {
+                    self.stats.flip_degree_cap += 1;
+                }
+                false
+            }
+        }
+    }
+
+    /// The body of [`Self::flip_prepare`]: `Err(true)` when the flip fails
+    /// only on the degree cap, `Err(false)` for any other reason.
+    fn flip_build(mesh: &Mesh, c: &Constraints, b: usize, ft: &mut FlipTrial) -> Result<(), bool> {
         let [i, k] = mesh.bonds[b];
         // Most flips fail on the new bond's length: test it first, from the
         // opposite-vertex table (no 1-ring is loaded for them).
         let [m, p] = mesh.opp[b];
-        let c = &self.config.constraints;
         let d2 = dist2(&mesh.pos[m as usize], &mesh.pos[p as usize]);
         if !(d2 <= c.max_bond * c.max_bond && d2 >= c.min_bond * c.min_bond) {
-            return None;
+            return Err(false);
         }
         let ri = &mesh.rings[i as usize];
         let di = ri.len();
-        let a = ri.position(k)?;
+        let a = ri.position(k).ok_or(false)?;
         let ap = if a == 0 { di - 1 } else { a - 1 };
         debug_assert!(ri.nb[if a + 1 == di { 0 } else { a + 1 }] == m && ri.nb[ap] == p);
         let (t1, t2) = (ri.tri[a], ri.tri[ap]);
         if m == p || mesh.rings[m as usize].position(p).is_some() {
-            return None;
+            return Err(false);
         }
         if di <= MIN_DEGREE || mesh.rings[k as usize].len() <= MIN_DEGREE {
-            return None;
+            return Err(false);
         }
         if mesh.rings[m as usize].len() >= MAX_DEGREE || mesh.rings[p as usize].len() >= MAX_DEGREE {
-            if count {
-                self.stats.flip_degree_cap += 1;
-            }
-            return None;
+            return Err(true);
         }
         let tri_a = canonical_triangle([p, k, m]);
         let tri_b = canonical_triangle([m, i, p]);
@@ -980,54 +1016,54 @@ impl<T: EnergyTerm> Engine<T> {
                 &mesh.pos[t[2] as usize],
             )
         };
-        let (geom_a, geom_b) = (tg(tri_a), tg(tri_b));
-        if geom_a.is_degenerate() || geom_b.is_degenerate() {
-            return None;
+        ft.geom_a = tg(tri_a);
+        ft.geom_b = tg(tri_b);
+        if ft.geom_a.is_degenerate() || ft.geom_b.is_degenerate() {
+            return Err(false);
         }
-        // New rings (see BondFlip for the labelling).
-        let mut r_i = mesh.rings[i as usize].clone();
+        // New rings (see BondFlip for the labelling). Corner indices move
+        // with their slots; only the slots of the two rewritten triangles
+        // get new ones (t1 becomes tri_a, t2 becomes tri_b).
+        let [r_i, r_k, r_m, r_p] = &mut ft.rings;
+        r_i.clone_from(ri);
         r_i.nb.remove(a);
         r_i.tri.remove(a);
-        let mut r_k = mesh.rings[k as usize].clone();
-        let bk = r_k.position(i)?;
+        r_i.corner.remove(a);
+        r_i.corner[if ap < a { ap } else { ap - 1 }] = corner_of(&tri_b, i) as u8;
+        r_k.clone_from(&mesh.rings[k as usize]);
+        let dk = r_k.len();
+        let bk = r_k.position(i).ok_or(false)?;
+        let bkm = if bk == 0 { dk - 1 } else { bk - 1 };
         r_k.nb.remove(bk);
         r_k.tri.remove(bk);
-        let mut r_m = mesh.rings[m as usize].clone();
-        let cm = r_m.position(i)?;
+        r_k.corner.remove(bk);
+        r_k.corner[if bkm < bk { bkm } else { bkm - 1 }] = corner_of(&tri_a, k) as u8;
+        r_m.clone_from(&mesh.rings[m as usize]);
+        let cm = r_m.position(i).ok_or(false)?;
         r_m.tri[cm] = t2;
-        r_m.nb.insert(cm + 1, p).ok()?;
-        r_m.tri.insert(cm + 1, t1).ok()?;
-        let mut r_p = mesh.rings[p as usize].clone();
-        let ep = r_p.position(k)?;
+        r_m.corner[cm] = corner_of(&tri_b, m) as u8;
+        r_m.nb.insert(cm + 1, p).map_err(|_| false)?;
+        r_m.tri.insert(cm + 1, t1).map_err(|_| false)?;
+        r_m.corner
+            .insert(cm + 1, corner_of(&tri_a, m) as u8)
+            .map_err(|_| false)?;
+        r_p.clone_from(&mesh.rings[p as usize]);
+        let ep = r_p.position(k).ok_or(false)?;
         r_p.tri[ep] = t1;
-        r_p.nb.insert(ep + 1, m).ok()?;
-        r_p.tri.insert(ep + 1, t2).ok()?;
-        let corners = |t: u32| {
-            if t == t1 {
-                tri_a
-            } else if t == t2 {
-                tri_b
-            } else {
-                mesh.tris[t as usize]
-            }
-        };
-        r_i.normalize(i, corners);
-        r_k.normalize(k, corners);
-        r_m.normalize(m, corners);
-        r_p.normalize(p, corners);
-        Some(FlipTrial {
-            i,
-            k,
-            m,
-            p,
-            t1,
-            t2,
-            tri_a,
-            tri_b,
-            geom_a,
-            geom_b,
-            rings: [r_i, r_k, r_m, r_p],
-        })
+        r_p.corner[ep] = corner_of(&tri_a, p) as u8;
+        r_p.nb.insert(ep + 1, m).map_err(|_| false)?;
+        r_p.tri.insert(ep + 1, t2).map_err(|_| false)?;
+        r_p.corner
+            .insert(ep + 1, corner_of(&tri_b, p) as u8)
+            .map_err(|_| false)?;
+        r_i.rotate_canonical();
+        r_k.rotate_canonical();
+        r_m.rotate_canonical();
+        r_p.rotate_canonical();
+        (ft.i, ft.k, ft.m, ft.p) = (i, k, m, p);
+        (ft.t1, ft.t2) = (t1, t2);
+        (ft.tri_a, ft.tri_b) = (tri_a, tri_b);
+        Ok(())
     }
 
     /// Trial geometry of the four quadrilateral vertices.
@@ -1053,13 +1089,14 @@ impl<T: EnergyTerm> Engine<T> {
 
     fn flip_trial<R: Rng + ?Sized>(&mut self, b: usize, rng: Option<&mut R>) -> (Outcome, Delta) {
         let count = rng.is_some();
-        let Some(ft) = self.flip_prepare(b, count) else {
+        if !self.flip_prepare(b, count) {
             return (Outcome::Invalid, Delta::ZERO);
-        };
+        }
         self.scratch.patch_len = 0;
         if self.req.flip >= GeometryLevel::MovedVertex {
-            Self::flip_patch(&self.mesh, &ft, &mut self.scratch);
+            Self::flip_patch(&self.mesh, &self.flip, &mut self.scratch);
         }
+        let ft = &self.flip;
         let delta = {
             let flip = BondFlip {
                 bond: b,
@@ -1087,9 +1124,9 @@ impl<T: EnergyTerm> Engine<T> {
             return (Outcome::Rejected, delta);
         }
         if self.scratch.patch_len == 0 {
-            Self::flip_patch(&self.mesh, &ft, &mut self.scratch);
+            Self::flip_patch(&self.mesh, &self.flip, &mut self.scratch);
         }
-        self.commit_flip(b, ft);
+        self.commit_flip(b);
         self.energy_sum += delta.energy;
         self.work_sum += delta.work;
         (Outcome::Accepted, delta)
@@ -1115,23 +1152,22 @@ impl<T: EnergyTerm> Engine<T> {
     /// geometrically valid, ignoring the terms (for tests and hosts);
     /// returns whether it did. Counters and energy sums are untouched.
     pub fn force_flip(&mut self, b: usize) -> bool {
-        let Some(ft) = self.flip_prepare(b, false) else {
+        if !self.flip_prepare(b, false) {
             return false;
-        };
-        Self::flip_patch(&self.mesh, &ft, &mut self.scratch);
-        self.commit_flip(b, ft);
+        }
+        Self::flip_patch(&self.mesh, &self.flip, &mut self.scratch);
+        self.commit_flip(b);
         true
     }
 
-    fn commit_flip(&mut self, b: usize, ft: FlipTrial) {
+    fn commit_flip(&mut self, b: usize) {
         let m = &mut self.mesh;
         let sc = &self.scratch;
+        let ft = &self.flip;
         let quad = [ft.i, ft.k, ft.m, ft.p];
-        let [ri, rk, rm, rp] = ft.rings;
-        m.rings[ft.i as usize] = ri;
-        m.rings[ft.k as usize] = rk;
-        m.rings[ft.m as usize] = rm;
-        m.rings[ft.p as usize] = rp;
+        for (&v, r) in quad.iter().zip(&ft.rings) {
+            m.rings[v as usize].clone_from(r);
+        }
         // The two old triangles hold all five edges of the quadrilateral
         // but the new one, so their edge ids name every bond the flip
         // touches; their opposite vertices are re-read from the new rings.

@@ -78,6 +78,23 @@ impl Ring {
         self.nb.iter().position(|&x| x == j)
     }
 
+    /// Rotates the ring (neighbours, triangles and corner indices together,
+    /// which must all be valid) so that the smallest neighbour comes first.
+    #[inline]
+    pub(crate) fn rotate_canonical(&mut self) {
+        let mut best = 0;
+        for s in 1..self.nb.len() {
+            if self.nb[s] < self.nb[best] {
+                best = s;
+            }
+        }
+        if best != 0 {
+            self.nb.rotate_left(best);
+            self.tri.rotate_left(best);
+            self.corner.rotate_left(best);
+        }
+    }
+
     /// Rotates the ring (keeping its cyclic order) so that the smallest
     /// neighbour comes first, then rebuilds the corner indices of vertex `v`
     /// from `corners` (the corner list of a triangle id).
