@@ -51,6 +51,12 @@ fn engine<T: EnergyTerm>(nshell: usize, proteins: usize, t: T, warm: u64) -> (En
     (e, rng)
 }
 
+/// Untimed sweeps before a sweep is timed, as in `error_vs_time speed`: a
+/// fresh dipyramid's flip acceptance is ~10× below its relaxed value for the
+/// first tens of sweeps (and longer at large N), so fewer would time unlike
+/// states at different sizes.
+const RELAX: u64 = 300;
+
 const NAMES: [&str; 5] = ["bending", "binding", "active", "adhesion", "shear"];
 
 fn trials(c: &mut Criterion) {
@@ -96,7 +102,7 @@ fn scenes(c: &mut Criterion) {
         ("polar_shear", 50, [true, true, true, true, true], 0.01),
     ];
     for (name, np, on, a) in scenes {
-        let (mut e, mut rng) = engine(17, np, terms(17, on, a), 20);
+        let (mut e, mut rng) = engine(17, np, terms(17, on, a), RELAX);
         g.throughput(Throughput::Elements(1));
         g.bench_function(name, |b| b.iter(|| e.sweep(&mut rng)));
     }
@@ -107,7 +113,7 @@ fn scaling(c: &mut Criterion) {
     let mut g = c.benchmark_group("sweep_scaling_bending");
     g.sample_size(10);
     for nshell in [17usize, 30, 50, 100, 140] {
-        let (mut e, mut rng) = engine(nshell, 0, Bending::new(20.0).unwrap(), 2);
+        let (mut e, mut rng) = engine(nshell, 0, Bending::new(20.0).unwrap(), RELAX);
         let n = e.mesh().n_vertices() as u64;
         g.throughput(Throughput::Elements(n));
         g.bench_function(BenchmarkId::from_parameter(n), |b| b.iter(|| e.sweep(&mut rng)));
