@@ -78,16 +78,23 @@ impl Ring {
         self.nb.iter().position(|&x| x == j)
     }
 
-    /// Rotates the ring (neighbours, triangles and corner indices together,
-    /// which must all be valid) so that the smallest neighbour comes first.
+    /// The slot of the smallest neighbour (where a canonical ring starts).
     #[inline]
-    pub(crate) fn rotate_canonical(&mut self) {
+    fn smallest_slot(&self) -> usize {
         let mut best = 0;
         for s in 1..self.nb.len() {
             if self.nb[s] < self.nb[best] {
                 best = s;
             }
         }
+        best
+    }
+
+    /// Rotates the ring (neighbours, triangles and corner indices together,
+    /// which must all be valid) so that the smallest neighbour comes first.
+    #[inline]
+    pub(crate) fn rotate_canonical(&mut self) {
+        let best = self.smallest_slot();
         if best != 0 {
             self.nb.rotate_left(best);
             self.tri.rotate_left(best);
@@ -100,12 +107,7 @@ impl Ring {
     /// from `corners` (the corner list of a triangle id).
     #[inline]
     pub(crate) fn normalize<C: Fn(u32) -> [u32; 3]>(&mut self, v: u32, corners: C) {
-        let mut best = 0;
-        for s in 1..self.nb.len() {
-            if self.nb[s] < self.nb[best] {
-                best = s;
-            }
-        }
+        let best = self.smallest_slot();
         if best != 0 {
             self.nb.rotate_left(best);
             self.tri.rotate_left(best);
