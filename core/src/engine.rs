@@ -729,6 +729,31 @@ impl<T: EnergyTerm> Engine<T> {
         uniform(rng) < libm::exp(-dw)
     }
 
+    /// The decision of a flip or exchange trial priced at `delta`: the
+    /// outcome if it is not to be applied — always when pricing only
+    /// (`rng == None`: `Rejected`, or `Forbidden` for a non-finite price),
+    /// otherwise when the price is non-finite or the Metropolis test fails.
+    #[inline]
+    fn decline<R: Rng + ?Sized>(delta: &Delta, rng: Option<&mut R>) -> Option<Outcome> {
+        let dw = delta.total();
+        if !dw.is_finite() {
+            return Some(Outcome::Forbidden);
+        }
+        match rng {
+            Some(rng) => (!Self::metropolis(dw, rng)).then_some(Outcome::Rejected),
+            None => Some(Outcome::Rejected),
+        }
+    }
+
+    /// What an `evaluate_*` call reports for a trial that ended in `o`.
+    #[inline]
+    fn proposal(o: Outcome, delta: Delta) -> Proposal {
+        Proposal {
+            valid: o != Outcome::Invalid,
+            delta: if o == Outcome::Invalid { Delta::ZERO } else { delta },
+        }
+    }
+
     // ------------------------------------------------------------------
     // vertex moves
     // ------------------------------------------------------------------
@@ -956,10 +981,7 @@ impl<T: EnergyTerm> Engine<T> {
     /// counter.
     pub fn evaluate_vertex_move(&mut self, i: usize, d: Vec3) -> Proposal {
         let (o, delta) = self.vertex_trial::<NoRng>(i, &d, None, false);
-        Proposal {
-            valid: o != Outcome::Invalid,
-            delta: if o == Outcome::Invalid { Delta::ZERO } else { delta },
-        }
+        Self::proposal(o, delta)
     }
 
     // ------------------------------------------------------------------
@@ -1106,22 +1128,8 @@ impl<T: EnergyTerm> Engine<T> {
             };
             self.terms.bond_flip(&self.mesh, &flip)
         };
-        let dw = delta.total();
-        let Some(rng) = rng else {
-            return (
-                if dw.is_finite() {
-                    Outcome::Rejected
-                } else {
-                    Outcome::Forbidden
-                },
-                delta,
-            );
-        };
-        if !dw.is_finite() {
-            return (Outcome::Forbidden, delta);
-        }
-        if !Self::metropolis(dw, rng) {
-            return (Outcome::Rejected, delta);
+        if let Some(o) = Self::decline(&delta, rng) {
+            return (o, delta);
         }
         if self.scratch.patch_len == 0 {
             Self::flip_patch(&self.mesh, &self.flip, &mut self.scratch);
@@ -1142,10 +1150,7 @@ impl<T: EnergyTerm> Engine<T> {
     /// Prices flipping bond `b` without applying it or touching a counter.
     pub fn evaluate_flip(&mut self, b: usize) -> Proposal {
         let (o, delta) = self.flip_trial::<NoRng>(b, None);
-        Proposal {
-            valid: o != Outcome::Invalid,
-            delta: if o == Outcome::Invalid { Delta::ZERO } else { delta },
-        }
+        Self::proposal(o, delta)
     }
 
     /// Flips bond `b` unconditionally if the flip is topologically and
@@ -1221,22 +1226,8 @@ impl<T: EnergyTerm> Engine<T> {
             c: self.mesh.c[from],
         };
         let delta = self.terms.protein_exchange(&self.mesh, &ex);
-        let dw = delta.total();
-        let Some(rng) = rng else {
-            return (
-                if dw.is_finite() {
-                    Outcome::Rejected
-                } else {
-                    Outcome::Forbidden
-                },
-                delta,
-            );
-        };
-        if !dw.is_finite() {
-            return (Outcome::Forbidden, delta);
-        }
-        if !Self::metropolis(dw, rng) {
-            return (Outcome::Rejected, delta);
+        if let Some(o) = Self::decline(&delta, rng) {
+            return (o, delta);
         }
         self.mesh.set_protein(to, Some(ex.c));
         self.mesh.set_protein(from, None);
@@ -1256,10 +1247,7 @@ impl<T: EnergyTerm> Engine<T> {
     /// Prices a protein exchange across bond `b` without applying it.
     pub fn evaluate_exchange(&mut self, b: usize) -> Proposal {
         let (o, delta) = self.exchange_trial::<NoRng>(b, None);
-        Proposal {
-            valid: o != Outcome::Invalid,
-            delta: if o == Outcome::Invalid { Delta::ZERO } else { delta },
-        }
+        Self::proposal(o, delta)
     }
 
     // ------------------------------------------------------------------
