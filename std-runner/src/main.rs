@@ -22,6 +22,21 @@ struct Cli {
     command: Command,
 }
 
+/// The options `run`, `resume` and `sweep` share.
+#[derive(Args)]
+struct Control {
+    /// Stop with a checkpoint once a run has done this many sweeps in all
+    /// (continue with `resume`, or the same `sweep` command).
+    #[arg(long, value_name = "SWEEPS")]
+    stop_after: Option<u64>,
+    /// Check every invariant at every frame and after every accepted move (slow).
+    #[arg(long)]
+    check_invariants: bool,
+    /// No progress bars.
+    #[arg(short, long)]
+    quiet: bool,
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Run a scene file into an output directory.
@@ -34,29 +49,15 @@ enum Command {
         /// Replace the minicell outputs of an existing, non-empty directory.
         #[arg(long)]
         force: bool,
-        /// Check every invariant at every frame and after every accepted move (slow).
-        #[arg(long)]
-        check_invariants: bool,
-        /// Stop with a checkpoint once this many sweeps are done (continue with `resume`).
-        #[arg(long, value_name = "SWEEPS")]
-        stop_after: Option<u64>,
-        /// No progress bar.
-        #[arg(short, long)]
-        quiet: bool,
+        #[command(flatten)]
+        control: Control,
     },
     /// Continue an interrupted or stopped run from DIR/checkpoint.
     Resume {
         /// The run's output directory.
         dir: PathBuf,
-        /// Stop again (with a checkpoint) once this many sweeps are done in all.
-        #[arg(long, value_name = "SWEEPS")]
-        stop_after: Option<u64>,
-        /// Check every invariant at every frame and after every accepted move (slow).
-        #[arg(long)]
-        check_invariants: bool,
-        /// No progress bar.
-        #[arg(short, long)]
-        quiet: bool,
+        #[command(flatten)]
+        control: Control,
     },
     /// Recompute the observables from DIR's snapshots into DIR/analysis.csv.
     Analyze {
@@ -119,15 +120,8 @@ enum Command {
         /// Write the point scenes and list the runs, without running.
         #[arg(long)]
         list: bool,
-        /// Stop every run (with a checkpoint) once it has done this many sweeps.
-        #[arg(long, value_name = "SWEEPS")]
-        stop_after: Option<u64>,
-        /// Check every invariant at every frame and after every accepted move (slow).
-        #[arg(long)]
-        check_invariants: bool,
-        /// No progress bars.
-        #[arg(short, long)]
-        quiet: bool,
+        #[command(flatten)]
+        control: Control,
     },
     /// Merge the runs of a sweep into DIR/sweep.csv (late-time means and standard errors).
     Collect {
@@ -355,9 +349,12 @@ fn main() -> ExitCode {
             scene,
             output,
             force,
-            check_invariants,
-            stop_after,
-            quiet,
+            control:
+                Control {
+                    stop_after,
+                    check_invariants,
+                    quiet,
+                },
         } => {
             let dir = output.unwrap_or_else(|| {
                 PathBuf::from("out").join(scene.file_stem().map(PathBuf::from).unwrap_or_else(|| "run".into()))
@@ -374,9 +371,12 @@ fn main() -> ExitCode {
         }
         Command::Resume {
             dir,
-            stop_after,
-            check_invariants,
-            quiet,
+            control:
+                Control {
+                    stop_after,
+                    check_invariants,
+                    quiet,
+                },
         } => {
             run::install_ctrlc_handler();
             let opts = RunOptions {
@@ -439,9 +439,12 @@ fn main() -> ExitCode {
             mem,
             cpus,
             list,
-            stop_after,
-            check_invariants,
-            quiet,
+            control:
+                Control {
+                    stop_after,
+                    check_invariants,
+                    quiet,
+                },
         } => {
             let dir = output.unwrap_or_else(|| {
                 PathBuf::from("out").join(grid.file_stem().map(PathBuf::from).unwrap_or_else(|| "sweep".into()))
