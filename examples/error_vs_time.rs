@@ -675,13 +675,14 @@ fn trials(args: &[String]) {
     let t2 = Instant::now();
     let per = |d: std::time::Duration, k: usize| 1e9 * d.as_secs_f64() / k.max(1) as f64;
     println!(
-        "{} vertex trials ({} accepted, {:.1} ns each), {} flip trials ({} accepted, {} past the length test, {:.1} ns each)",
+        "{} vertex trials ({} accepted, {:.1} ns each), {} flip trials ({} accepted, {} valid, {} stopped by the degree cap, {:.1} ns each)",
         nv,
         acc[0],
         per(t1 - t0, nv),
         nf,
         acc[1],
-        nf as u64 - e.stats().flip.invalid + e.stats().flip_degree_cap,
+        nf as u64 - e.stats().flip.invalid,
+        e.stats().flip_degree_cap,
         per(t2 - t1, nf)
     );
 }

@@ -369,34 +369,30 @@ impl Mesh {
             let tris = &mesh.tris;
             ring.normalize(v as u32, |t| tris[t as usize]);
         }
-        if mesh
-            .bonds
-            .iter()
-            .any(|b| b.iter().any(|&v| v as usize >= n) || b[0] == b[1])
-        {
-            return Err(MeshError::BondListMismatch);
-        }
-        if mesh
-            .bonds
-            .iter()
-            .any(|b| mesh.rings[b[0] as usize].position(b[1]).is_none())
-        {
-            return Err(MeshError::BondListMismatch);
-        }
         mesh.rebuild_bond_tables();
         mesh.check_topology()?;
         mesh.refresh_geometry();
         Ok(mesh)
     }
 
+    /// The ring of the bond's first vertex and the slot of its second
+    /// there; `None` for a bond the rings do not hold (bad input, which
+    /// [`Mesh::check_topology`] reports).
+    #[inline]
+    fn bond_slot(&self, b: usize) -> Option<(&Ring, usize)> {
+        let [u, v] = self.bonds[b];
+        let r = self.rings.get(u as usize)?;
+        Some((r, r.position(v)?))
+    }
+
     /// The two vertices opposite bond `b` (see [`Mesh::opp`]), from the
-    /// 1-rings. The bond must be in the ring of its first vertex.
+    /// 1-rings (`u32::MAX` for a bond the rings do not hold).
     #[inline]
     pub(crate) fn opposite_from_rings(&self, b: usize) -> [u32; 2] {
-        let [u, v] = self.bonds[b];
-        let r = &self.rings[u as usize];
+        let Some((r, a)) = self.bond_slot(b) else {
+            return [u32::MAX; 2];
+        };
         let d = r.len();
-        let a = r.position(v).unwrap_or(0);
         [
             r.nb[if a + 1 == d { 0 } else { a + 1 }],
             r.nb[if a == 0 { d - 1 } else { a - 1 }],
@@ -411,8 +407,7 @@ impl Mesh {
         self.tri_bonds = alloc::vec![[u32::MAX; 3]; self.tris.len()];
         self.opp = (0..self.bonds.len()).map(|b| self.opposite_from_rings(b)).collect();
         for (b, &[u, v]) in self.bonds.iter().enumerate() {
-            let r = &self.rings[u as usize];
-            let Some(a) = r.position(v) else { continue };
+            let Some((r, a)) = self.bond_slot(b) else { continue };
             let d = r.len();
             // triangle (u, v, m) holds the directed edge u -> v, triangle
             // (u, p, v) the directed edge v -> u
@@ -915,6 +910,19 @@ mod tests {
         let fresh = Mesh::from_data(m.to_data()).unwrap();
         assert_eq!(fresh.opp, m.opp);
         assert_eq!(fresh.tri_bonds, m.tri_bonds);
+    }
+
+    #[test]
+    fn bad_bond_lists_are_refused_on_load() {
+        let m = builder::dipyramid(4).unwrap();
+        let n = m.n_vertices() as u32;
+        // a vertex out of range, a repeated vertex, a pair the rings do not hold
+        let far = (1..n).find(|&v| !m.are_bonded(0, v as usize)).unwrap();
+        for bad in [[0, n + 5], [n + 5, n + 6], [3, 3], [0, far]] {
+            let mut d = m.to_data();
+            d.bonds[0] = bad;
+            assert_eq!(Mesh::from_data(d).err(), Some(MeshError::BondListMismatch), "{bad:?}");
+        }
     }
 
     #[test]
