@@ -4,9 +4,7 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use minicell::{EnergyTerm, Engine};
-use rand_core::SeedableRng;
-use rand_xoshiro::Xoshiro256PlusPlus;
+use minicell::EnergyTerm;
 
 use crate::error::{Error, Result};
 use crate::run;
@@ -30,10 +28,13 @@ pub fn is_grid(text: &str) -> bool {
 
 /// [`check`] of scene text; `path` names it and anchors a relative `mesh.input`.
 pub fn check_text(path: &Path, text: &str) -> Result<String> {
-    let mut sc = scene::parse(path, text)?;
-    let mut rng = Xoshiro256PlusPlus::seed_from_u64(sc.seed);
-    let mesh = run::initial_mesh(&mut sc, &mut rng)?;
-    let stage_terms = run::validate_stages(&sc)?;
+    let run::Start {
+        scene: sc,
+        mut engine,
+        stage_terms,
+        ..
+    } = run::start(path, text, false)?;
+    let mesh = engine.mesh();
     let n = mesh.n_vertices();
     let (bmin, bmax) = mesh.bond_length_range();
     let mut out = String::new();
@@ -90,9 +91,6 @@ pub fn check_text(path: &Path, text: &str) -> Result<String> {
         sc.total_sweeps(),
         sc.total_sweeps() as f64 / scene::SWEEPS_PER_TAU as f64
     );
-    let config = run::engine_config(&sc, false);
-    let mut engine = Engine::new(mesh, (None, None, None, None, None), config)
-        .map_err(|e| Error::input(format!("{}: {e}", path.display())))?;
     for (k, (s, t)) in sc.stages.iter().zip(stage_terms).enumerate() {
         let _ = writeln!(
             w,

@@ -7,15 +7,19 @@
 //! version u32      CHECKPOINT_VERSION
 //! length  u64      payload length in bytes
 //! crc32   u32      CRC-32 (IEEE) of the payload
-//! payload          postcard encoding of `RunState`
+//! payload          JSON encoding of `RunState`
 //! ```
 //!
-//! The payload is encoded with **postcard**: a serde format with a stable,
-//! documented wire specification (1.0), compact varint integers and `f64`
-//! stored as their exact IEEE bits (the bit-identical restart needs this),
-//! and small and well maintained (bincode's 2.x/3.x line was the other
-//! candidate; its maintenance status made postcard the safer pick). JSON was
-//! ruled out for size and because it is not the format users should edit.
+//! The payload is **JSON** (serde_json with exact `f64` round trips, so a
+//! restart is bit-identical). Format 1 used postcard, which is compact but
+//! not self-describing: any field added to the engine state or the scene made
+//! every older checkpoint unreadable. A reproduction campaign runs for weeks
+//! across builds, so its checkpoints must survive such additions. JSON does
+//! (a field added with a serde default reads older files), at ~2.5× the size
+//! (≈ 300 kB at N = 1447, written once per frame). The scene is stored as its
+//! TOML text and parsed again on reading, so a change of the resolved
+//! `Scene` struct never breaks a checkpoint either.
+//!
 //! The header makes a truncated, corrupted or foreign file fail with a clear
 //! message instead of a decoding panic. Writes are atomic: a temporary file
 //! in the same directory is written, synced and renamed over the old one.
@@ -28,12 +32,12 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
-use crate::scene::Scene;
+use crate::scene::{self, Scene};
 
 /// Magic bytes at the start of a checkpoint.
 pub const MAGIC: &[u8; 8] = b"MCELLCKP";
 /// Version of the checkpoint layout this build reads and writes.
-pub const CHECKPOINT_VERSION: u32 = 1;
+pub const CHECKPOINT_VERSION: u32 = 2;
 const HEADER: usize = 8 + 4 + 8 + 4;
 
 /// A written frame.
@@ -54,7 +58,14 @@ pub struct FrameRecord {
 pub struct RunState {
     /// Version of the crate that wrote it.
     pub crate_version: String,
-    /// The resolved scene.
+    /// The run's identity (see [`run_id`]); also in the run's manifest, so
+    /// that a checkpoint copied from another run is refused before any file
+    /// is touched.
+    pub run_id: String,
+    /// The scene file's text as the run read it (the source of `scene`).
+    pub scene_text: String,
+    /// The resolved scene. Stored for readers of the JSON, but rebuilt from
+    /// `scene_text` (and the resolved substrate height) on reading.
     pub scene: Scene,
     /// Engine state (mesh, configuration, counters, sweep count, delta sums).
     pub engine: EngineState,
@@ -81,6 +92,12 @@ pub struct RunState {
     pub observables_len: u64,
     /// Byte length of `clusters.csv` at this checkpoint.
     pub clusters_len: u64,
+    /// CRC-32 of the first `observables_len` bytes of `observables.csv`:
+    /// proves, before `resume` touches the file, that it holds this run's
+    /// rows.
+    pub observables_crc: u32,
+    /// The same for `clusters.csv`.
+    pub clusters_crc: u32,
     /// True once every stage has run.
     pub finished: bool,
 }
@@ -88,7 +105,7 @@ pub struct RunState {
 /// Encodes a state into the checkpoint byte layout.
 pub fn encode(state: &RunState) -> Result<Vec<u8>> {
     let payload =
-        postcard::to_stdvec(state).map_err(|e| Error::runtime(format!("cannot encode the checkpoint: {e}")))?;
+        serde_json::to_vec(state).map_err(|e| Error::runtime(format!("cannot encode the checkpoint: {e}")))?;
     let mut out = Vec::with_capacity(HEADER + payload.len());
     out.extend_from_slice(MAGIC);
     out.extend_from_slice(&CHECKPOINT_VERSION.to_le_bytes());
@@ -113,6 +130,11 @@ pub fn decode(path: &Path, bytes: &[u8]) -> Result<RunState> {
         )));
     }
     let version = u32::from_le_bytes(bytes[8..12].try_into().expect("4 bytes"));
+    if version == 1 {
+        return Err(Error::input(format!(
+            "{p}: checkpoint format version = 1 (written by minicell before December 2026) is not supported by this build (allowed: {CHECKPOINT_VERSION}); finish that run with the build that started it, or start it again with `minicell run --force`"
+        )));
+    }
     if version != CHECKPOINT_VERSION {
         return Err(Error::input(format!(
             "{p}: checkpoint format version = {version} is not supported (allowed: {CHECKPOINT_VERSION})"
@@ -136,8 +158,26 @@ pub fn decode(path: &Path, bytes: &[u8]) -> Result<RunState> {
     if crc32fast::hash(payload) != crc {
         return Err(Error::input(format!("{p}: corrupted checkpoint: CRC-32 mismatch")));
     }
-    let state: RunState = postcard::from_bytes(payload)
-        .map_err(|e| Error::input(format!("{p}: checkpoint payload cannot be decoded: {e}")))?;
+    let bad = |e: &dyn std::fmt::Display| Error::input(format!("{p}: checkpoint payload cannot be decoded: {e}"));
+    let mut value: serde_json::Value = serde_json::from_slice(payload).map_err(|e| bad(&e))?;
+    // The scene comes from its text, so the checkpoint outlives changes of
+    // the resolved `Scene` struct.
+    let text = value
+        .get("scene_text")
+        .and_then(|t| t.as_str())
+        .ok_or_else(|| bad(&"no scene_text"))?
+        .to_string();
+    let source = value
+        .pointer("/scene/source")
+        .and_then(|t| t.as_str())
+        .ok_or_else(|| bad(&"no scene.source"))?
+        .to_string();
+    let z = value.pointer("/scene/substrate_height").and_then(|t| t.as_f64());
+    let mut scene = scene::parse(Path::new(&source), &text)
+        .map_err(|e| Error::input(format!("{p}: the scene stored in the checkpoint no longer parses: {e}")))?;
+    scene.substrate_height = z;
+    value["scene"] = serde_json::to_value(&scene).map_err(|e| bad(&e))?;
+    let state: RunState = serde_json::from_value(value).map_err(|e| bad(&e))?;
     if state.crate_version != env!("CARGO_PKG_VERSION") {
         return Err(Error::input(format!(
             "{p}: checkpoint written by minicell {} (allowed: {}, this build)",
@@ -146,6 +186,38 @@ pub fn decode(path: &Path, bytes: &[u8]) -> Result<RunState> {
         )));
     }
     Ok(state)
+}
+
+/// The CRC-32 of bytes `0 .. to` of `path`, given `crc`, the CRC-32 of its
+/// bytes `0 .. from` (so that a growing file is hashed once, not at every
+/// frame); `None` if the file is shorter than `to` or cannot be read.
+pub fn extend_crc(path: &Path, crc: u32, from: u64, to: u64) -> Option<u32> {
+    use std::io::{Read as _, Seek as _, SeekFrom};
+    let mut f = std::fs::File::open(path).ok()?;
+    if f.metadata().ok()?.len() < to || from > to {
+        return None;
+    }
+    f.seek(SeekFrom::Start(from)).ok()?;
+    let mut buf = vec![0u8; (to - from) as usize];
+    f.read_exact(&mut buf).ok()?;
+    let mut h = crc32fast::Hasher::new_with_initial_len(crc, from);
+    h.update(&buf);
+    Some(h.finalize())
+}
+
+/// The identity of a run: a hash of its scene text, written into the
+/// checkpoint and the manifest. Two runs with the same scene text (which
+/// fixes the seed) are the same trajectory bit for bit, so they may share
+/// an identity; any other checkpoint is refused by `resume`.
+pub fn run_id(scene_text: &str) -> String {
+    // FNV-1a, 64 bit: stable across builds and platforms (unlike std's
+    // hasher, whose algorithm is unspecified).
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in scene_text.as_bytes() {
+        h ^= u64::from(*b);
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    format!("{h:016x}")
 }
 
 /// Reads a checkpoint file.
@@ -177,17 +249,31 @@ pub fn write(path: &Path, state: &RunState) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn extended_crc_equals_the_crc_of_the_whole_prefix() {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("f");
+        let bytes: Vec<u8> = (0..10_000u32).map(|i| (i * 7 % 251) as u8).collect();
+        std::fs::write(&p, &bytes).unwrap();
+        let a = extend_crc(&p, 0, 0, 3000).unwrap();
+        assert_eq!(a, crc32fast::hash(&bytes[..3000]));
+        assert_eq!(extend_crc(&p, a, 3000, 9000), Some(crc32fast::hash(&bytes[..9000])));
+        assert_eq!(extend_crc(&p, 0, 0, 10_001), None);
+    }
     use minicell::{builder, Engine, EngineConfig};
     use rand_core::{Rng, SeedableRng};
 
     fn state() -> RunState {
-        let scene =
-            crate::scene::parse(Path::new("s.toml"), "seed = 9\n[mesh]\nnshell = 3\n[run]\nsweeps = 5\n").unwrap();
+        let text = "seed = 9\n[mesh]\nnshell = 3\n[run]\nsweeps = 5\n";
+        let scene = crate::scene::parse(Path::new("s.toml"), text).unwrap();
         let engine = Engine::new(builder::dipyramid(3).unwrap(), (), EngineConfig::default()).unwrap();
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(9);
         rng.next_u64();
         RunState {
             crate_version: env!("CARGO_PKG_VERSION").into(),
+            run_id: run_id(text),
+            scene_text: text.into(),
             scene,
             engine: engine.state(),
             rng,
@@ -206,6 +292,8 @@ mod tests {
             last_stats: Stats::default(),
             observables_len: 123,
             clusters_len: 45,
+            observables_crc: 7,
+            clusters_crc: 8,
             finished: false,
         }
     }

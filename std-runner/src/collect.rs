@@ -157,8 +157,31 @@ pub fn collect(dir: &Path, opts: &CollectOptions) -> Result<CollectReport> {
         )));
     }
     let m = Manifest::read(dir)?;
+    if let Some(k) = opts.stage {
+        let stages = m
+            .runs
+            .iter()
+            .filter_map(|r| {
+                let p = crate::sweep::point_scene_path(&r.name);
+                let text = std::fs::read_to_string(dir.join(&p)).ok()?;
+                crate::scene::parse(&p, &text).ok()
+            })
+            .map(|s| s.stages.len())
+            .max()
+            .unwrap_or(0);
+        if k >= stages {
+            return Err(Error::input(format!(
+                "{}: --stage = {k} is out of range (allowed: 0 ..= {}, the stages of this sweep's scenes)",
+                dir.display(),
+                stages.saturating_sub(1)
+            )));
+        }
+    }
+    let _lock = crate::rundir::DirLock::acquire(dir)?;
     let out = dir.join("sweep.csv");
-    let mut w = csv::Writer::from_path(&out).map_err(|e| Error::runtime(format!("{}: {e}", out.display())))?;
+    // Written in memory and renamed into place: a failed collect leaves the
+    // previous sweep.csv as it was.
+    let mut w = csv::Writer::from_writer(Vec::new());
     let werr = |e: csv::Error| Error::runtime(format!("{}: cannot write: {e}", out.display()));
     w.write_record(header(&m)).map_err(werr)?;
     let (mut finished, mut with_data) = (0, 0);
@@ -230,7 +253,10 @@ pub fn collect(dir: &Path, opts: &CollectOptions) -> Result<CollectReport> {
         }
         w.write_record(&row).map_err(werr)?;
     }
-    w.flush().map_err(|e| Error::io(&out, "write", &e))?;
+    let bytes = w
+        .into_inner()
+        .map_err(|e| Error::runtime(format!("{}: cannot write: {e}", out.display())))?;
+    crate::checkpoint::write_atomic(&out, &bytes)?;
     Ok(CollectReport {
         rows: m.runs.len(),
         finished,

@@ -18,6 +18,7 @@ pub mod placement;
 pub mod plot;
 pub mod reproduce;
 pub mod run;
+pub mod rundir;
 pub mod scene;
 pub mod sweep;
 pub mod terms;

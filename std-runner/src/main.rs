@@ -137,6 +137,122 @@ enum Command {
     /// Reproduce a scene group of the paper (MODEL.md §9): phenotypes, shear runs, analysis,
     /// plots, verdict.json and a report.md fragment (see docs/REPRODUCTION.md).
     Reproduce(ReproduceArgs),
+    /// Run a group's shear runs at full length in stretches (a wall-clock budget per call),
+    /// keeping a compact, committable state that any machine continues from (see docs/REPRODUCTION.md).
+    Campaign(CampaignArgs),
+}
+
+/// The options of `minicell campaign`.
+#[derive(Args)]
+struct CampaignArgs {
+    /// The scene group: polar, two-arc, weakly-spread, pancake or fig-s1.
+    name: String,
+    /// run (continue every unfinished run, then save the state), analyze (verdicts, plots and
+    /// report from the state alone) or status (sweeps done per run).
+    #[arg(long, default_value = "run", value_name = "STAGE")]
+    stage: String,
+    /// Stop every run with a checkpoint after this wall-clock time (e.g. 2h30m) and save the state.
+    #[arg(long, value_name = "DURATION")]
+    budget: Option<String>,
+    /// Runs at a time (default: the number of CPUs).
+    #[arg(short, long)]
+    jobs: Option<usize>,
+    /// Work directory (default: out/campaign/NAME).
+    #[arg(short = 'o', long = "output")]
+    output: Option<PathBuf>,
+    /// State directory, meant to be committed (default: data/campaign/NAME).
+    #[arg(long, value_name = "DIR")]
+    state: Option<PathBuf>,
+    /// The phenotypes the runs start from (default: data/phenotypes/NAME).
+    #[arg(long, value_name = "DIR")]
+    from_phenotypes: Option<PathBuf>,
+    /// Seeds.
+    #[arg(long, default_value_t = reproduce::DEFAULT_SEEDS, value_name = "K")]
+    seeds: usize,
+    /// Sweeps per run (default: the group's cap, docs/REPRODUCTION.md).
+    #[arg(long, value_name = "SWEEPS")]
+    cap: Option<u64>,
+    /// Sweeps a run advances per turn.
+    #[arg(long, default_value_t = reproduce::campaign::DEFAULT_CHUNK, value_name = "SWEEPS")]
+    chunk: u64,
+    /// Sweeps per frame.
+    #[arg(long, default_value_t = 2000, value_name = "SWEEPS")]
+    frame_sweeps: u64,
+    /// For tests: the dipyramid subdivision (Fig. S1 only).
+    #[arg(long, default_value_t = 17, value_name = "N")]
+    nshell: usize,
+    /// Stop (as at the end of the budget) after this many rounds of one chunk per unfinished run.
+    #[arg(long, value_name = "N")]
+    rounds: Option<u64>,
+    /// No per-chunk progress lines.
+    #[arg(short, long)]
+    quiet: bool,
+}
+
+fn campaign_command(a: CampaignArgs) -> Result<ExitCode, Error> {
+    use reproduce::campaign::{self, CampaignEnd, CampaignOptions};
+    check_jobs(a.jobs)?;
+    if a.chunk == 0 {
+        return Err(Error::input("--chunk = 0 is out of range (allowed: ≥ 1 sweep)"));
+    }
+    let o = CampaignOptions {
+        group: a.name,
+        stage: a.stage.clone(),
+        work: a.output,
+        state: a.state,
+        phenotypes: a.from_phenotypes,
+        seeds: a.seeds,
+        cap: a.cap,
+        chunk: a.chunk,
+        budget: a.budget.as_deref().map(campaign::parse_budget).transpose()?,
+        jobs: a.jobs.unwrap_or(0),
+        frame_sweeps: a.frame_sweeps,
+        nshell: a.nshell,
+        rounds: a.rounds,
+        quiet: a.quiet,
+    };
+    match a.stage.as_str() {
+        "run" => {
+            run::install_signal_handlers();
+            let (end, lines) = campaign::run(&o)?;
+            for l in lines {
+                println!("{l}");
+            }
+            Ok(match end {
+                CampaignEnd::Finished => {
+                    eprintln!("minicell: campaign {}: every run is at its cap", o.group);
+                    ExitCode::SUCCESS
+                }
+                CampaignEnd::Budget => {
+                    eprintln!(
+                        "minicell: campaign {}: budget reached; every run checkpointed and the state saved",
+                        o.group
+                    );
+                    ExitCode::SUCCESS
+                }
+                CampaignEnd::Interrupted => {
+                    let (name, code) = interrupt_code();
+                    eprintln!(
+                        "minicell: campaign {}: stopped by {name}; every run checkpointed and the state saved",
+                        o.group
+                    );
+                    ExitCode::from(code)
+                }
+            })
+        }
+        "status" => {
+            print!("{}", campaign::status(&o)?);
+            Ok(ExitCode::SUCCESS)
+        }
+        "analyze" => {
+            let s = campaign::analyze(&o)?;
+            reproduce_end(&Outcome::Finished(s));
+            Ok(ExitCode::SUCCESS)
+        }
+        other => Err(Error::input(format!(
+            "campaign: --stage {other} is not a stage (allowed: run, analyze, status)"
+        ))),
+    }
 }
 
 fn report_end(end: RunEnd, dir: &std::path::Path) -> ExitCode {
@@ -153,12 +269,25 @@ fn report_end(end: RunEnd, dir: &std::path::Path) -> ExitCode {
             ExitCode::SUCCESS
         }
         RunEnd::Interrupted(s) => {
+            let (name, code) = interrupt_code();
             eprintln!(
-                "minicell: interrupted after {s} sweeps; checkpoint written; continue with `minicell resume {}`",
+                "minicell: interrupted by {name} after {s} sweeps; checkpoint written; continue with `minicell resume {}`",
                 dir.display()
             );
-            ExitCode::from(130)
+            ExitCode::from(code)
         }
+    }
+}
+
+/// The stop signal's name and the exit code of a run it interrupted:
+/// 128 + the signal number (130 SIGINT, 143 SIGTERM, 129 SIGHUP), as a shell
+/// reports a process killed by it.
+fn interrupt_code() -> (&'static str, u8) {
+    let sig = run::SIGNAL.load(std::sync::atomic::Ordering::SeqCst);
+    if sig == 0 {
+        ("a stop request", 130)
+    } else {
+        (run::signal_name(sig), (128 + sig).min(255) as u8)
     }
 }
 
@@ -196,7 +325,7 @@ fn sweep_command(
         let r = grid.run_entry(i)?;
         let runs = grid.expand()?;
         sweep::prepare(dir, &grid, &runs)?;
-        run::install_ctrlc_handler();
+        run::install_signal_handlers();
         let out = dir.join(sweep::run_dir(&r.name));
         return match sweep::run_task(dir, &r, opts)? {
             sweep::Outcome::Skipped => {
@@ -225,7 +354,7 @@ fn sweep_command(
         }
         return Ok(ExitCode::SUCCESS);
     }
-    run::install_ctrlc_handler();
+    run::install_signal_handlers();
     let rep = sweep::run_all(dir, &runs, opts)?;
     eprintln!(
         "minicell: sweep of {} runs in {:.1} s: {} finished now ({} resumed from a checkpoint), {} already finished, {} unfinished, {} failed; outputs in {}",
@@ -245,7 +374,7 @@ fn sweep_command(
         eprintln!(
             "minicell: interrupted; run the same command again to continue (finished runs are skipped, interrupted ones resume)"
         );
-        return Ok(ExitCode::from(130));
+        return Ok(ExitCode::from(interrupt_code().1));
     }
     if !rep.failed.is_empty() {
         return Ok(ExitCode::from(1));
@@ -338,6 +467,7 @@ impl ReproduceArgs {
             nshell: self.nshell,
             force: self.force,
             quiet: self.quiet,
+            snapshot_frames: None,
         }
     }
 }
@@ -359,7 +489,7 @@ fn main() -> ExitCode {
             let dir = output.unwrap_or_else(|| {
                 PathBuf::from("out").join(scene.file_stem().map(PathBuf::from).unwrap_or_else(|| "run".into()))
             });
-            run::install_ctrlc_handler();
+            run::install_signal_handlers();
             let opts = RunOptions {
                 force,
                 check_invariants,
@@ -378,7 +508,7 @@ fn main() -> ExitCode {
                     quiet,
                 },
         } => {
-            run::install_ctrlc_handler();
+            run::install_signal_handlers();
             let opts = RunOptions {
                 force: false,
                 check_invariants,
@@ -388,16 +518,20 @@ fn main() -> ExitCode {
             };
             run::resume(&dir, &opts).map(|e| report_end(e, &dir))
         }
-        Command::Analyze { dir } => analyze::analyze(&dir).map(|r| {
-            println!(
+        Command::Analyze { dir } => {
+            minicell_runner::rundir::record_in(&dir, &["analysis.csv", "analysis_clusters.csv"])
+                .and_then(|()| analyze::analyze(&dir))
+                .map(|r| {
+                    println!(
                 "analysed {} snapshots into {}; {} frames matched observables.csv, largest relative difference {:.3e}",
                 r.snapshots,
                 r.output.display(),
                 r.matched,
                 r.max_rel_difference
             );
-            ExitCode::SUCCESS
-        }),
+                    ExitCode::SUCCESS
+                })
+        }
         Command::Plot {
             dir,
             frames,
@@ -420,11 +554,17 @@ fn main() -> ExitCode {
                     dir.display()
                 )))
             } else {
-                plot::plot(&dir, frames.as_deref()).map(|files| {
+                plot::plot(&dir, frames.as_deref()).and_then(|files| {
+                    let names: Vec<String> = files
+                        .iter()
+                        .filter_map(|f| f.strip_prefix(&dir).ok())
+                        .map(|f| f.to_string_lossy().into_owned())
+                        .collect();
+                    minicell_runner::rundir::record_in(&dir, &names.iter().map(String::as_str).collect::<Vec<_>>())?;
                     for f in files {
                         println!("{}", f.display());
                     }
-                    ExitCode::SUCCESS
+                    Ok(ExitCode::SUCCESS)
                 })
             }
         }
@@ -449,6 +589,9 @@ fn main() -> ExitCode {
             let dir = output.unwrap_or_else(|| {
                 PathBuf::from("out").join(grid.file_stem().map(PathBuf::from).unwrap_or_else(|| "sweep".into()))
             });
+            if let Err(e) = check_jobs(jobs) {
+                return exit_with(e);
+            }
             let opts = SweepOptions {
                 jobs: jobs.unwrap_or(0),
                 stop_after,
@@ -475,8 +618,12 @@ fn main() -> ExitCode {
                 ExitCode::SUCCESS
             })
         }
+        Command::Campaign(args) => campaign_command(args),
         Command::Reproduce(args) => {
-            run::install_ctrlc_handler();
+            if let Err(e) = check_jobs(args.jobs) {
+                return exit_with(e);
+            }
+            run::install_signal_handlers();
             reproduce::reproduce(&args.into_options()).map(|o| reproduce_end(&o))
         }
         Command::Check { scene } => check::check(&scene).map(|report| {
@@ -494,7 +641,7 @@ fn reproduce_end(o: &Outcome) -> ExitCode {
     let s = match o {
         Outcome::Interrupted => {
             eprintln!("minicell: interrupted; run the same command again to continue (finished phenotypes and runs are kept, interrupted ones resume)");
-            return ExitCode::from(130);
+            return ExitCode::from(interrupt_code().1);
         }
         Outcome::Finished(s) => s,
     };
@@ -523,6 +670,17 @@ fn reproduce_end(o: &Outcome) -> ExitCode {
     } else {
         ExitCode::from(1)
     }
+}
+
+/// `--jobs 0` is refused rather than read as "every CPU" (which leaving the
+/// option out means).
+fn check_jobs(jobs: Option<usize>) -> Result<(), Error> {
+    if jobs == Some(0) {
+        return Err(Error::input(
+            "--jobs = 0 is out of range (allowed: ≥ 1; leave --jobs out to use every CPU)",
+        ));
+    }
+    Ok(())
 }
 
 fn exit_with(e: Error) -> ExitCode {

@@ -10,12 +10,20 @@
 //!    `frame_sweeps`, and at the end of every stage, a frame: re-centre (if
 //!    on), measure, snapshot, append to the CSVs, rewrite `series.pvd`,
 //!    write the checkpoint;
-//! 3. before every sweep: Ctrl-C or `--stop-after` → checkpoint and return.
+//! 3. before every sweep: SIGINT (Ctrl-C), SIGTERM, SIGHUP or
+//!    `--stop-after` → checkpoint and return.
+//!
+//! The directory's guarantees (manifest, lock, what `--force` removes, how
+//! `resume` proves that checkpoint and files belong together) are in
+//! [`crate::rundir`]. A non-finite energy or position stops the run with an
+//! error before the frame is written, so the last checkpoint stays the last
+//! good state.
 
 use std::fs::{File, OpenOptions};
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::{Arc, LazyLock};
 use std::time::Instant;
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -29,31 +37,61 @@ use crate::analyze::read_observables;
 use crate::checkpoint::{self, FrameRecord, RunState};
 use crate::error::{Error, Result};
 use crate::observables::{self, FrameContext, Observables};
-use crate::placement;
+use crate::placement::{self, Placement};
+use crate::rundir::{self, DirLock, Manifest};
 use crate::scene::{self, MeshSource, Orient, ProteinSource, Scene};
 use crate::terms::{self, Terms};
 use crate::vtu;
 
-/// Set by the Ctrl-C handler; the run loop checks it before every sweep.
-pub static INTERRUPTED: AtomicBool = AtomicBool::new(false);
+/// Set by the signal handlers (and by a campaign's wall-clock budget); the
+/// run loop checks it before every sweep.
+pub static INTERRUPTED: LazyLock<Arc<AtomicBool>> = LazyLock::new(|| Arc::new(AtomicBool::new(false)));
 
-/// Installs the Ctrl-C handler (once per process; later calls are no-ops).
-pub fn install_ctrlc_handler() {
-    let _ = ctrlc::set_handler(|| INTERRUPTED.store(true, Ordering::SeqCst));
+/// The number of the signal that set [`INTERRUPTED`] (0: none, or the budget).
+pub static SIGNAL: LazyLock<Arc<AtomicUsize>> = LazyLock::new(|| Arc::new(AtomicUsize::new(0)));
+
+/// The signals that stop a run with a checkpoint: SIGINT (Ctrl-C), SIGTERM
+/// (what SLURM sends at its time limit and on `scancel`) and SIGHUP (a
+/// closed terminal).
+pub const STOP_SIGNALS: [i32; 3] = [
+    signal_hook::consts::SIGINT,
+    signal_hook::consts::SIGTERM,
+    signal_hook::consts::SIGHUP,
+];
+
+/// Installs the handlers of [`STOP_SIGNALS`] (once per process). The first
+/// signal asks the runs to checkpoint and stop before their next sweep; a
+/// second one ends the process at once with exit code 128 + its number.
+pub fn install_signal_handlers() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        for sig in STOP_SIGNALS {
+            let _ = signal_hook::flag::register_conditional_shutdown(sig, 128 + sig, Arc::clone(&INTERRUPTED));
+            let _ = signal_hook::flag::register_usize(sig, Arc::clone(&SIGNAL), sig as usize);
+            let _ = signal_hook::flag::register(sig, Arc::clone(&INTERRUPTED));
+        }
+    });
 }
 
-/// Files and folders a run writes inside its output directory.
+/// The name of a stop signal, for messages.
+pub fn signal_name(sig: usize) -> &'static str {
+    match sig as i32 {
+        signal_hook::consts::SIGINT => "SIGINT",
+        signal_hook::consts::SIGTERM => "SIGTERM",
+        signal_hook::consts::SIGHUP => "SIGHUP",
+        _ => "a signal",
+    }
+}
+
+/// The files every run writes (snapshots and plots come on top, each
+/// recorded in the manifest when written).
 pub const OUTPUTS: &[&str] = &[
-    "snapshots",
     "series.pvd",
     "observables.csv",
     "clusters.csv",
     "checkpoint",
     "scene.toml",
     "summary.json",
-    "analysis.csv",
-    "analysis_clusters.csv",
-    "plots",
 ];
 
 /// Options of `run` and `resume`.
@@ -82,7 +120,8 @@ pub enum RunEnd {
     Finished,
     /// `--stop-after` reached; resume to continue.
     Stopped(u64),
-    /// Ctrl-C; resume to continue.
+    /// A stop signal (Ctrl-C, SIGTERM, SIGHUP) or a campaign's budget;
+    /// resume to continue.
     Interrupted(u64),
 }
 
@@ -105,6 +144,16 @@ pub fn initial_mesh(scene: &mut Scene, rng: &mut Xoshiro256PlusPlus) -> Result<M
         }
     };
     if let ProteinSource::Random { count, c0 } = scene.proteins {
+        if let Placement::Patches { patches, .. } = scene.placement {
+            if patches > count {
+                return Err(Error::range(
+                    &file,
+                    "proteins.patches",
+                    patches,
+                    &format!("1 ..= {count}, the protein count (a patch needs at least one protein)"),
+                ));
+            }
+        }
         if let Some(seeded) = placement::seeded_vertices(&mesh, count, &scene.placement) {
             for v in seeded {
                 mesh.set_protein(v, Some(c0));
@@ -196,56 +245,84 @@ impl Outputs {
     }
 }
 
-/// Prepares the output directory: refuses an existing one without `force`,
-/// otherwise removes only minicell's own outputs.
-fn prepare_dir(dir: &Path, force: bool) -> Result<()> {
-    if dir.exists() {
-        if !dir.is_dir() {
-            return Err(Error::input(format!(
-                "{}: output path exists and is not a directory",
-                dir.display()
-            )));
-        }
-        let empty = std::fs::read_dir(dir)
-            .map_err(|e| Error::io(dir, "list", &e))?
-            .next()
-            .is_none();
-        if !empty && !force {
-            return Err(Error::input(format!(
-                "{}: output directory already exists and is not empty (allowed: a new or empty directory; pass --force to replace its minicell outputs)",
-                dir.display()
-            )));
-        }
-        for name in OUTPUTS {
-            let p = dir.join(name);
-            if p.is_dir() {
-                std::fs::remove_dir_all(&p).map_err(|e| Error::io(&p, "remove", &e))?;
-            } else if p.exists() {
-                std::fs::remove_file(&p).map_err(|e| Error::io(&p, "remove", &e))?;
-            }
+/// Whether stage `s` needs the polarity at its start (orientation along it,
+/// or a shear direction relative to it).
+fn needs_polarity(s: &scene::Stage) -> bool {
+    s.orient == Orient::Polarity || (s.physics.shear_on() && s.physics.shear_direction.is_relative())
+}
+
+fn undefined_polarity(scene: &Scene, k: usize, why: &str) -> Error {
+    Error::input(format!(
+        "{}: stage[{k}] ({}): the polarity is undefined at its start ({why}; allowed: an absolute shear_direction [x, y], or proteins whose total active force has an x–y component)",
+        scene.source, scene.stages[k].name
+    ))
+}
+
+/// What is not finite in the engine's state, or `None` if all is. A
+/// parameter near the limit of double precision (κ, c0, E_ad, F ≈ 1e300)
+/// overflows an energy to ±inf and then a difference to NaN.
+fn non_finite(engine: &Engine<Terms>) -> Option<String> {
+    let mut bad = Vec::new();
+    let total = engine.terms().total(engine.mesh()).unwrap_or(0.0);
+    for (name, v) in [
+        ("the conservative energy", total),
+        ("the sum of accepted energy changes", engine.energy_sum()),
+        ("the sum of work terms", engine.work_sum()),
+    ] {
+        if !v.is_finite() {
+            bad.push(format!("{name} = {v}"));
         }
     }
-    std::fs::create_dir_all(dir.join("snapshots")).map_err(|e| Error::io(dir, "create the output directory", &e))?;
-    Ok(())
+    if let Some(i) = engine
+        .mesh()
+        .positions()
+        .iter()
+        .position(|p| !(p.x.is_finite() && p.y.is_finite() && p.z.is_finite()))
+    {
+        bad.push(format!("the position of vertex {i}"));
+    }
+    (!bad.is_empty()).then(|| bad.join(", "))
 }
 
-/// Runs a scene file into `out`.
-pub fn run(scene_path: &Path, out: &Path, opts: &RunOptions) -> Result<RunEnd> {
-    let text = std::fs::read_to_string(scene_path).map_err(|e| Error::io(scene_path, "read the scene file", &e))?;
-    run_text(scene_path, &text, out, opts)
+fn non_finite_error(scene: &Scene, sweep: u64, what: &str, last_good: Option<u64>) -> Error {
+    let tail = match last_good {
+        Some(s) => format!("; the checkpoint holds the last good state, sweep {s}"),
+        None => String::new(),
+    };
+    Error::runtime(format!(
+        "{}: at sweep {sweep} {what} is not finite: a parameter is too large for double precision (allowed: parameters whose energies stay finite; see docs/STABILITY.md){tail}",
+        scene.source
+    ))
 }
 
-/// Runs scene text into `out`; `source` names the scene in messages, in the
-/// checkpoint and in `summary.json`, and anchors a relative `mesh.input`.
-/// `minicell sweep` passes a path relative to the sweep directory, so that a
-/// point run in another sweep directory writes the same bytes.
-pub fn run_text(source: &Path, text: &str, out: &Path, opts: &RunOptions) -> Result<RunEnd> {
-    let scene_path = source;
-    let mut scene = scene::parse(scene_path, text)?;
+/// What a run builds before it writes anything.
+pub struct Start {
+    /// The parsed scene (substrate height resolved).
+    pub scene: Scene,
+    /// The engine on the initial mesh (no terms yet: each stage builds its own).
+    pub engine: Engine<Terms>,
+    /// The stream after the protein placement.
+    pub rng: Xoshiro256PlusPlus,
+    /// Every stage's terms, built with a placeholder flow direction.
+    pub stage_terms: Vec<Terms>,
+}
+
+/// Parses `text`, builds the initial mesh (proteins placed from the seed's
+/// stream), every stage's terms and the engine, and tries the first stage's
+/// start (orientation, flow direction, a finite energy) on a copy. `run` and
+/// `check` both call it, so whatever a run refuses before its first sweep,
+/// `check` refuses with the same message.
+pub fn start(source: &Path, text: &str, check_invariants: bool) -> Result<Start> {
+    let mut scene = scene::parse(source, text)?;
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(scene.seed);
     let mesh = initial_mesh(&mut scene, &mut rng)?;
-    validate_stages(&scene)?;
-    let config = engine_config(&scene, opts.check_invariants);
+    let stage_terms = validate_stages(&scene)?;
+    if mesh.n_proteins() == 0 {
+        if let Some(k) = scene.stages.iter().position(needs_polarity) {
+            return Err(undefined_polarity(&scene, k, "the mesh has no protein vertices"));
+        }
+    }
+    let config = engine_config(&scene, check_invariants);
     let engine = Engine::new(mesh, no_terms(), config).map_err(|e| match e {
         // parameters are checked by the scene parser; this is a safety net
         EngineError::Param(_) => Error::input(format!("{}: {e}", scene.source)),
@@ -260,11 +337,103 @@ pub fn run_text(source: &Path, text: &str, out: &Path, opts: &RunOptions) -> Res
             ))
         }
     })?;
-    prepare_dir(out, opts.force)?;
+    let mut trial = engine.clone();
+    enter_stage(&scene, 0, &mut trial)?;
+    if let Some(what) = non_finite(&trial) {
+        return Err(non_finite_error(&scene, 0, &what, None));
+    }
+    Ok(Start {
+        scene,
+        engine,
+        rng,
+        stage_terms,
+    })
+}
+
+/// Prepares the output directory and takes its lock: a new or empty
+/// directory, or with `force` one whose minicell run is removed (exactly
+/// the files its manifest lists). Returns the lock and whether the
+/// directory was created here.
+fn prepare_dir(dir: &Path, force: bool) -> Result<(DirLock, bool)> {
+    if dir.exists() && !dir.is_dir() {
+        return Err(Error::input(format!(
+            "{}: output path exists and is not a directory",
+            dir.display()
+        )));
+    }
+    // Refuse a directory that cannot be used before creating anything in it
+    // (not even the lock file), then check again under the lock: another
+    // process may have started in between.
+    let usable = |dir: &Path| -> Result<bool> {
+        if !dir.exists() || rundir::is_empty(dir)? {
+            return Ok(true);
+        }
+        if !force {
+            return Err(Error::input(format!(
+                "{}: output directory already exists and is not empty (allowed: a new or empty directory; pass --force to replace the minicell run in it)",
+                dir.display()
+            )));
+        }
+        if Manifest::read(dir)?.is_none() {
+            // the same refusal as `remove_run`'s, before the lock file is made
+            rundir::remove_run(dir)?;
+        }
+        Ok(false)
+    };
+    usable(dir)?;
+    let created = !dir.exists();
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, "create the output directory", &e))?;
+    let lock = DirLock::acquire(dir)?;
+    if !usable(dir)? {
+        rundir::remove_run(dir)?;
+    }
+    Ok((lock, created))
+}
+
+/// Undoes a run that failed before its first frame: removes what it wrote
+/// (and the directory, if the run created it).
+fn discard(dir: &Path, created: bool, lock: DirLock) {
+    let _ = rundir::remove_run(dir);
+    let _ = std::fs::remove_dir(dir.join("snapshots"));
+    let lock_file = lock.path().to_path_buf();
+    drop(lock);
+    if created {
+        let _ = std::fs::remove_file(lock_file);
+        let _ = std::fs::remove_dir(dir);
+    } else if rundir::is_empty(dir).unwrap_or(false) {
+        let _ = std::fs::remove_file(lock_file);
+    }
+}
+
+/// Runs a scene file into `out`.
+pub fn run(scene_path: &Path, out: &Path, opts: &RunOptions) -> Result<RunEnd> {
+    let text = std::fs::read_to_string(scene_path).map_err(|e| Error::io(scene_path, "read the scene file", &e))?;
+    run_text(scene_path, &text, out, opts)
+}
+
+/// Runs scene text into `out`; `source` names the scene in messages, in the
+/// checkpoint and in `summary.json`, and anchors a relative `mesh.input`.
+/// `minicell sweep` passes a path relative to the sweep directory, so that a
+/// point run in another sweep directory writes the same bytes.
+pub fn run_text(source: &Path, text: &str, out: &Path, opts: &RunOptions) -> Result<RunEnd> {
+    let Start { scene, engine, rng, .. } = start(source, text, opts.check_invariants)?;
+    let (lock, created) = prepare_dir(out, opts.force)?;
     let o = Outputs { dir: out.to_path_buf() };
-    std::fs::write(o.path("scene.toml"), text).map_err(|e| Error::io(&o.path("scene.toml"), "write", &e))?;
+    let run_id = checkpoint::run_id(text);
+    let mut manifest = Manifest::new(&run_id, scene.seed);
+    let begin = (|| {
+        manifest.record(out, OUTPUTS.iter().copied())?;
+        std::fs::create_dir_all(out.join("snapshots")).map_err(|e| Error::io(out, "create snapshots/", &e))?;
+        checkpoint::write_atomic(&o.path("scene.toml"), text.as_bytes())
+    })();
+    if let Err(e) = begin {
+        discard(out, created, lock);
+        return Err(e);
+    }
     let st = RunState {
         crate_version: env!("CARGO_PKG_VERSION").into(),
+        run_id,
+        scene_text: text.to_string(),
         scene,
         engine: engine.state(),
         rng,
@@ -278,15 +447,114 @@ pub fn run_text(source: &Path, text: &str, out: &Path, opts: &RunOptions) -> Res
         last_stats: Default::default(),
         observables_len: 0,
         clusters_len: 0,
+        observables_crc: 0,
+        clusters_crc: 0,
         finished: false,
     };
-    drive(st, engine, &o, opts, Monitor::new())
+    let mut fresh = Some((created, lock));
+    let r = drive(st, engine, &o, opts, Monitor::new(), manifest, &mut fresh);
+    if r.is_err() {
+        // `drive` hands the lock back only while no frame has been written
+        if let Some((created, lock)) = fresh.take() {
+            discard(out, created, lock);
+        }
+    }
+    r
+}
+
+/// Proves that the checkpoint, the scene copy and the output files of `dir`
+/// belong to one run before anything is touched; the error says what does
+/// not match.
+fn verify(dir: &Path, ck_path: &Path, st: &RunState) -> Result<Manifest> {
+    let ck = ck_path.display();
+    let manifest = Manifest::read(dir)?.ok_or_else(|| {
+        Error::input(format!(
+            "{}: no {} (the run directory's manifest): not a directory written by this version of `minicell run` (allowed: a run directory as minicell left it)",
+            dir.display(),
+            rundir::MANIFEST
+        ))
+    })?;
+    if manifest.run_id != st.run_id {
+        return Err(Error::input(format!(
+            "{ck}: belongs to run {} (seed {}), but {} is run {} (seed {}): the checkpoint comes from another run; nothing was changed (allowed: the checkpoint this run wrote)",
+            st.run_id,
+            st.scene.seed,
+            dir.join(rundir::MANIFEST).display(),
+            manifest.run_id,
+            manifest.seed
+        )));
+    }
+    let sp = dir.join("scene.toml");
+    let copy = std::fs::read_to_string(&sp).map_err(|e| Error::io(&sp, "read the run's scene copy", &e))?;
+    if copy != st.scene_text {
+        return Err(Error::input(format!(
+            "{}: differs from the scene the checkpoint was written with; nothing was changed (allowed: the scene copy as the run wrote it)",
+            sp.display()
+        )));
+    }
+    for (name, len, crc) in [
+        ("observables.csv", st.observables_len, st.observables_crc),
+        ("clusters.csv", st.clusters_len, st.clusters_crc),
+    ] {
+        let p = dir.join(name);
+        let have = std::fs::metadata(&p).map(|m| m.len()).unwrap_or(0);
+        if have < len {
+            return Err(Error::input(format!(
+                "{}: {have} bytes, shorter than the {len} bytes recorded in {ck}: the file was modified or the checkpoint is not this file's; nothing was changed (allowed: the files as the run left them)",
+                p.display()
+            )));
+        }
+        if checkpoint::extend_crc(&p, 0, 0, len) != Some(crc) {
+            return Err(Error::input(format!(
+                "{}: its first {len} bytes are not the rows {ck} recorded: the file was modified or the checkpoint is not this file's; nothing was changed (allowed: the files as the run left them)",
+                p.display()
+            )));
+        }
+    }
+    Ok(manifest)
+}
+
+/// Cuts `p` back to `len` bytes, recoverably: the untrimmed file stays as
+/// `.NAME.before-resume` (a hard link, or a copy) until the resumed run has
+/// written its next frame.
+fn trim(p: &Path, len: u64) -> Result<()> {
+    let have = std::fs::metadata(p).map(|m| m.len()).unwrap_or(0);
+    if have == len {
+        return Ok(());
+    }
+    let name = p
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let backup = p.with_file_name(format!(".{name}{}", rundir::BEFORE_RESUME));
+    let _ = std::fs::remove_file(&backup);
+    if std::fs::hard_link(p, &backup).is_err() {
+        std::fs::copy(p, &backup).map_err(|e| Error::io(&backup, "keep the untrimmed copy", &e))?;
+    }
+    let bytes = std::fs::read(p).map_err(|e| Error::io(p, "read", &e))?;
+    checkpoint::write_atomic(p, &bytes[..len as usize])
 }
 
 /// Continues the run in `dir` from its checkpoint.
 pub fn resume(dir: &Path, opts: &RunOptions) -> Result<RunEnd> {
+    if !dir.is_dir() {
+        return Err(Error::input(format!(
+            "{}: no such run directory (allowed: the output directory of a `minicell run`)",
+            dir.display()
+        )));
+    }
     let ck_path = dir.join("checkpoint");
+    if !ck_path.exists() {
+        return Err(Error::input(format!(
+            "{}: missing: this run has no checkpoint to continue from (allowed: a run directory with its checkpoint; start again with `minicell run SCENE -o {} --force`)",
+            ck_path.display(),
+            dir.display()
+        )));
+    }
+    let lock = DirLock::acquire(dir)?;
     let st = checkpoint::read(&ck_path)?;
+    let manifest = verify(dir, &ck_path, &st)?;
+    rundir::remove_leftovers(dir)?;
     let o = Outputs { dir: dir.to_path_buf() };
     if st.finished {
         // A run killed between its last checkpoint and its summary: finish the summary.
@@ -311,29 +579,14 @@ pub fn resume(dir: &Path, opts: &RunOptions) -> Result<RunEnd> {
     let engine = Engine::from_state(st.engine.clone(), terms)
         .map_err(|e| Error::input(format!("{}: {e}", ck_path.display())))?;
     std::fs::create_dir_all(o.path("snapshots")).map_err(|e| Error::io(dir, "create snapshots/", &e))?;
-    for (name, len) in [
-        ("observables.csv", st.observables_len),
-        ("clusters.csv", st.clusters_len),
-    ] {
-        let p = o.path(name);
-        let have = std::fs::metadata(&p).map(|m| m.len()).unwrap_or(0);
-        if have < len {
-            return Err(Error::input(format!(
-                "{}: {have} bytes, shorter than the {len} bytes recorded in the checkpoint: the output directory was modified (allowed: the files as the run left them)",
-                p.display()
-            )));
-        }
-        let f = OpenOptions::new()
-            .write(true)
-            .open(&p)
-            .map_err(|e| Error::io(&p, "open", &e))?;
-        f.set_len(len)
-            .map_err(|e| Error::io(&p, "truncate to the checkpoint", &e))?;
-    }
+    trim(&o.path("observables.csv"), st.observables_len)?;
+    trim(&o.path("clusters.csv"), st.clusters_len)?;
     // The acceptance monitor is a function of the rows written so far.
     let rows = read_observables(&o.path("observables.csv"))?;
     let monitor = Monitor::replay(&rows, &st.scene);
-    drive(st, engine, &o, &opts, monitor)
+    let r = drive(st, engine, &o, &opts, monitor, manifest, &mut None);
+    drop(lock);
+    r
 }
 
 fn stage_terms(scene: &Scene, k: usize, flow: Option<[f64; 3]>) -> Result<Terms> {
@@ -348,19 +601,19 @@ fn stage_terms(scene: &Scene, k: usize, flow: Option<[f64; 3]>) -> Result<Terms>
     )
 }
 
-/// Applies the start-of-stage actions.
-fn start_stage(st: &mut RunState, engine: &mut Engine<Terms>) -> Result<()> {
-    let k = st.stage;
-    let stage = st.scene.stages[k].clone();
+/// Applies stage `k`'s start actions to `engine` (orientation, CoM
+/// re-centring, the flow direction resolved against the polarity, the
+/// stage's terms) and returns the resolved flow direction.
+fn enter_stage(scene: &Scene, k: usize, engine: &mut Engine<Terms>) -> Result<Option<[f64; 3]>> {
+    let stage = &scene.stages[k];
     let pol = polarity(engine.mesh());
     let pol_xy = (pol.x * pol.x + pol.y * pol.y).sqrt();
-    let need_polarity =
-        stage.orient == Orient::Polarity || (stage.physics.shear_on() && stage.physics.shear_direction.is_relative());
-    if need_polarity && !(pol_xy > 1e-9) {
-        return Err(Error::runtime(format!(
-            "{}: stage[{k}] ({}): the polarity is undefined at its start (the total active force has no x–y component)",
-            st.scene.source, stage.name
-        )));
+    if needs_polarity(stage) && !(pol_xy > 1e-9) {
+        return Err(undefined_polarity(
+            scene,
+            k,
+            "the total active force has no x–y component",
+        ));
     }
     match stage.orient {
         Orient::None => {}
@@ -380,12 +633,18 @@ fn start_stage(st: &mut RunState, engine: &mut Engine<Terms>) -> Result<()> {
     } else {
         [1.0, 0.0]
     };
-    st.flow = stage
+    let flow = stage
         .physics
         .shear_on()
         .then(|| stage.physics.shear_direction.resolve(unit));
-    let t = stage_terms(&st.scene, k, st.flow)?;
+    let t = stage_terms(scene, k, flow)?;
     engine.with_terms_mut(|x| *x = t);
+    Ok(flow)
+}
+
+/// Applies the start-of-stage actions and records the drift baselines.
+fn start_stage(st: &mut RunState, engine: &mut Engine<Terms>) -> Result<()> {
+    st.flow = enter_stage(&st.scene, st.stage, engine)?;
     st.energy_baseline = engine.terms().total(engine.mesh()).unwrap_or(0.0);
     st.energy_sum_baseline = engine.energy_sum();
     st.stage_started = true;
@@ -426,7 +685,12 @@ fn frame(
     rng: &Xoshiro256PlusPlus,
     o: &Outputs,
     csv: &mut Csv,
+    manifest: &mut Manifest,
 ) -> Result<Observables> {
+    if let Some(what) = non_finite(engine) {
+        let last = st.frames.last().map(|f| f.sweep);
+        return Err(non_finite_error(&st.scene, engine.sweeps(), &what, last));
+    }
     let k = st.stage;
     let stage = st.scene.stages[k].clone();
     let com_before = if stage.fix_com_xy {
@@ -503,6 +767,7 @@ fn frame(
                 seed: st.scene.seed,
             },
         );
+        manifest.record(&o.dir, [name.as_str()])?;
         let p = o.path(&name);
         checkpoint::write_atomic(&p, xml.as_bytes())?;
         Some(name)
@@ -541,9 +806,20 @@ fn frame(
     let com = mesh.center_of_mass();
     st.last_com = Some([com.x, com.y, com.z]);
     st.last_stats = *engine.stats();
-    st.observables_len = file_len(&obs_path)?;
-    st.clusters_len = file_len(&cl_path)?;
+    for (p, len, crc) in [
+        (&obs_path, &mut st.observables_len, &mut st.observables_crc),
+        (&cl_path, &mut st.clusters_len, &mut st.clusters_crc),
+    ] {
+        let new = file_len(p)?;
+        *crc = checkpoint::extend_crc(p, *crc, *len, new)
+            .ok_or_else(|| Error::runtime(format!("{}: cannot read back what was written", p.display())))?;
+        *len = new;
+    }
     save(st, engine, rng, o)?;
+    // A resume's untrimmed copies are no longer needed once a frame is written.
+    for name in ["observables.csv", "clusters.csv"] {
+        let _ = std::fs::remove_file(o.path(&format!(".{name}{}", rundir::BEFORE_RESUME)));
+    }
     Ok(obs)
 }
 
@@ -651,9 +927,12 @@ fn drive(
     o: &Outputs,
     opts: &RunOptions,
     mut monitor: Monitor,
+    mut manifest: Manifest,
+    fresh: &mut Option<(bool, DirLock)>,
 ) -> Result<RunEnd> {
     let started = Instant::now();
     let first_sweep = engine.sweeps();
+    let mut _held: Option<DirLock> = None;
     let mut rng = st.rng.clone();
     let mut csv = Csv {
         obs: open_csv(&o.path("observables.csv"))?,
@@ -684,8 +963,13 @@ fn drive(
         if !st.stage_started {
             start_stage(&mut st, &mut engine)?;
             if st.frames.is_empty() {
-                let obs = frame(&mut st, &mut engine, &rng, o, &mut csv)?;
+                let obs = frame(&mut st, &mut engine, &rng, o, &mut csv, &mut manifest)?;
                 watch(obs, &st.scene, &mut last);
+                // From the first frame on the run is resumable: a later
+                // failure keeps what was written.
+                if let Some((_, lock)) = fresh.take() {
+                    _held = Some(lock);
+                }
             }
         }
         let k = st.stage;
@@ -721,7 +1005,7 @@ fn drive(
                 });
             }
             if s % st.scene.frame_sweeps == 0 || s == stage_end {
-                let obs = frame(&mut st, &mut engine, &rng, o, &mut csv)?;
+                let obs = frame(&mut st, &mut engine, &rng, o, &mut csv, &mut manifest)?;
                 watch(obs, &st.scene, &mut last);
             }
         }

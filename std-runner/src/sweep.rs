@@ -952,6 +952,11 @@ pub fn run_one(dir: &Path, r: &RunEntry, opts: &RunOptions) -> Result<Outcome> {
             }
             return run::resume(&out, opts).map(Outcome::Resumed);
         }
+        // The sweep's own record of an earlier failure goes before the run
+        // starts again (it is not the run's file, so --force keeps it).
+        if err_file.exists() {
+            std::fs::remove_file(&err_file).map_err(|e| Error::io(&err_file, "remove", &e))?;
+        }
         let mut o = opts.clone();
         o.force = true;
         run::run_text(&point_scene_path(&r.name), &r.scene_text, &out, &o).map(Outcome::Ran)

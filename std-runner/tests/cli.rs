@@ -54,7 +54,8 @@ fn files_of(dir: &Path) -> Vec<(String, Vec<u8>)> {
                 stack.push(p);
             } else {
                 let rel = p.strip_prefix(dir).unwrap().to_string_lossy().into_owned();
-                if rel != "summary.json" {
+                // the lock file holds the pid of the last process
+                if rel != "summary.json" && rel != ".minicell.lock" {
                     out.push((rel, fs::read(&p).unwrap()));
                 }
             }
@@ -560,12 +561,12 @@ fn bad_foreign_checkpoint() {
     fs::write(&ck, &bytes).unwrap();
     let err = String::from_utf8_lossy(&run(&["resume", s(&out), "-q"]).stderr).into_owned();
     assert!(
-        err.contains("checkpoint format version = 7") && err.contains("allowed: 1"),
+        err.contains("checkpoint format version = 7") && err.contains("allowed: 2"),
         "{err}"
     );
     // a directory without a checkpoint
     let err = String::from_utf8_lossy(&run(&["resume", s(t.path()), "-q"]).stderr).into_owned();
-    assert!(err.contains("cannot read the checkpoint"), "{err}");
+    assert!(err.contains("has no checkpoint to continue from"), "{err}");
 }
 
 #[test]

@@ -64,7 +64,10 @@ fn files_of(dir: &Path) -> Vec<(String, Vec<u8>)> {
                 stack.push(p);
             } else {
                 let rel = p.strip_prefix(dir).unwrap().to_string_lossy().into_owned();
-                out.push((rel, fs::read(&p).unwrap()));
+                // a lock file holds the pid of the last process
+                if !rel.ends_with(".minicell.lock") {
+                    out.push((rel, fs::read(&p).unwrap()));
+                }
             }
         }
     }

@@ -32,6 +32,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 pub mod analysis;
+pub mod campaign;
 pub mod criteria;
 mod csvtail;
 pub mod groups;
@@ -149,6 +150,8 @@ pub struct Options {
     pub force: bool,
     /// No progress bars.
     pub quiet: bool,
+    /// Shear runs: a snapshot every this many frames (default: 50 snapshots per run).
+    pub snapshot_frames: Option<u64>,
 }
 
 impl Default for Options {
@@ -171,6 +174,7 @@ impl Default for Options {
             nshell: groups::PAPER_NSHELL,
             force: false,
             quiet: false,
+            snapshot_frames: None,
         }
     }
 }
@@ -214,6 +218,8 @@ pub struct Plan {
     pub force: bool,
     /// No progress bars.
     pub quiet: bool,
+    /// Shear runs: a snapshot every this many frames (`None`: 50 per run).
+    pub snapshot_frames: Option<u64>,
 }
 
 impl Plan {
@@ -364,6 +370,7 @@ pub fn plan(o: &Options) -> Result<Plan> {
         skip_unformed: o.skip_unformed,
         force: o.force,
         quiet: o.quiet,
+        snapshot_frames: o.snapshot_frames.filter(|&n| n > 0),
     })
 }
 
@@ -416,7 +423,7 @@ fn remove(p: &Path) -> Result<()> {
 
 /// Checks (or creates) DIR; `--force` removes the results of the stages
 /// this call runs (and everything that depends on them).
-fn prepare(plan: &Plan) -> Result<()> {
+pub(crate) fn prepare(plan: &Plan) -> Result<()> {
     let dir = &plan.dir;
     let rec = dir.join("reproduce.json");
     if dir.exists() {
@@ -543,7 +550,7 @@ fn phenotype_stage(plan: &Plan) -> Result<Option<Vec<PhenotypeRecord>>> {
 }
 
 /// Copies the phenotypes of `src` (or `src/NAME`) into DIR/phenotypes.
-fn import_phenotypes(plan: &Plan, src: &Path) -> Result<()> {
+pub(crate) fn import_phenotypes(plan: &Plan, src: &Path) -> Result<()> {
     let base = if src.join("seed-0.json").exists() {
         src.to_path_buf()
     } else if src.join(plan.group.name()).join("seed-0.json").exists() {
@@ -604,7 +611,7 @@ fn read_phenotype(path: &Path, plan: &Plan) -> Result<PhenotypeRecord> {
 }
 
 /// The phenotype records of seeds 0 .. K (error naming the first missing one).
-fn read_phenotypes(plan: &Plan) -> Result<Vec<PhenotypeRecord>> {
+pub(crate) fn read_phenotypes(plan: &Plan) -> Result<Vec<PhenotypeRecord>> {
     (0..plan.seeds)
         .map(|k| {
             let (vtu, json, _, _) = phenotype::paths(&plan.dir, k);
@@ -678,6 +685,25 @@ pub fn reproduce(opts: &Options) -> Result<Outcome> {
         }
         summary.failed_runs = rep.failed;
     }
+    let timing = |plan: &Plan, loaded: &analysis::Loaded| report::Timing {
+        phenotype_wall_s: phenotype_wall,
+        shear_core_s: report::shear_core_seconds(plan, loaded),
+        shear_wall_s: shear_wall,
+        this_call_s: started.elapsed().as_secs_f64(),
+    };
+    analyze(&plan, seeds, summary, timing).map(Outcome::Finished)
+}
+
+/// The analysis stage: criteria, plots, `verdict.json` and `report.md` of
+/// the shear runs under `plan.dir` (also what `minicell campaign --stage
+/// analyze` runs on a campaign's committed state).
+pub(crate) fn analyze(
+    plan: &Plan,
+    seeds: Vec<(usize, Option<PhenotypeRecord>)>,
+    mut summary: Summary,
+    timing: impl Fn(&Plan, &analysis::Loaded) -> report::Timing,
+) -> Result<Summary> {
+    let plan = plan.clone();
     let idx: Vec<usize> = seeds.iter().map(|(k, _)| *k).collect();
     let recs: Vec<Option<PhenotypeRecord>> = seeds.into_iter().map(|(_, p)| p).collect();
     let loaded = analysis::load(&plan, &idx, recs)?;
@@ -690,12 +716,7 @@ pub fn reproduce(opts: &Options) -> Result<Outcome> {
         Vec::new()
     };
     summary.plots = plots::group_plots(&plan.dir, &loaded, &series)?;
-    let timing = report::Timing {
-        phenotype_wall_s: phenotype_wall,
-        shear_core_s: report::shear_core_seconds(&plan, &loaded),
-        shear_wall_s: shear_wall,
-        this_call_s: started.elapsed().as_secs_f64(),
-    };
+    let timing = timing(&plan, &loaded);
     let v = report::verdict(&plan, &loaded, &criteria, &timing);
     let vp = plan.dir.join("verdict.json");
     let json = serde_json::to_string_pretty(&v).map_err(|e| Error::runtime(format!("verdict.json: {e}")))?;
@@ -716,5 +737,5 @@ pub fn reproduce(opts: &Options) -> Result<Outcome> {
     }
     summary.verdict = Some(vp);
     summary.report = Some(rp);
-    Ok(Outcome::Finished(summary))
+    Ok(summary)
 }

@@ -34,7 +34,8 @@ pub fn run_path(plan: &Plan, cond: &str, k: usize) -> PathBuf {
 }
 
 fn snapshot_every(plan: &Plan) -> u64 {
-    (plan.sweeps / plan.frame_sweeps / SHEAR_SNAPSHOTS).max(1)
+    plan.snapshot_frames
+        .unwrap_or((plan.sweeps / plan.frame_sweeps / SHEAR_SNAPSHOTS).max(1))
 }
 
 fn shear_physics(s: &mut String, c: &Condition) {
@@ -136,6 +137,22 @@ pub fn entries(plan: &Plan, seeds: &[(usize, Option<PhenotypeRecord>)]) -> Resul
 
 /// Writes the point scenes and runs every run on `plan.jobs` threads.
 pub fn run(plan: &Plan, runs: &[RunEntry]) -> Result<SweepReport> {
+    write_points(plan, runs)?;
+    sweep::run_all(
+        &shear_dir(plan),
+        runs,
+        &SweepOptions {
+            jobs: plan.jobs,
+            stop_after: None,
+            check_invariants: false,
+            quiet: plan.quiet,
+        },
+    )
+}
+
+/// Writes `shear/points/NAME.toml` of every run; refuses a run directory
+/// that holds a run of other options.
+pub fn write_points(plan: &Plan, runs: &[RunEntry]) -> Result<()> {
     let dir = shear_dir(plan);
     for d in ["points", "runs"] {
         let p = dir.join(d);
@@ -155,14 +172,5 @@ pub fn run(plan: &Plan, runs: &[RunEntry]) -> Result<SweepReport> {
         }
         checkpoint::write_atomic(&p, r.scene_text.as_bytes())?;
     }
-    sweep::run_all(
-        &dir,
-        runs,
-        &SweepOptions {
-            jobs: plan.jobs,
-            stop_after: None,
-            check_invariants: false,
-            quiet: plan.quiet,
-        },
-    )
+    Ok(())
 }

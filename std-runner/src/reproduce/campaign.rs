@@ -1,0 +1,686 @@
+//! `minicell campaign GROUP`: the shear runs of a group at full length,
+//! run in stretches of a few hours on whatever machine is at hand.
+//!
+//! A campaign has two directories:
+//!
+//! - the **work** directory (default `out/campaign/GROUP`), an ordinary
+//!   `minicell reproduce` directory whose shear runs are run in chunks,
+//!   round-robin, on `--jobs` threads, until every run reaches its cap or the
+//!   wall-clock `--budget` ends or a stop signal arrives (each run then
+//!   checkpoints where it is);
+//! - the **state** directory (default `data/campaign/GROUP`, meant to be
+//!   committed), written at the end of every stretch: per run its
+//!   checkpoint (gzip), its rows of `observables.csv` as one gzip segment
+//!   per stretch, a reduced snapshot every [`STATE_SNAPSHOT_FRAMES`] frames,
+//!   and `run.json` (sweeps done, the cap, which build ran which sweep
+//!   range).
+//!
+//! A fresh clone continues from the state alone: a run without a local
+//! checkpoint is restored from `checkpoint.gz` (its CSV history stays in
+//! the state's segments) and continues bit for bit. `--stage analyze`
+//! rebuilds the runs' time series from the segments and writes the
+//! verdicts, plots and report without running anything.
+
+use std::io::{Read as _, Write as _};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::Ordering;
+use std::time::{Duration, Instant};
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use super::groups::Group;
+use super::phenotype::PhenotypeRecord;
+use super::{shear, Options, Plan, Summary};
+use crate::checkpoint::{self, RunState};
+use crate::error::{Error, Result};
+use crate::run::{RunEnd, RunOptions, INTERRUPTED};
+use crate::rundir::Manifest;
+use crate::sweep::{self, RunEntry};
+
+/// Frames between two snapshots the state keeps (250 τ).
+pub const STATE_SNAPSHOT_FRAMES: u64 = 250;
+/// Default sweeps a run advances per turn of the round-robin.
+pub const DEFAULT_CHUNK: u64 = 100_000;
+
+/// The cap of a group's runs: the length a run goes to unless its
+/// criterion is met and held before (see docs/REPRODUCTION.md).
+pub fn default_cap(g: Group) -> u64 {
+    match g {
+        // the U-turn at the measured early rate: ~2 500 τ; twice that
+        Group::Polar => 10_000_000,
+        Group::TwoArc => 5_000_000,
+        Group::WeaklySpread | Group::Pancake | Group::FigS1 => 2_000_000,
+    }
+}
+
+/// The order in which a group's conditions get their turns (the headline
+/// conditions first).
+fn priority(g: Group, cond: &str) -> usize {
+    let order: &[&str] = match g {
+        Group::Polar => &["along", "perpendicular", "none", "against"],
+        Group::TwoArc => &["along", "none", "perpendicular"],
+        _ => &[],
+    };
+    order.iter().position(|c| *c == cond).unwrap_or(order.len())
+}
+
+/// Options of one `minicell campaign` call.
+#[derive(Clone, Debug)]
+pub struct CampaignOptions {
+    /// The group.
+    pub group: String,
+    /// `run` (default), `analyze` or `status`.
+    pub stage: String,
+    /// The work directory (default `out/campaign/GROUP`).
+    pub work: Option<PathBuf>,
+    /// The state directory (default `data/campaign/GROUP`).
+    pub state: Option<PathBuf>,
+    /// Where the phenotypes come from (default `data/phenotypes/GROUP`).
+    pub phenotypes: Option<PathBuf>,
+    /// Seeds.
+    pub seeds: usize,
+    /// Sweeps per run (default [`default_cap`]).
+    pub cap: Option<u64>,
+    /// Sweeps per turn.
+    pub chunk: u64,
+    /// Wall-clock budget of this call.
+    pub budget: Option<Duration>,
+    /// Runs at a time (0: every CPU).
+    pub jobs: usize,
+    /// Sweeps per frame.
+    pub frame_sweeps: u64,
+    /// Dipyramid subdivision of Fig. S1 (tests use small meshes).
+    pub nshell: usize,
+    /// Stop after this many rounds (every unfinished run one chunk), as if
+    /// the budget had ended.
+    pub rounds: Option<u64>,
+    /// No per-chunk lines.
+    pub quiet: bool,
+}
+
+/// Parses a duration such as `2h30m`, `90m`, `45s` or `1h`.
+pub fn parse_budget(s: &str) -> Result<Duration> {
+    let bad = || {
+        Error::input(format!(
+            "--budget {s}: not a duration (allowed: e.g. 2h30m, 90m, 45s; at least 1 s)"
+        ))
+    };
+    let mut total = 0u64;
+    let mut num = String::new();
+    for c in s.trim().chars() {
+        if c.is_ascii_digit() {
+            num.push(c);
+            continue;
+        }
+        let n: u64 = num.parse().map_err(|_| bad())?;
+        num.clear();
+        total += n * match c {
+            'h' => 3600,
+            'm' => 60,
+            's' => 1,
+            _ => return Err(bad()),
+        };
+    }
+    if !num.is_empty() || total == 0 {
+        return Err(bad());
+    }
+    Ok(Duration::from_secs(total))
+}
+
+/// `run.json` of a run in the state directory.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct RunRecord {
+    /// The run's name.
+    pub name: String,
+    /// Sweeps done at the last save.
+    pub sweeps_done: u64,
+    /// The run's cap.
+    pub cap: u64,
+    /// `finished` once the cap is reached.
+    pub status: String,
+    /// The last sweep whose `observables.csv` row is in a segment.
+    pub saved_sweep: Option<u64>,
+    /// Segments written (`observables/NNNN.csv.gz`).
+    pub segments: u32,
+    /// Which build ran which sweep range, in order.
+    pub stretches: Vec<Stretch>,
+}
+
+/// One stretch of a run.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Stretch {
+    /// `git describe` of the build.
+    pub git: String,
+    /// First sweep of the stretch.
+    pub from_sweep: u64,
+    /// Sweep at its end.
+    pub to_sweep: u64,
+    /// UTC date of the save (seconds since the epoch).
+    pub saved_at: u64,
+}
+
+impl RunRecord {
+    fn read(path: &Path) -> Result<Option<RunRecord>> {
+        match std::fs::read_to_string(path) {
+            Ok(t) => serde_json::from_str(&t)
+                .map(Some)
+                .map_err(|e| Error::input(format!("{}: {e}", path.display()))),
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
+            Err(e) => Err(Error::io(path, "read", &e)),
+        }
+    }
+}
+
+fn gzip(bytes: &[u8]) -> Result<Vec<u8>> {
+    let mut e = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::best());
+    e.write_all(bytes)
+        .and_then(|_| e.finish())
+        .map_err(|e| Error::runtime(format!("gzip: {e}")))
+}
+
+fn gunzip(path: &Path) -> Result<Vec<u8>> {
+    let f = std::fs::File::open(path).map_err(|e| Error::io(path, "open", &e))?;
+    let mut out = Vec::new();
+    flate2::read::GzDecoder::new(f)
+        .read_to_end(&mut out)
+        .map_err(|e| Error::input(format!("{}: not a gzip file as minicell wrote it: {e}", path.display())))?;
+    Ok(out)
+}
+
+/// The scene text less its `mesh.input` line: the phenotype's absolute path
+/// depends on where the work directory is, the rest of the scene must match.
+fn portable(text: &str) -> String {
+    text.lines()
+        .filter(|l| !l.trim_start().starts_with("input = "))
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+struct Campaign {
+    plan: Plan,
+    state: PathBuf,
+    runs: Vec<RunEntry>,
+    seeds: Vec<(usize, Option<PhenotypeRecord>)>,
+}
+
+fn setup(o: &CampaignOptions) -> Result<Campaign> {
+    let group = Group::from_name(&o.group)?;
+    let work = o
+        .work
+        .clone()
+        .unwrap_or_else(|| Path::new("out").join("campaign").join(group.name()));
+    let state = o
+        .state
+        .clone()
+        .unwrap_or_else(|| Path::new("data").join("campaign").join(group.name()));
+    let from = group.has_phenotype().then(|| {
+        o.phenotypes
+            .clone()
+            .unwrap_or_else(|| Path::new("data").join("phenotypes").join(group.name()))
+    });
+    let ro = Options {
+        group: o.group.clone(),
+        dir: Some(work),
+        seeds: o.seeds,
+        stage: "shear".into(),
+        jobs: o.jobs,
+        sweeps: Some(o.cap.unwrap_or(default_cap(group))),
+        frame_sweeps: o.frame_sweeps,
+        from_phenotypes: from,
+        nshell: o.nshell,
+        quiet: true,
+        snapshot_frames: Some(
+            STATE_SNAPSHOT_FRAMES
+                .min(o.cap.unwrap_or(default_cap(group)) / o.frame_sweeps)
+                .max(1),
+        ),
+        ..Options::default()
+    };
+    let plan = super::plan(&ro)?;
+    super::prepare(&plan)?;
+    let mut seeds: Vec<(usize, Option<PhenotypeRecord>)> = (0..plan.seeds).map(|k| (k, None)).collect();
+    if let Some(src) = &plan.from_phenotypes {
+        super::import_phenotypes(&plan, src)?;
+        seeds = super::read_phenotypes(&plan)?
+            .into_iter()
+            .enumerate()
+            .map(|(k, p)| (k, Some(p)))
+            .collect();
+    }
+    let mut runs = shear::entries(&plan, &seeds)?;
+    runs.sort_by_key(|r| {
+        let cond = r.name.rsplit_once("_seed-").map_or("", |x| x.0).to_string();
+        (priority(group, &cond), r.replica)
+    });
+    shear::write_points(&plan, &runs)?;
+    Ok(Campaign {
+        plan,
+        state,
+        runs,
+        seeds,
+    })
+}
+
+fn run_dir(c: &Campaign, r: &RunEntry) -> PathBuf {
+    shear::shear_dir(&c.plan).join(sweep::run_dir(&r.name))
+}
+
+/// Restores a run that has no local checkpoint from the state's
+/// `checkpoint.gz`. Its rows so far stay in the state's segments; the local
+/// CSVs start empty and collect the rows of this stretch.
+fn restore(c: &Campaign, r: &RunEntry) -> Result<bool> {
+    let dir = run_dir(c, r);
+    let ck = c.state.join(&r.name).join("checkpoint.gz");
+    if dir.join("checkpoint").exists() || !ck.exists() {
+        return Ok(false);
+    }
+    let bytes = gunzip(&ck)?;
+    let mut st: RunState = checkpoint::decode(&ck, &bytes)?;
+    if portable(&st.scene_text) != portable(&r.scene_text) {
+        return Err(Error::input(format!(
+            "{}: a run of another scene than this campaign's {} (cap, frame length, seeds or phenotype differ; allowed: the same options as the campaign that wrote it)",
+            ck.display(),
+            r.name
+        )));
+    }
+    st.scene_text = r.scene_text.clone();
+    st.run_id = checkpoint::run_id(&r.scene_text);
+    st.observables_len = 0;
+    st.clusters_len = 0;
+    st.observables_crc = 0;
+    st.clusters_crc = 0;
+    std::fs::create_dir_all(dir.join("snapshots")).map_err(|e| Error::io(&dir, "create", &e))?;
+    let mut m = Manifest::new(&st.run_id, st.scene.seed);
+    m.record(&dir, crate::run::OUTPUTS.iter().copied())?;
+    checkpoint::write_atomic(&dir.join("scene.toml"), r.scene_text.as_bytes())?;
+    for f in ["observables.csv", "clusters.csv"] {
+        checkpoint::write_atomic(&dir.join(f), b"")?;
+    }
+    checkpoint::write(&dir.join("checkpoint"), &st)?;
+    Ok(true)
+}
+
+fn sweeps_of(dir: &Path) -> Option<(u64, bool)> {
+    let st = checkpoint::read(&dir.join("checkpoint")).ok()?;
+    Some((st.engine.sweeps, st.finished))
+}
+
+/// A run's record as it was when this call started: the rows of this call
+/// go into one segment after the ones already there.
+#[derive(Clone, Debug)]
+struct Base {
+    name: String,
+    saved_sweep: Option<u64>,
+    segments: u32,
+}
+
+fn bases(c: &Campaign) -> Result<Vec<Base>> {
+    c.runs
+        .iter()
+        .map(|r| {
+            let rec = RunRecord::read(&c.state.join(&r.name).join("run.json"))?.unwrap_or_default();
+            Ok(Base {
+                name: r.name.clone(),
+                saved_sweep: rec.saved_sweep,
+                segments: rec.segments,
+            })
+        })
+        .collect()
+}
+
+/// Writes what the state directory keeps of every run.
+fn save(c: &Campaign, base: &[Base]) -> Result<()> {
+    let now = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    for r in &c.runs {
+        let dir = run_dir(c, r);
+        let Ok(ck) = std::fs::read(dir.join("checkpoint")) else {
+            continue;
+        };
+        let st = checkpoint::decode(&dir.join("checkpoint"), &ck)?;
+        let sd = c.state.join(&r.name);
+        std::fs::create_dir_all(sd.join("observables")).map_err(|e| Error::io(&sd, "create", &e))?;
+        let rp = sd.join("run.json");
+        let mut rec = RunRecord::read(&rp)?.unwrap_or_else(|| RunRecord {
+            name: r.name.clone(),
+            cap: c.plan.sweeps,
+            ..RunRecord::default()
+        });
+        let b = base.iter().find(|b| b.name == r.name).cloned().unwrap_or(Base {
+            name: r.name.clone(),
+            saved_sweep: None,
+            segments: 0,
+        });
+        // the rows of this call, rewritten as one segment at every save
+        let csv = std::fs::read_to_string(dir.join("observables.csv")).unwrap_or_default();
+        let mut lines = csv.lines();
+        let header = lines.next().unwrap_or("");
+        let col = header.split(',').position(|h| h == "sweep");
+        let mut seg = String::new();
+        let mut last = b.saved_sweep;
+        if let Some(col) = col {
+            for l in lines {
+                let Some(sw) = l.split(',').nth(col).and_then(|x| x.parse::<u64>().ok()) else {
+                    continue;
+                };
+                if b.saved_sweep.is_none_or(|s| sw > s) {
+                    seg.push_str(l);
+                    seg.push('\n');
+                    last = Some(sw);
+                }
+            }
+        }
+        if !seg.is_empty() {
+            rec.segments = b.segments + 1;
+            let name = sd.join("observables").join(format!("{:04}.csv.gz", rec.segments));
+            checkpoint::write_atomic(&name, &gzip(format!("{header}\n{seg}").as_bytes())?)?;
+            rec.saved_sweep = last;
+        }
+        // reduced snapshots every STATE_SNAPSHOT_FRAMES frames
+        for f in &st.frames {
+            let Some(snap) = &f.snapshot else { continue };
+            if f.frame % STATE_SNAPSHOT_FRAMES != 0 {
+                continue;
+            }
+            let out = sd.join("snapshots").join(format!("frame_{:06}.vtu.gz", f.frame));
+            if out.exists() {
+                continue;
+            }
+            let Ok(d) = crate::vtu::read(&dir.join(snap)) else {
+                continue;
+            };
+            std::fs::create_dir_all(sd.join("snapshots")).map_err(|e| Error::io(&sd, "create", &e))?;
+            checkpoint::write_atomic(&out, &gzip(reduced_vtu(&d, f.sweep).as_bytes())?)?;
+        }
+        checkpoint::write_atomic(&sd.join("checkpoint.gz"), &gzip(&ck)?)?;
+        let from = rec.stretches.last().map_or(0, |s| s.to_sweep);
+        if st.engine.sweeps > from {
+            match rec.stretches.last_mut() {
+                Some(s) if s.git == crate::GIT_HASH => {
+                    s.to_sweep = st.engine.sweeps;
+                    s.saved_at = now;
+                }
+                _ => rec.stretches.push(Stretch {
+                    git: crate::GIT_HASH.into(),
+                    from_sweep: from,
+                    to_sweep: st.engine.sweeps,
+                    saved_at: now,
+                }),
+            }
+        }
+        rec.sweeps_done = st.engine.sweeps;
+        rec.status = if st.finished { "finished" } else { "running" }.into();
+        let json = serde_json::to_string_pretty(&rec).map_err(|e| Error::runtime(format!("run.json: {e}")))?;
+        checkpoint::write_atomic(&rp, json.as_bytes())?;
+    }
+    Ok(())
+}
+
+/// A snapshot reduced to what shape plots need: positions (single
+/// precision), triangles and the protein flag, as ASCII VTU.
+fn reduced_vtu(d: &crate::vtu::VtuData, sweep: u64) -> String {
+    use std::fmt::Write as _;
+    let mut s = String::new();
+    let (n, t) = (d.points.len(), d.triangles.len());
+    let _ = writeln!(
+        s,
+        "<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\">\n<UnstructuredGrid>\n<FieldData><DataArray type=\"UInt64\" Name=\"sweep\" NumberOfTuples=\"1\" format=\"ascii\">{sweep}</DataArray></FieldData>\n<Piece NumberOfPoints=\"{n}\" NumberOfCells=\"{t}\">\n<PointData>\n<DataArray type=\"Float64\" Name=\"spontaneous_curvature\" format=\"ascii\">"
+    );
+    let c0 = d.spontaneous_curvature.clone().unwrap_or_else(|| vec![0.0; n]);
+    for c in &c0 {
+        let _ = write!(s, "{c} ");
+    }
+    let _ = writeln!(s, "\n</DataArray>\n</PointData>\n<Points>\n<DataArray type=\"Float32\" NumberOfComponents=\"3\" format=\"ascii\">");
+    for p in &d.points {
+        let _ = writeln!(s, "{} {} {}", p.x as f32, p.y as f32, p.z as f32);
+    }
+    let _ = writeln!(
+        s,
+        "</DataArray>\n</Points>\n<Cells>\n<DataArray type=\"Int32\" Name=\"connectivity\" format=\"ascii\">"
+    );
+    for tr in &d.triangles {
+        let _ = writeln!(s, "{} {} {}", tr[0], tr[1], tr[2]);
+    }
+    let _ = writeln!(
+        s,
+        "</DataArray>\n<DataArray type=\"Int32\" Name=\"offsets\" format=\"ascii\">"
+    );
+    for k in 1..=t {
+        let _ = write!(s, "{} ", 3 * k);
+    }
+    let _ = writeln!(
+        s,
+        "\n</DataArray>\n<DataArray type=\"UInt8\" Name=\"types\" format=\"ascii\">"
+    );
+    for _ in 0..t {
+        s.push_str("5 ");
+    }
+    s.push_str("\n</DataArray>\n</Cells>\n</Piece>\n</UnstructuredGrid>\n</VTKFile>\n");
+    s
+}
+
+/// How a `run` stage ended.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum CampaignEnd {
+    /// Every run reached its cap.
+    Finished,
+    /// The budget (or `--rounds`) ended.
+    Budget,
+    /// A stop signal.
+    Interrupted,
+}
+
+/// Runs (or continues) the campaign until every run is at its cap, the
+/// budget ends or a signal arrives; saves the state at the end (and after
+/// every round, so that a killed process loses at most one round).
+pub fn run(o: &CampaignOptions) -> Result<(CampaignEnd, Vec<String>)> {
+    let c = setup(o)?;
+    let mut lines = Vec::new();
+    let mut restored = 0;
+    for r in &c.runs {
+        if restore(&c, r)? {
+            restored += 1;
+        }
+    }
+    if restored > 0 {
+        lines.push(format!("restored {restored} runs from {}", c.state.display()));
+    }
+    let base = bases(&c)?;
+    let mut rounds = 0;
+    let started = Instant::now();
+    let budget_hit = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    if let Some(b) = o.budget {
+        let hit = budget_hit.clone();
+        std::thread::spawn(move || {
+            std::thread::sleep(b);
+            hit.store(true, Ordering::SeqCst);
+            INTERRUPTED.store(true, Ordering::SeqCst);
+        });
+    }
+    let jobs = c.plan.jobs.max(1);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs)
+        .thread_name(|i| format!("minicell-campaign-{i}"))
+        .build()
+        .map_err(|e| Error::runtime(format!("cannot start {jobs} worker threads: {e}")))?;
+    let cap = c.plan.sweeps;
+    let end = loop {
+        if INTERRUPTED.load(Ordering::SeqCst) {
+            break if budget_hit.load(Ordering::SeqCst) {
+                CampaignEnd::Budget
+            } else {
+                CampaignEnd::Interrupted
+            };
+        }
+        let todo: Vec<&RunEntry> = c
+            .runs
+            .iter()
+            .filter(|r| !sweeps_of(&run_dir(&c, r)).is_some_and(|(_, fin)| fin))
+            .collect();
+        if todo.is_empty() {
+            break CampaignEnd::Finished;
+        }
+        let results: Vec<(String, Result<RunEnd>, f64, u64)> = pool.install(|| {
+            todo.par_iter()
+                .with_max_len(1)
+                .map(|r| {
+                    let done = sweeps_of(&run_dir(&c, r)).map_or(0, |x| x.0);
+                    let t = Instant::now();
+                    let opts = RunOptions {
+                        stop_after: Some((done + o.chunk).min(cap)),
+                        quiet: true,
+                        ..RunOptions::default()
+                    };
+                    let e = if INTERRUPTED.load(Ordering::SeqCst) {
+                        Ok(RunEnd::Interrupted(done))
+                    } else {
+                        sweep::run_one(&shear::shear_dir(&c.plan), r, &opts).map(|x| match x {
+                            sweep::Outcome::Skipped => RunEnd::Finished,
+                            sweep::Outcome::Ran(e) | sweep::Outcome::Resumed(e) => e,
+                        })
+                    };
+                    (r.name.clone(), e, t.elapsed().as_secs_f64(), done)
+                })
+                .collect()
+        });
+        for (name, e, secs, before) in results {
+            let now =
+                sweeps_of(&run_dir(&c, c.runs.iter().find(|r| r.name == name).expect("a run"))).map_or(0, |x| x.0);
+            match e {
+                Err(e) => return Err(Error::runtime(format!("{name}: {e}"))),
+                Ok(_) if !o.quiet => {
+                    let rate = if secs > 0.0 { (now - before) as f64 / secs } else { 0.0 };
+                    eprintln!(
+                        "minicell campaign {}: {name} at {now} / {cap} sweeps ({rate:.0} sweeps/s, {:.0} s into this call)",
+                        c.plan.group.name(),
+                        started.elapsed().as_secs_f64()
+                    );
+                }
+                Ok(_) => {}
+            }
+        }
+        save(&c, &base)?;
+        rounds += 1;
+        if o.rounds.is_some_and(|n| rounds >= n) {
+            break CampaignEnd::Budget;
+        }
+    };
+    save(&c, &base)?;
+    lines.push(status_table(&c)?);
+    Ok((end, lines))
+}
+
+/// Sweeps done / cap per run, as a Markdown table (from the state).
+fn status_table(c: &Campaign) -> Result<String> {
+    use std::fmt::Write as _;
+    let mut s = String::from(
+        "| run | sweeps done / cap | τ done | status | stretches (build: sweeps) |\n|---|---|---|---|---|\n",
+    );
+    for r in &c.runs {
+        let rec = RunRecord::read(&c.state.join(&r.name).join("run.json"))?.unwrap_or_default();
+        let stretches: Vec<String> = rec
+            .stretches
+            .iter()
+            .map(|x| format!("{}: {}–{}", x.git, x.from_sweep, x.to_sweep))
+            .collect();
+        let _ = writeln!(
+            s,
+            "| {} | {} / {} | {:.0} | {} | {} |",
+            r.name,
+            rec.sweeps_done,
+            c.plan.sweeps,
+            rec.sweeps_done as f64 / c.plan.frame_sweeps as f64,
+            if rec.status.is_empty() {
+                "not started"
+            } else {
+                &rec.status
+            },
+            stretches.join("; ")
+        );
+    }
+    Ok(s)
+}
+
+/// The state's status table without running anything.
+pub fn status(o: &CampaignOptions) -> Result<String> {
+    let c = setup(o)?;
+    status_table(&c)
+}
+
+/// Rebuilds every run's time series from the state's segments in
+/// `WORK/from-state/` and runs the group's analysis there: `verdict.json`,
+/// `plots/`, `report.md`. Nothing is run.
+pub fn analyze(o: &CampaignOptions) -> Result<Summary> {
+    let c = setup(o)?;
+    let mut plan = c.plan.clone();
+    plan.dir = c.plan.dir.join("from-state");
+    plan.stage = super::Stage::Analyze;
+    super::prepare(&plan)?;
+    if let Some(src) = &plan.from_phenotypes {
+        super::import_phenotypes(&plan, src)?;
+    }
+    for r in &c.runs {
+        let sd = c.state.join(&r.name);
+        let Some(rec) = RunRecord::read(&sd.join("run.json"))? else {
+            continue;
+        };
+        let out = shear::shear_dir(&plan).join(sweep::run_dir(&r.name));
+        std::fs::create_dir_all(&out).map_err(|e| Error::io(&out, "create", &e))?;
+        let mut csv = String::new();
+        for k in 1..=rec.segments {
+            let text = String::from_utf8(gunzip(&sd.join("observables").join(format!("{k:04}.csv.gz")))?)
+                .map_err(|e| Error::input(format!("{}: {e}", sd.display())))?;
+            let mut l = text.lines();
+            let header = l.next().unwrap_or("");
+            if csv.is_empty() {
+                csv.push_str(header);
+                csv.push('\n');
+            }
+            for line in l {
+                csv.push_str(line);
+                csv.push('\n');
+            }
+        }
+        checkpoint::write_atomic(&out.join("observables.csv"), csv.as_bytes())?;
+        let summary = serde_json::json!({
+            "status": if rec.status == "finished" { "finished" } else { "running" },
+            "sweeps_done": rec.sweeps_done,
+            "sweeps_total": rec.cap,
+        });
+        checkpoint::write_atomic(&out.join("summary.json"), summary.to_string().as_bytes())?;
+    }
+    let started = Instant::now();
+    super::analyze(&plan, c.seeds.clone(), Summary::default(), |_, _| {
+        super::report::Timing {
+            phenotype_wall_s: 0.0,
+            shear_core_s: 0.0,
+            shear_wall_s: None,
+            this_call_s: started.elapsed().as_secs_f64(),
+        }
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn budgets_parse_and_bad_ones_are_refused() {
+        assert_eq!(parse_budget("2h30m").unwrap(), Duration::from_secs(9000));
+        assert_eq!(parse_budget("90m").unwrap(), Duration::from_secs(5400));
+        assert_eq!(parse_budget("45s").unwrap(), Duration::from_secs(45));
+        for bad in ["", "2", "h", "2x", "0s", "-1h"] {
+            assert!(parse_budget(bad).is_err(), "{bad}");
+        }
+    }
+
+    #[test]
+    fn portable_text_ignores_only_the_mesh_input_line() {
+        let a = "seed = 1\n[mesh]\ninput = \"/a/seed-0.vtu\"   # x\n[run]\nsweeps = 5";
+        let b = "seed = 1\n[mesh]\ninput = \"/b/seed-0.vtu\"   # x\n[run]\nsweeps = 5";
+        assert_eq!(portable(a), portable(b));
+        assert_ne!(portable(a), portable(&b.replace("sweeps = 5", "sweeps = 6")));
+    }
+}
