@@ -1112,16 +1112,58 @@ pub struct SlurmOptions {
     pub mem: Option<String>,
     /// `--cpus-per-task` (default 1: a run is single-threaded).
     pub cpus: Option<u32>,
+    /// The `minicell` binary the array tasks run (default: the running one).
+    pub binary: Option<PathBuf>,
 }
+
+/// Seconds before the time limit at which SLURM sends SIGTERM to an array
+/// task (`#SBATCH --signal=B:TERM@…`), so that the run can stop with a checkpoint.
+pub const SLURM_SIGNAL_LEAD_S: u32 = 120;
 
 /// Quotes `s` for a POSIX shell.
 pub fn shell_quote(s: &str) -> String {
     format!("'{}'", s.replace('\'', r"'\''"))
 }
 
+/// `grid/NAME.toml` inside the sweep directory: the self-contained copy of
+/// the grid that the SLURM array tasks read (NAME = the grid's file name, which
+/// the point scenes and `sweep.json` record).
+pub fn slurm_grid_path(grid: &Grid) -> PathBuf {
+    Path::new("grid").join(grid.grid_name())
+}
+
+/// The grid file with its base scene inlined: `base` becomes the resolved
+/// `[base]` table (a base scene file read in, the grid's `[set]` applied, a
+/// relative `mesh.input` made absolute), so the copy refers to no other scene
+/// file and expands to exactly the runs of the original.
+pub fn self_contained_grid(grid: &Grid) -> Result<String> {
+    let text = std::fs::read_to_string(&grid.source).map_err(|e| Error::io(&grid.source, "read the grid file", &e))?;
+    let mut t: toml::Table = toml::from_str(&text).map_err(|e| scene::toml_error(&grid.source, &text, &e))?;
+    t.insert("base".into(), toml::Value::Table(grid.base.clone()));
+    t.remove("set");
+    let body = toml::to_string(&t)
+        .map_err(|e| Error::runtime(format!("{}: cannot write the grid's copy: {e}", grid.source.display())))?;
+    Ok(format!(
+        "# Copy of {} written by `minicell sweep --slurm`, with the base scene inlined:\n# the SLURM array tasks read this file and no other scene file.\n{body}",
+        grid.source.display()
+    ))
+}
+
 /// The `sbatch` job-array script: one array task per run, task `i` running
-/// `minicell sweep GRID -o DIR --task-index i`. Paths should be absolute.
-pub fn slurm_script(exe: &Path, grid: &Path, dir: &Path, n_runs: usize, name: &str, s: &SlurmOptions) -> String {
+/// `minicell sweep GRID -o . --task-index i` in the sweep directory, with
+/// `grid` (the self-contained copy, relative to the sweep directory) and
+/// `exe` (absolute; `exe_from_option`: it was given with `--binary`).
+/// `dir` only appears in the comments: every path the script uses is
+/// relative to the sweep directory, so the directory can be moved or copied.
+pub fn slurm_script(
+    exe: &Path,
+    exe_from_option: bool,
+    grid: &Path,
+    dir: &Path,
+    n_runs: usize,
+    name: &str,
+    s: &SlurmOptions,
+) -> String {
     let mut out = String::new();
     let w = &mut out;
     let _ = writeln!(w, "#!/bin/bash");
@@ -1129,24 +1171,50 @@ pub fn slurm_script(exe: &Path, grid: &Path, dir: &Path, n_runs: usize, name: &s
         w,
         "# minicell sweep as a SLURM job array: one array task per run (point x seed), {n_runs} in all."
     );
+    let _ = writeln!(w, "# Written by `minicell sweep --slurm` in {}.", dir.display());
     let _ = writeln!(
         w,
-        "# Written by `minicell sweep {} --slurm`. Submit with: sbatch {}",
-        grid.display(),
-        dir.join("sweep.sbatch").display()
+        "# Submit from the sweep directory (it is self-contained: copy it anywhere first if you like):"
     );
     let _ = writeln!(
         w,
-        "# Array task i runs exactly run i (DIR/runs/i_*); submitting again skips finished runs and"
+        "#   cd {} && sbatch sweep.sbatch",
+        shell_quote(&dir.to_string_lossy())
     );
     let _ = writeln!(
         w,
-        "# resumes interrupted ones from their checkpoints. Collect with: minicell collect {}",
-        dir.display()
+        "# Every path below is relative to that directory; the grid is its own copy, {}.",
+        grid.display()
     );
+    let _ = writeln!(
+        w,
+        "# The binary is {} ({}); to use another one:",
+        exe.display(),
+        if exe_from_option {
+            "given with --binary"
+        } else {
+            "the minicell that wrote this file; choose another with --binary PATH"
+        }
+    );
+    let _ = writeln!(w, "#   sbatch --export=ALL,MINICELL=/path/to/minicell sweep.sbatch");
+    let _ = writeln!(
+        w,
+        "# Array task i runs exactly run i (runs/i_*); submitting again skips finished runs and"
+    );
+    let _ = writeln!(
+        w,
+        "# resumes interrupted ones from their checkpoints. SIGTERM comes {SLURM_SIGNAL_LEAD_S} s before the time"
+    );
+    let _ = writeln!(
+        w,
+        "# limit, so a run stops with a checkpoint; logs are appended to, so a requeued task keeps its log."
+    );
+    let _ = writeln!(w, "# Collect with: minicell collect DIR");
     let _ = writeln!(w, "#SBATCH --job-name={}", file_safe(&format!("minicell-{name}")));
     let _ = writeln!(w, "#SBATCH --array=0-{}", n_runs.saturating_sub(1));
-    let _ = writeln!(w, "#SBATCH --output={}", dir.join("logs").join("%A_%a.out").display());
+    let _ = writeln!(w, "#SBATCH --output=logs/%A_%a.out");
+    let _ = writeln!(w, "#SBATCH --open-mode=append");
+    let _ = writeln!(w, "#SBATCH --signal=B:TERM@{SLURM_SIGNAL_LEAD_S}");
     let _ = writeln!(w, "#SBATCH --ntasks=1");
     let _ = writeln!(w, "#SBATCH --cpus-per-task={}", s.cpus.unwrap_or(1));
     if let Some(p) = &s.partition {
@@ -1159,28 +1227,64 @@ pub fn slurm_script(exe: &Path, grid: &Path, dir: &Path, n_runs: usize, name: &s
         let _ = writeln!(w, "#SBATCH --mem={m}");
     }
     let _ = writeln!(w, "set -euo pipefail");
+    // sbatch starts the script in the submission directory; run by hand,
+    // the script finds the directory from its own path.
+    let _ = writeln!(w, "cd \"${{SLURM_SUBMIT_DIR:-$(dirname \"$0\")}}\"");
     let _ = writeln!(
         w,
-        "exec {} sweep {} -o {} --task-index \"${{SLURM_ARRAY_TASK_ID}}\" --quiet",
-        shell_quote(&exe.to_string_lossy()),
-        shell_quote(&grid.to_string_lossy()),
-        shell_quote(&dir.to_string_lossy())
+        "if [ ! -f sweep.json ] || [ ! -f {g} ]; then\n  echo \"minicell: $(pwd) is not the sweep directory (no sweep.json or {g}); submit from it: cd DIR && sbatch sweep.sbatch\" >&2\n  exit 2\nfi",
+        g = shell_quote(&grid.to_string_lossy())
+    );
+    let _ = writeln!(w, "BINARY={}", shell_quote(&exe.to_string_lossy()));
+    let _ = writeln!(w, "MINICELL=\"${{MINICELL:-$BINARY}}\"");
+    // `exec`: the batch shell becomes minicell, so `--signal=B:TERM` reaches it.
+    let _ = writeln!(
+        w,
+        "exec \"$MINICELL\" sweep {} -o . --task-index \"${{SLURM_ARRAY_TASK_ID}}\" --quiet",
+        shell_quote(&grid.to_string_lossy())
     );
     out
 }
 
-/// Writes `DIR/sweep.sbatch` (and creates `DIR/logs/`); returns its path.
+/// Writes `DIR/sweep.sbatch`, the grid's self-contained copy
+/// ([`slurm_grid_path`]) and creates `DIR/logs/`; returns the script's path.
+/// `exe` is the running binary, used unless `s.binary` names another.
 pub fn write_slurm(exe: &Path, grid: &Grid, dir: &Path, s: &SlurmOptions) -> Result<PathBuf> {
     let abs = |p: &Path| std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf());
-    let (gdir, ddir) = (abs(&grid.source), abs(dir));
+    let ddir = abs(dir);
     let logs = ddir.join("logs");
     std::fs::create_dir_all(&logs).map_err(|e| Error::io(&logs, "create", &e))?;
+    let rel = slurm_grid_path(grid);
+    let gp = ddir.join(&rel);
+    if let Some(parent) = gp.parent() {
+        std::fs::create_dir_all(parent).map_err(|e| Error::io(parent, "create", &e))?;
+    }
+    let copy = self_contained_grid(grid)?;
+    // the copy must expand to the very runs of the directory
+    let check = parse_grid(&gp, &copy)?.expand()?;
+    let want = grid.expand()?;
+    if check
+        .iter()
+        .map(|r| &r.scene_text)
+        .ne(want.iter().map(|r| &r.scene_text))
+    {
+        return Err(Error::runtime(format!(
+            "{}: the self-contained copy of {} expands to other scenes (a relative mesh.input set by an axis?); give mesh.input as an absolute path",
+            gp.display(),
+            grid.source.display()
+        )));
+    }
+    write_same(&gp, copy.as_bytes())?;
+    let (exe, given) = match &s.binary {
+        Some(b) => (abs(b), true),
+        None => (abs(exe), false),
+    };
     let name = grid
         .source
         .file_stem()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_else(|| "sweep".into());
-    let text = slurm_script(&abs(exe), &gdir, &ddir, grid.n_runs(), &name, s);
+    let text = slurm_script(&exe, given, &rel, &ddir, grid.n_runs(), &name, s);
     let p = ddir.join("sweep.sbatch");
     write_same(&p, text.as_bytes())?;
     Ok(p)
@@ -1383,33 +1487,91 @@ labels = ["a", "b"]
 
     #[test]
     fn slurm_script_maps_the_array_to_task_indices() {
+        let opts = SlurmOptions {
+            partition: Some("short".into()),
+            time: Some("02:00:00".into()),
+            mem: Some("1G".into()),
+            cpus: None,
+            binary: None,
+        };
         let s = slurm_script(
-            Path::new("/opt/bin/minicell"),
-            Path::new("/home/u/grid's.toml"),
+            Path::new("/opt/bin/mini'cell"),
+            false,
+            Path::new("grid/grid.toml"),
             Path::new("/scratch/u/out"),
             32,
             "grid",
-            &SlurmOptions {
-                partition: Some("short".into()),
-                time: Some("02:00:00".into()),
-                mem: Some("1G".into()),
-                cpus: None,
-            },
+            &opts,
         );
         assert!(s.starts_with("#!/bin/bash\n"));
+        assert!(s.ends_with("--quiet\n"), "no final newline");
         for line in [
             "#SBATCH --array=0-31\n",
             "#SBATCH --partition=short\n",
             "#SBATCH --time=02:00:00\n",
             "#SBATCH --mem=1G\n",
             "#SBATCH --cpus-per-task=1\n",
-            "#SBATCH --output=/scratch/u/out/logs/%A_%a.out\n",
-            "exec '/opt/bin/minicell' sweep '/home/u/grid'\\''s.toml' -o '/scratch/u/out' --task-index \"${SLURM_ARRAY_TASK_ID}\" --quiet\n",
+            "#SBATCH --output=logs/%A_%a.out\n",
+            "#SBATCH --open-mode=append\n",
+            "#SBATCH --signal=B:TERM@120\n",
+            "# The binary is /opt/bin/mini'cell (the minicell that wrote this file; choose another with --binary PATH)",
+            "BINARY='/opt/bin/mini'\\''cell'\nMINICELL=\"${MINICELL:-$BINARY}\"\n",
+            "exec \"$MINICELL\" sweep 'grid/grid.toml' -o . --task-index \"${SLURM_ARRAY_TASK_ID}\" --quiet\n",
         ] {
             assert!(s.contains(line), "missing {line:?} in\n{s}");
+        }
+        // no absolute path outside the comments and the default binary
+        for l in s.lines().filter(|l| !l.starts_with('#') && !l.starts_with("BINARY=")) {
+            assert!(!l.contains("/scratch") && !l.contains("/opt"), "absolute path in {l:?}");
         }
         // every #SBATCH line precedes the first command (sbatch stops reading them there)
         let first_cmd = s.find("set -euo").unwrap();
         assert!(s.rfind("#SBATCH").unwrap() < first_cmd);
+        let given = slurm_script(
+            Path::new("/x/minicell"),
+            true,
+            Path::new("grid/g.toml"),
+            Path::new("/d"),
+            1,
+            "g",
+            &opts,
+        );
+        assert!(given.contains("(given with --binary)"), "{given}");
+        assert!(given.contains("#SBATCH --array=0-0\n"));
+    }
+
+    #[test]
+    fn the_grid_copy_is_self_contained_and_expands_to_the_same_runs() {
+        let t = tempfile::tempdir().unwrap();
+        let scenes = t.path().join("scenes");
+        std::fs::create_dir_all(&scenes).unwrap();
+        std::fs::write(
+            scenes.join("base.toml"),
+            "seed = 3\n[mesh]\nnshell = 3\n[proteins]\ncount = 4\n[physics]\nbending_rigidity = 20.0\n[run]\nframe_sweeps = 5\n[[stage]]\nsweeps = 5\n",
+        )
+        .unwrap();
+        let gp = t.path().join("g.toml");
+        std::fs::write(
+            &gp,
+            "seed = 5\nseeds = 2\nbase = \"scenes/base.toml\"\n[set]\n\"physics.binding_energy\" = 0.5\n[[axis]]\nkey = \"physics.adhesion_strength\"\nrange = { from = 0.0, to = 1.0, count = 3 }\n",
+        )
+        .unwrap();
+        let g = load_grid(&gp).unwrap();
+        let copy = self_contained_grid(&g).unwrap();
+        assert!(
+            !copy.contains("scenes/base.toml\"") && !copy.contains("[set]"),
+            "{copy}"
+        );
+        let out = t.path().join("moved").join("grid").join("g.toml");
+        std::fs::create_dir_all(out.parent().unwrap()).unwrap();
+        std::fs::write(&out, &copy).unwrap();
+        // the base scene file gone: the copy still expands to the same runs
+        std::fs::remove_dir_all(&scenes).unwrap();
+        let back = load_grid(&out).unwrap();
+        let (a, b) = (g.expand().unwrap(), back.expand().unwrap());
+        assert_eq!(a.len(), 6);
+        assert_eq!(a, b);
+        assert_eq!(g.manifest(&a), back.manifest(&b), "sweep.json would refuse the copy");
+        assert!(a[0].scene_text.contains("binding_energy = 0.5"));
     }
 }

@@ -102,6 +102,19 @@ fn assert_same_run(a: &Path, b: &Path) {
     }
 }
 
+fn copy_dir(from: &Path, to: &Path) {
+    fs::create_dir_all(to).unwrap();
+    for e in fs::read_dir(from).unwrap() {
+        let e = e.unwrap();
+        let target = to.join(e.file_name());
+        if e.file_type().unwrap().is_dir() {
+            copy_dir(&e.path(), &target);
+        } else {
+            fs::copy(e.path(), &target).unwrap();
+        }
+    }
+}
+
 fn run_names(dir: &Path) -> Vec<String> {
     let mut v: Vec<String> = fs::read_dir(dir.join("runs"))
         .unwrap()
@@ -325,6 +338,33 @@ fn sweep_end_to_end_collect_plot_resume_task_index_and_slurm() {
     assert!(st.status.success(), "{}", stderr(&st));
     assert_eq!(run_names(&d), [names[3].clone()]);
     assert_same_run(&a.join("runs").join(&names[3]), &d.join("runs").join(&names[3]));
+    assert!(script.contains("#SBATCH --open-mode=append\n") && script.contains("#SBATCH --signal=B:TERM@"));
+    assert!(script.ends_with('\n'));
+    // the directory copied elsewhere and the original grid gone: the copy runs task 5 by itself
+    let moved = t.path().join("moved");
+    copy_dir(&d, &moved);
+    let hidden = t.path().join("grid.hidden");
+    fs::rename(&grid, &hidden).unwrap();
+    let st = Command::new("bash")
+        .arg(moved.join("sweep.sbatch"))
+        .env("SLURM_ARRAY_TASK_ID", "5")
+        .env_remove("SLURM_SUBMIT_DIR")
+        .current_dir(t.path())
+        .output()
+        .expect("bash");
+    assert!(st.status.success(), "{}", stderr(&st));
+    assert_eq!(run_names(&moved), [names[3].clone(), names[5].clone()]);
+    assert_same_run(&a.join("runs").join(&names[5]), &moved.join("runs").join(&names[5]));
+    fs::rename(&hidden, &grid).unwrap();
+    // submitted from another directory than the sweep's, it refuses to run
+    let st = Command::new("bash")
+        .arg(moved.join("sweep.sbatch"))
+        .env("SLURM_ARRAY_TASK_ID", "6")
+        .env("SLURM_SUBMIT_DIR", t.path())
+        .output()
+        .unwrap();
+    assert!(!st.status.success());
+    assert!(stderr(&st).contains("is not the sweep directory"), "{}", stderr(&st));
     // without the variable the script refuses (set -u) instead of running something
     let st = Command::new("bash")
         .arg(&script_path)
@@ -332,6 +372,11 @@ fn sweep_end_to_end_collect_plot_resume_task_index_and_slurm() {
         .output()
         .unwrap();
     assert!(!st.status.success());
+    // --binary names the binary the tasks run
+    let o = ok(&["sweep", s(&grid), "-o", s(&d), "--slurm", "--binary", "/opt/x/minicell"]);
+    assert!(o.status.success());
+    let script = fs::read_to_string(&script_path).unwrap();
+    assert!(script.contains("BINARY='/opt/x/minicell'\n"), "{script}");
 
     // --- array tasks started at once into a directory nobody prepared
     let e = t.path().join("e");
