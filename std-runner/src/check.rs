@@ -4,7 +4,7 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use minicell::{EnergyTerm, Engine};
+use minicell::{EnergyTerm, Engine, GeometryLevel, Requirements};
 use rand_core::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 
@@ -115,13 +115,51 @@ pub fn check_text(path: &Path, text: &str) -> Result<String> {
         w.push_str(&crate::terms::describe(&t, note.as_deref()));
         let req = t.requirements();
         engine.with_terms_mut(|x| *x = t);
-        let _ = writeln!(
-            w,
-            "  engine geometry per trial: vertex moves {:?}, flips {:?} (engine: {:?})",
-            req.vertex_move,
-            req.flip,
-            engine.requirements()
-        );
+        let _ = writeln!(w, "  {}", describe_requirements(&req));
+        let engine_req = engine.requirements();
+        if engine_req != req {
+            let _ = writeln!(w, "  the engine computes more: {}", describe_requirements(&engine_req));
+        }
     }
     Ok(out)
+}
+
+/// What a trial move recomputes for the terms, in words.
+pub fn describe_requirements(r: &Requirements) -> String {
+    let vertex = match r.vertex_move {
+        GeometryLevel::None => "nothing (positions and topology suffice)",
+        GeometryLevel::MovedVertex => "the moved vertex's curvature, normal and area",
+        GeometryLevel::Patch => "curvature, normal and area of the moved vertex and its neighbours",
+    };
+    let flip = match r.flip {
+        GeometryLevel::None => "nothing (positions and topology suffice)",
+        GeometryLevel::MovedVertex | GeometryLevel::Patch => {
+            "curvature, normal and area of the four vertices of the flipped pair of triangles"
+        }
+    };
+    format!("recomputed per trial: vertex moves: {vertex}; bond flips: {flip}")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn requirements_are_said_in_words() {
+        let s = describe_requirements(&Requirements {
+            vertex_move: GeometryLevel::Patch,
+            flip: GeometryLevel::None,
+        });
+        assert!(!s.contains("Patch") && !s.contains('{'), "{s}");
+        assert!(s.contains("moved vertex and its neighbours"), "{s}");
+        assert!(s.contains("bond flips: nothing"), "{s}");
+        let m = describe_requirements(&Requirements {
+            vertex_move: GeometryLevel::MovedVertex,
+            flip: GeometryLevel::Patch,
+        });
+        assert!(
+            m.contains("the moved vertex's curvature") && m.contains("four vertices"),
+            "{m}"
+        );
+    }
 }

@@ -83,6 +83,9 @@ enum Command {
         /// Sweep: keep only the runs with this label of another axis (repeatable).
         #[arg(long, value_name = "AXIS=VALUE")]
         at: Vec<String>,
+        /// Sweep: a fixed colour scale LO,HI (default: lowest to highest mean).
+        #[arg(long, value_name = "LO,HI", allow_hyphen_values = true, value_parser = plot::parse_range)]
+        range: Option<(f64, f64)>,
     },
     /// Validate a scene (or every point of a sweep grid) and print what a run would build, without running.
     Check {
@@ -117,6 +120,9 @@ enum Command {
         /// --slurm: CPUs per array task (default 1: a run is single-threaded).
         #[arg(long, requires = "slurm")]
         cpus: Option<u32>,
+        /// --slurm: the minicell binary the array tasks run (default: this one).
+        #[arg(long, requires = "slurm", value_name = "PATH")]
+        binary: Option<PathBuf>,
         /// Write the point scenes and list the runs, without running.
         #[arg(long)]
         list: bool,
@@ -168,6 +174,7 @@ fn phase(
     y: Option<String>,
     value: Option<String>,
     at: &[String],
+    range: Option<(f64, f64)>,
 ) -> Result<ExitCode, Error> {
     let at = at
         .iter()
@@ -177,7 +184,7 @@ fn phase(
                 .ok_or_else(|| Error::input(format!("--at {a} (allowed: AXIS=VALUE)")))
         })
         .collect::<Result<Vec<_>, Error>>()?;
-    let p = plot::phase_diagram(dir, &PhaseOptions { x, y, value, at })?;
+    let p = plot::phase_diagram(dir, &PhaseOptions { x, y, value, at, range })?;
     println!("{}", p.display());
     Ok(ExitCode::SUCCESS)
 }
@@ -405,6 +412,7 @@ fn main() -> ExitCode {
             y,
             value,
             at,
+            range,
         } => {
             if dir.join("sweep.json").exists() {
                 if frames.is_some() {
@@ -413,10 +421,10 @@ fn main() -> ExitCode {
                         dir.display()
                     )));
                 }
-                phase(&dir, x, y, value, &at)
-            } else if x.is_some() || y.is_some() || value.is_some() || !at.is_empty() {
+                phase(&dir, x, y, value, &at, range)
+            } else if x.is_some() || y.is_some() || value.is_some() || !at.is_empty() || range.is_some() {
                 Err(Error::input(format!(
-                    "{}: --x/--y/--value/--at need a sweep directory (one with sweep.json)",
+                    "{}: --x/--y/--value/--at/--range need a sweep directory (one with sweep.json)",
                     dir.display()
                 )))
             } else {
@@ -438,6 +446,7 @@ fn main() -> ExitCode {
             time,
             mem,
             cpus,
+            binary,
             list,
             control:
                 Control {
@@ -460,6 +469,7 @@ fn main() -> ExitCode {
                 time,
                 mem,
                 cpus,
+                binary,
             });
             sweep_command(&grid, &dir, task_index, slurm, list, &opts)
         }

@@ -421,7 +421,7 @@ pub struct Observables {
     pub fact_z: f64,
     /// |xy projection of the total active force|.
     pub fact_xy: f64,
-    /// Polarity angle atan2(F_y, F_x) (rad), undefined without active force.
+    /// Polarity angle atan2(F_y, F_x) in degrees, (−180°, 180°]; undefined without active force.
     pub polarity_angle: Option<f64>,
     /// Total shear force x, Σ_i [a(z_i − z_ad) + b] t_i.
     pub fsh_x: f64,
@@ -435,11 +435,11 @@ pub struct Observables {
     pub flow_x: f64,
     /// Reference direction y.
     pub flow_y: f64,
-    /// φ ∈ [0, π]: angle between the xy active force and the flow.
+    /// φ ∈ [0°, 180°]: angle between the xy active force and the reference direction (degrees).
     pub phi: Option<f64>,
-    /// Signed φ ∈ (−π, π]: from the flow to the active force, counter-clockwise positive.
+    /// Signed φ ∈ (−180°, 180°]: from the reference direction to the active force, counter-clockwise positive (degrees).
     pub phi_signed: Option<f64>,
-    /// θ_ax ∈ [0, π/2]: angle between the body axis and the flow.
+    /// θ_ax ∈ [0°, 90°]: angle between the body axis and the reference direction (degrees).
     pub theta_ax: f64,
     /// Mean C_i = C1 + C2 over protein vertices (the quantity compared with c0).
     pub c_avg_pro: Option<f64>,
@@ -557,12 +557,16 @@ pub fn measure(mesh: &Mesh, terms: &Terms, cx: &FrameContext) -> (Observables, C
     let flow2 = [flow[0], flow[1]];
     let (phi, phi_signed) = if fact_xy > 0.0 {
         let (u, s) = angle_between(flow2, [fact.x, fact.y]);
-        (Some(u), Some(s))
+        (Some(u.to_degrees()), Some(s.to_degrees()))
     } else {
         (None, None)
     };
     let ax = body_axis(mesh.positions());
-    let theta_ax = (ax.axis[0] * flow2[0] + ax.axis[1] * flow2[1]).abs().min(1.0).acos();
+    let theta_ax = (ax.axis[0] * flow2[0] + ax.axis[1] * flow2[1])
+        .abs()
+        .min(1.0)
+        .acos()
+        .to_degrees();
     let prot: Vec<usize> = (0..n).filter(|&i| mesh.is_protein(i)).collect();
     let c_avg = (!prot.is_empty())
         .then(|| prot.iter().map(|&i| mesh.vertex_geometry(i).curvature).sum::<f64>() / prot.len() as f64);
@@ -613,7 +617,7 @@ pub fn measure(mesh: &Mesh, terms: &Terms, cx: &FrameContext) -> (Observables, C
         fact_y: fact.y,
         fact_z: fact.z,
         fact_xy,
-        polarity_angle: (fact_xy > 0.0).then(|| fact.y.atan2(fact.x)),
+        polarity_angle: (fact_xy > 0.0).then(|| fact.y.atan2(fact.x).to_degrees()),
         fsh_x: fsh.x,
         fsh_y: fsh.y,
         fsh_z: fsh.z,

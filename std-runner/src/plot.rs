@@ -222,6 +222,16 @@ pub(crate) fn broken_line(
     Ok(labelled)
 }
 
+/// The largest 1, 2 or 5 × 10^k not above `x > 0` (a round reference value).
+fn nice_below(x: f64) -> f64 {
+    let p = 10f64.powf(x.log10().floor());
+    [5.0, 2.0, 1.0]
+        .into_iter()
+        .map(|m| m * p)
+        .find(|&v| v <= x)
+        .unwrap_or(p)
+}
+
 /// A viridis-like colour ramp, `t` in [0, 1].
 fn ramp(t: f64) -> RGBColor {
     const STOPS: [(f64, (f64, f64, f64)); 5] = [
@@ -243,22 +253,36 @@ fn ramp(t: f64) -> RGBColor {
     RGBColor(253, 231, 37)
 }
 
+/// A stage boundary of a run: the time its stage starts and its label.
+#[derive(Clone, Debug, PartialEq)]
+struct StageStart {
+    time: f64,
+    label: String,
+}
+
 /// One time-series panel with any number of labelled lines and dashed
-/// vertical markers at the stage starts.
+/// vertical markers, labelled, at the stage starts.
 fn time_panel(
     area: &Area<'_>,
     path: &Path,
     title: &str,
     ylabel: &str,
     lines: &[(&str, Vec<(f64, f64)>)],
-    stage_starts: &[f64],
+    stage_starts: &[StageStart],
 ) -> Result<()> {
     let (x0, x1) = range(lines.iter().flat_map(|(_, v)| v.iter().map(|p| p.0)));
     let (y0, y1) = range(lines.iter().flat_map(|(_, v)| v.iter().map(|p| p.1)));
     let mut chart = cartesian(area, path, title, Frame::new(20, 10, 40, 70), x0..x1, y0..y1)?;
     draw_mesh(&mut chart, path, "time (τ = 2000 sweeps)", ylabel, 14)?;
-    for &s in stage_starts {
-        dashed(&mut chart, path, (s, y0), (s, y1), 0.4)?;
+    for s in stage_starts {
+        dashed(&mut chart, path, (s.time, y0), (s.time, y1), 0.4)?;
+        chart
+            .draw_series(std::iter::once(Text::new(
+                format!(" {}", s.label),
+                (s.time, y1),
+                ("sans-serif", 13).into_font().color(&BLACK.mix(0.7)),
+            )))
+            .map_err(perr(path))?;
     }
     for (k, (label, pts)) in lines.iter().enumerate() {
         // a non-finite value breaks the line (used for angle wrap-arounds)
@@ -290,10 +314,22 @@ fn unwrap_breaks(pts: Vec<(f64, f64)>, half_period: f64) -> Vec<(f64, f64)> {
     out
 }
 
-fn stage_starts(rows: &[Observables]) -> Vec<f64> {
-    rows.windows(2)
-        .filter(|w| w[1].stage != w[0].stage)
-        .map(|w| w[0].time_tau)
+/// The stage boundaries of frames `(stage, time)`, labelled `stage K: NAME`
+/// from `names` (the scene's stage names, where known).
+fn stage_starts(frames: &[(usize, f64)], names: &[String]) -> Vec<StageStart> {
+    frames
+        .windows(2)
+        .filter(|w| w[1].0 != w[0].0)
+        .map(|w| {
+            let k = w[1].0;
+            StageStart {
+                time: w[0].1,
+                label: match names.get(k).filter(|n| !n.is_empty()) {
+                    Some(n) => format!("stage {k}: {n}"),
+                    None => format!("stage {k}"),
+                },
+            }
+        })
         .collect()
 }
 
@@ -309,7 +345,18 @@ pub fn plot(dir: &Path, frames: Option<&[u64]>) -> Result<Vec<PathBuf>> {
     }
     let out = dir.join("plots");
     std::fs::create_dir_all(&out).map_err(|e| Error::io(&out, "create", &e))?;
-    let starts = stage_starts(&rows);
+    let scene = checkpoint::read(&dir.join("checkpoint")).ok().map(|s| s.scene);
+    let names: Vec<String> = scene
+        .as_ref()
+        .map(|sc| sc.stages.iter().map(|st| st.name.clone()).collect())
+        .unwrap_or_default();
+    let stage_of_frame: Vec<(usize, f64)> = rows.iter().map(|r| (r.stage, r.time_tau)).collect();
+    let starts = stage_starts(&stage_of_frame, &names);
+    // a run has a flow if a stage shears, or (without the scene) if shear forces were measured
+    let sheared = match &scene {
+        Some(sc) => sc.stages.iter().any(|st| st.physics.shear_on()),
+        None => rows.iter().any(|r| r.fsh_node_max > 0.0),
+    };
     let mut files = Vec::new();
 
     // energies
@@ -379,19 +426,20 @@ pub fn plot(dir: &Path, frames: Option<&[u64]>) -> Result<Vec<PathBuf>> {
     let p = out.join("phi.png");
     {
         let root = canvas(&p, (1000, 600))?;
-        let deg = 180.0 / std::f64::consts::PI;
+        let title = if sheared {
+            "angles to the flow (+x in stages without shear): φ of the x–y total active force, θ_ax of the body axis"
+        } else {
+            "angles to +x (this run has no flow): φ of the x–y total active force, θ_ax of the body axis"
+        };
         time_panel(
             &root,
             &p,
-            "angle φ between the total active force (x–y) and the flow",
-            "φ (degrees)",
+            title,
+            "angle (degrees)",
             &[
-                ("φ ∈ [0°, 180°]", series(&rows, |r| r.phi.map(|x| x * deg))),
-                (
-                    "signed φ",
-                    unwrap_breaks(series(&rows, |r| r.phi_signed.map(|x| x * deg)), 180.0),
-                ),
-                ("θ_ax (body axis)", series(&rows, |r| Some(r.theta_ax * deg))),
+                ("φ ∈ [0°, 180°]", series(&rows, |r| r.phi)),
+                ("signed φ", unwrap_breaks(series(&rows, |r| r.phi_signed), 180.0)),
+                ("θ_ax ∈ [0°, 90°] (body axis)", series(&rows, |r| Some(r.theta_ax))),
             ],
             &starts,
         )?;
@@ -434,42 +482,49 @@ fn trajectory(p: &Path, rows: &[Observables]) -> Result<()> {
     let mut chart = cartesian(
         &main,
         p,
-        "centre-of-mass trajectory (colour: speed), arrows: x–y total active force",
+        "centre-of-mass trajectory (colour: CoM speed), arrows: x–y total active force",
         Frame::new(18, 10, 40, 60),
         x0..x1,
         y0..y1,
     )?;
     draw_mesh(&mut chart, p, "x (l_min)", "y (l_min)", 14)?;
     let fmax = rows.iter().map(|r| r.fact_xy).fold(0.0, f64::max);
+    let arrow_colour = RGBColor(214, 39, 40).mix(0.6);
+    let arrow = |chart: &mut Chart<'_, '_>, (ax, ay): (f64, f64), (dx, dy): (f64, f64)| -> Result<()> {
+        let (bx, by) = (ax + dx, ay + dy);
+        let len = (dx * dx + dy * dy).sqrt();
+        if len <= 0.0 {
+            return Ok(());
+        }
+        let (ux, uy) = (dx / len, dy / len);
+        let h = 0.25 * len.min(half * 0.1);
+        let left = (bx - h * (ux - 0.5 * uy), by - h * (uy + 0.5 * ux));
+        let right = (bx - h * (ux + 0.5 * uy), by - h * (uy - 0.5 * ux));
+        chart
+            .draw_series([
+                PathElement::new(vec![(ax, ay), (bx, by)], arrow_colour.stroke_width(2)),
+                PathElement::new(vec![left, (bx, by), right], arrow_colour.stroke_width(2)),
+            ])
+            .map_err(perr(p))?;
+        Ok(())
+    };
     if fmax > 0.0 {
         let scale = 0.4 * half / fmax;
         let every = (rows.len() / 15).max(1);
         for r in rows.iter().step_by(every) {
-            let (ax, ay) = (r.com_x, r.com_y);
-            let (dx, dy) = (r.fact_x * scale, r.fact_y * scale);
-            let (bx, by) = (ax + dx, ay + dy);
-            let len = (dx * dx + dy * dy).sqrt();
-            if len <= 0.0 {
-                continue;
-            }
-            let (ux, uy) = (dx / len, dy / len);
-            let h = 0.25 * len.min(half * 0.1);
-            let left = (bx - h * (ux - 0.5 * uy), by - h * (uy + 0.5 * ux));
-            let right = (bx - h * (ux + 0.5 * uy), by - h * (uy - 0.5 * ux));
-            let c = RGBColor(214, 39, 40).mix(0.6);
-            chart
-                .draw_series(std::iter::once(PathElement::new(
-                    vec![(ax, ay), (bx, by)],
-                    c.stroke_width(2),
-                )))
-                .map_err(perr(p))?;
-            chart
-                .draw_series(std::iter::once(PathElement::new(
-                    vec![left, (bx, by), right],
-                    c.stroke_width(2),
-                )))
-                .map_err(perr(p))?;
+            arrow(&mut chart, (r.com_x, r.com_y), (r.fact_x * scale, r.fact_y * scale))?;
         }
+        // the arrows' scale: a reference arrow of a round force near the largest
+        let reference = nice_below(fmax);
+        let (rx, ry) = (x0 + 0.04 * (x1 - x0), y1 - 0.05 * (y1 - y0));
+        arrow(&mut chart, (rx, ry), (reference * scale, 0.0))?;
+        chart
+            .draw_series(std::iter::once(Text::new(
+                format!("arrow scale: |F_act,xy| = {reference} k_BT/l_min (one arrow every {every} frames)"),
+                (rx, ry - 0.025 * (y1 - y0)),
+                ("sans-serif", 14).into_font().color(&BLACK),
+            )))
+            .map_err(perr(p))?;
     }
     for w in rows.windows(2) {
         let v = w[1].vcm.unwrap_or(0.0);
@@ -482,11 +537,31 @@ fn trajectory(p: &Path, rows: &[Observables]) -> Result<()> {
             .map_err(perr(p))?;
     }
     if let (Some(f), Some(l)) = (rows.first(), rows.last()) {
+        let end = RGBColor(214, 39, 40);
         chart
-            .draw_series([
-                Circle::new((f.com_x, f.com_y), 6, BLACK.filled()),
-                Circle::new((l.com_x, l.com_y), 6, RGBColor(214, 39, 40).filled()),
-            ])
+            .draw_series(std::iter::once(Circle::new((f.com_x, f.com_y), 6, BLACK.filled())))
+            .map_err(perr(p))?
+            .label(format!("start (t = {} τ)", short(f.time_tau)))
+            .legend(|(x, y)| Circle::new((x + 10, y), 6, BLACK.filled()));
+        chart
+            .draw_series(std::iter::once(Circle::new((l.com_x, l.com_y), 6, end.filled())))
+            .map_err(perr(p))?
+            .label(format!("end (t = {} τ)", short(l.time_tau)))
+            .legend(move |(x, y)| Circle::new((x + 10, y), 6, end.filled()));
+        if fmax > 0.0 {
+            chart
+                .draw_series(std::iter::empty::<PathElement<(f64, f64)>>())
+                .map_err(perr(p))?
+                .label("x–y total active force at the CoM")
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], arrow_colour.stroke_width(2)));
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::LowerRight)
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 14))
+            .draw()
             .map_err(perr(p))?;
     }
     // colour bar
@@ -496,7 +571,7 @@ fn trajectory(p: &Path, rows: &[Observables]) -> Result<()> {
         .margin_right(5)
         .y_label_area_size(0)
         .right_y_label_area_size(70)
-        .caption("l_min/τ", ("sans-serif", 14))
+        .caption("CoM speed (l_min/τ)", ("sans-serif", 13))
         .build_cartesian_2d(0.0..1.0, vmin..vmax)
         .map_err(perr(p))?;
     cb.configure_mesh()
@@ -670,7 +745,7 @@ fn curvature_profile(p: &Path, profiles: &[(u64, Vec<(f64, f64)>)]) -> Result<()
     Ok(())
 }
 
-fn clusters_plot(dir: &Path, p: &Path, rows: &[Observables], starts: &[f64]) -> Result<()> {
+fn clusters_plot(dir: &Path, p: &Path, rows: &[Observables], starts: &[StageStart]) -> Result<()> {
     let root = canvas(p, (1000, 800))?;
     let a = root.split_evenly((2, 1));
     time_panel(
@@ -765,25 +840,97 @@ pub struct PhaseOptions {
     pub value: Option<String>,
     /// Keep only rows with these axis labels (`AXIS=LABEL`).
     pub at: Vec<(String, String)>,
+    /// A fixed colour scale `(lo, hi)` (default: lowest to highest mean).
+    pub range: Option<(f64, f64)>,
 }
 
-/// The cells of a phase diagram: `cells[iy][ix] = (mean, runs averaged)`.
+/// One cell of a phase diagram.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PhaseCell {
+    /// Mean over the matching runs (`None`: no run has a value).
+    pub mean: Option<f64>,
+    /// Its standard error: between runs with two or more, else the one
+    /// run's own (frame) standard error from `sweep.csv`.
+    pub se: Option<f64>,
+    /// Runs averaged.
+    pub n: usize,
+}
+
+/// The cells of a phase diagram: `cells[iy][ix]`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PhaseTable {
     /// x axis name.
     pub x: String,
     /// y axis name.
     pub y: String,
+    /// The scene keys the x axis sets (empty for `replica`).
+    pub x_keys: Vec<String>,
+    /// The scene keys the y axis sets.
+    pub y_keys: Vec<String>,
     /// The plotted column.
     pub value: String,
     /// x labels (grid order).
     pub x_labels: Vec<String>,
     /// y labels (grid order).
     pub y_labels: Vec<String>,
-    /// Mean over the matching runs, and their number.
-    pub cells: Vec<Vec<(Option<f64>, usize)>>,
+    /// The cells, `cells[iy][ix]`.
+    pub cells: Vec<Vec<PhaseCell>>,
     /// Axes averaged over besides the seeds.
     pub averaged_axes: Vec<String>,
+}
+
+/// Two neighbouring cells, `[iy, ix]` each.
+pub type Edge = ([usize; 2], [usize; 2]);
+
+impl PhaseTable {
+    /// Neighbouring cells (sharing an edge) whose means differ by less than
+    /// two combined standard errors, `|m_a − m_b| < 2 √(se_a² + se_b²)`: no
+    /// difference is resolved between them. Pairs lacking a mean or an error
+    /// are left out.
+    pub fn unresolved_edges(&self) -> Vec<Edge> {
+        let mut out = Vec::new();
+        let close = |a: &PhaseCell, b: &PhaseCell| match (a.mean, a.se, b.mean, b.se) {
+            (Some(ma), Some(sa), Some(mb), Some(sb)) => (ma - mb).abs() < 2.0 * (sa * sa + sb * sb).sqrt(),
+            _ => false,
+        };
+        for (iy, row) in self.cells.iter().enumerate() {
+            for (ix, c) in row.iter().enumerate() {
+                if ix + 1 < row.len() && close(c, &row[ix + 1]) {
+                    out.push(([iy, ix], [iy, ix + 1]));
+                }
+                if iy + 1 < self.cells.len() && close(c, &self.cells[iy + 1][ix]) {
+                    out.push(([iy, ix], [iy + 1, ix]));
+                }
+            }
+        }
+        out
+    }
+}
+
+/// Mean and standard error of one cell from its runs' `(mean, se)` values.
+fn cell_of(values: &[(f64, Option<f64>)]) -> PhaseCell {
+    let n = values.len();
+    match n {
+        0 => PhaseCell {
+            mean: None,
+            se: None,
+            n,
+        },
+        1 => PhaseCell {
+            mean: Some(values[0].0),
+            se: values[0].1,
+            n,
+        },
+        _ => {
+            let m = values.iter().map(|v| v.0).sum::<f64>() / n as f64;
+            let var = values.iter().map(|v| (v.0 - m) * (v.0 - m)).sum::<f64>() / (n - 1) as f64;
+            PhaseCell {
+                mean: Some(m),
+                se: Some((var / n as f64).sqrt()),
+                n,
+            }
+        }
+    }
 }
 
 /// Builds the table from `DIR/sweep.csv` (written by `collect` first if absent).
@@ -814,6 +961,13 @@ pub fn phase_table(dir: &Path, opts: &PhaseOptions) -> Result<PhaseTable> {
             return Some((0..m.seeds).map(|k| k.to_string()).collect());
         }
         m.axes.iter().find(|a| a.name == name).map(|a| a.labels.clone())
+    };
+    let keys_of = |name: &str| -> Vec<String> {
+        m.axes
+            .iter()
+            .find(|a| a.name == name)
+            .map(|a| a.keys.clone())
+            .unwrap_or_default()
     };
     let allowed = || format!("{} | replica", names.join(" | "));
     let x = opts
@@ -859,6 +1013,8 @@ pub fn phase_table(dir: &Path, opts: &PhaseOptions) -> Result<PhaseTable> {
         col(&y).expect("axis column"),
         col(&value).expect("checked"),
     );
+    // the run's own standard error goes with a `_mean` column
+    let cse = value.strip_suffix("_mean").and_then(|b| col(&format!("{b}_se")));
     let mut filters = Vec::new();
     for (a, l) in &opts.at {
         let Some(labels) = labels_of(a) else {
@@ -876,7 +1032,9 @@ pub fn phase_table(dir: &Path, opts: &PhaseOptions) -> Result<PhaseTable> {
         filters.push((col(a).expect("axis column"), l.clone()));
     }
     let (xl, yl) = (labels_of(&x).expect("checked"), labels_of(&y).expect("checked"));
-    let mut sums = vec![vec![(0.0, 0usize); xl.len()]; yl.len()];
+    // per cell, each run's (mean, own s.e.)
+    type Runs = Vec<(f64, Option<f64>)>;
+    let mut values: Vec<Vec<Runs>> = vec![vec![Vec::new(); xl.len()]; yl.len()];
     for row in &rows {
         if filters.iter().any(|(c, l)| &row[*c] != l) {
             continue;
@@ -889,21 +1047,20 @@ pub fn phase_table(dir: &Path, opts: &PhaseOptions) -> Result<PhaseTable> {
         };
         if let Ok(v) = row[cv].parse::<f64>() {
             if v.is_finite() {
-                sums[iy][ix].0 += v;
-                sums[iy][ix].1 += 1;
+                let se = cse.and_then(|c| row[c].parse::<f64>().ok()).filter(|s| s.is_finite());
+                values[iy][ix].push((v, se));
             }
         }
     }
-    let cells = sums
-        .into_iter()
-        .map(|r| r.into_iter().map(|(s, n)| ((n > 0).then(|| s / n as f64), n)).collect())
-        .collect();
+    let cells = values.iter().map(|r| r.iter().map(|v| cell_of(v)).collect()).collect();
     let averaged_axes = names
         .iter()
         .filter(|n| **n != x && **n != y && !opts.at.iter().any(|(a, _)| a == *n))
         .cloned()
         .collect();
     Ok(PhaseTable {
+        x_keys: keys_of(&x),
+        y_keys: keys_of(&y),
         x,
         y,
         value,
@@ -912,6 +1069,94 @@ pub fn phase_table(dir: &Path, opts: &PhaseOptions) -> Result<PhaseTable> {
         cells,
         averaged_axes,
     })
+}
+
+/// Parses `--range LO,HI` (a fixed colour scale for the phase diagram).
+pub fn parse_range(s: &str) -> std::result::Result<(f64, f64), String> {
+    let bad = || format!("--range {s}: expected LO,HI with finite numbers LO < HI, e.g. --range 0,0.5");
+    let (a, b) = s.split_once(',').ok_or_else(bad)?;
+    let (lo, hi) = (
+        a.trim().parse::<f64>().map_err(|_| bad())?,
+        b.trim().parse::<f64>().map_err(|_| bad())?,
+    );
+    if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+        return Err(bad());
+    }
+    Ok((lo, hi))
+}
+
+/// Name and unit of a `sweep.csv` column (`NAME_mean`, `NAME_se` or another).
+pub fn column_label(column: &str) -> (String, &'static str) {
+    let base = column
+        .strip_suffix("_mean")
+        .or_else(|| column.strip_suffix("_se"))
+        .unwrap_or(column);
+    let (name, unit) = match base {
+        "w_b" => ("bending energy W_b", "k_BT"),
+        "w_d" => ("binding energy W_d", "k_BT"),
+        "w_ad" => ("adhesion energy W_ad", "k_BT"),
+        "w_conservative" => ("W_b + W_d + W_ad", "k_BT"),
+        "n_adhered" => ("adhered vertices N_ad", "vertices"),
+        "adhered_area" => ("adhered area A_ad", "l_min²"),
+        "vcm" => ("CoM speed v_cm", "l_min/τ"),
+        "fact" => ("|total active force|", "k_BT/l_min"),
+        "fact_xy" => ("|x–y total active force|", "k_BT/l_min"),
+        "phi" => ("φ, active force to flow (+x without shear)", "°"),
+        "theta_ax" => ("θ_ax, body axis to flow (+x without shear)", "°"),
+        "largest_cluster" => ("largest protein cluster", "proteins"),
+        "second_cluster" => ("second protein cluster", "proteins"),
+        "n_clusters" => ("protein clusters", "clusters"),
+        "protein_bonds" => ("protein–protein bonds", "bonds"),
+        "c_avg_pro" => ("mean C_i over proteins", "1/l_min"),
+        "elongation" => ("elongation", "ratio"),
+        "area" => ("area A", "l_min²"),
+        "volume" => ("volume V", "l_min³"),
+        "reduced_volume" => ("reduced volume", "ratio"),
+        "height" => ("height", "l_min"),
+        "com_z" => ("CoM height z_cm", "l_min"),
+        "acc_vertex" => ("vertex-move acceptance", "fraction"),
+        "acc_flip" => ("flip acceptance", "fraction"),
+        "sweeps_per_s" => ("speed", "sweeps/s"),
+        "wall_time_s" => ("wall time", "s"),
+        _ => return (column.to_string(), ""),
+    };
+    let what = if column.ends_with("_se") {
+        format!("s.e. of {name}")
+    } else {
+        name.to_string()
+    };
+    (what, unit)
+}
+
+/// The unit of a scene key (its last segment), or "" if it has none.
+pub fn key_unit(key: &str) -> &'static str {
+    match key.rsplit('.').next().unwrap_or(key) {
+        "bending_rigidity" | "binding_energy" | "adhesion_strength" => "k_BT",
+        "active_force" | "shear_offset" => "k_BT/l_min",
+        "shear_rate" => "k_BT/l_min²",
+        "adhesion_cutoff" | "step_size" | "stepsize" | "max_bond_length" | "dmax" | "height" => "l_min",
+        "spontaneous_curvature" => "1/l_min",
+        "density" => "fraction of vertices",
+        "count" => "proteins",
+        "sweeps" | "frame_sweeps" => "sweeps",
+        _ => "",
+    }
+}
+
+/// `name (unit) — key` for an axis title.
+fn axis_title(name: &str, keys: &[String]) -> String {
+    if name == "replica" {
+        return "replica (seed number)".into();
+    }
+    let unit = keys.first().map(|k| key_unit(k)).unwrap_or("");
+    let mut s = name.to_string();
+    if !unit.is_empty() {
+        s.push_str(&format!(" ({unit})"));
+    }
+    if !(keys.is_empty() || keys.len() == 1 && keys[0] == name) {
+        s.push_str(&format!(" — {}", keys.join(", ")));
+    }
+    s
 }
 
 fn short(v: f64) -> String {
@@ -925,10 +1170,25 @@ fn short(v: f64) -> String {
     }
 }
 
+/// `mean` and `± se`, both to the decimal of the error's second significant digit.
+pub fn mean_pm(mean: f64, se: Option<f64>) -> (String, Option<String>) {
+    match se {
+        Some(e) if e > 0.0 && e.is_finite() && mean.abs() < 1e6 && e >= 1e-6 => {
+            let digits = (1 - e.log10().floor() as i32).clamp(0, 8) as usize;
+            (format!("{mean:.digits$}"), Some(format!("± {e:.digits$}")))
+        }
+        Some(0.0) => (short(mean), Some("± 0".into())),
+        Some(e) => (short(mean), Some(format!("± {}", short(e)))),
+        None => (short(mean), None),
+    }
+}
+
 /// `minicell plot DIR` on a sweep directory: a heat map of one column of
 /// `sweep.csv` over two axes, averaged over seeds (and over the axes not
 /// shown, unless fixed with `--at`), written to
-/// `DIR/plots/phase_VALUE_X_Y.png`.
+/// `DIR/plots/phase_VALUE_X_Y.png`. Each cell shows mean ± s.e. and the
+/// number of runs; `≈` on the edge between two cells marks means that differ
+/// by less than two combined standard errors.
 pub fn phase_diagram(dir: &Path, opts: &PhaseOptions) -> Result<PathBuf> {
     register_fonts();
     let t = phase_table(dir, opts)?;
@@ -936,51 +1196,83 @@ pub fn phase_diagram(dir: &Path, opts: &PhaseOptions) -> Result<PathBuf> {
     std::fs::create_dir_all(&out).map_err(|e| Error::io(&out, "create", &e))?;
     let safe = |s: &str| s.replace(|c: char| !(c.is_ascii_alphanumeric() || c == '_' || c == '.'), "-");
     let p = out.join(format!("phase_{}_{}_{}.png", safe(&t.value), safe(&t.x), safe(&t.y)));
-    let (w, h) = (1100u32, 820u32);
+    let (w, h) = (1300u32, 980u32);
     let root = BitMapBackend::new(&p, (w, h)).into_drawing_area();
     root.fill(&WHITE).map_err(perr(&p))?;
     let (nx, ny) = (t.x_labels.len(), t.y_labels.len());
-    let (left, right, top, bottom) = (170i32, 190i32, 90i32, 110i32);
+    let (left, right, top, bottom) = (200i32, 250i32, 130i32, 190i32);
     let gw = (w as i32 - left - right) as f64 / nx as f64;
     let gh = (h as i32 - top - bottom) as f64 / ny as f64;
-    let vals: Vec<f64> = t.cells.iter().flatten().filter_map(|c| c.0).collect();
-    let (lo, hi) = vals
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+    let vals: Vec<f64> = t.cells.iter().flatten().filter_map(|c| c.mean).collect();
+    let (lo, hi) = match opts.range {
+        Some(r) => r,
+        None => vals
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v))),
+    };
     let norm = |v: f64| if hi > lo { (v - lo) / (hi - lo) } else { 0.5 };
     let centre = Pos::new(HPos::Center, VPos::Center);
     let font = |size: f64| ("sans-serif", size).into_font();
-    let mut title = format!("{} over {} × {}", t.value, t.x, t.y);
-    title.push_str(if t.y == "replica" {
-        " (per seed"
+    let text = |s: String, at: (i32, i32), size: f64, pos: Pos| -> Result<()> {
+        root.draw(&Text::new(s, at, font(size).color(&BLACK).pos(pos)))
+            .map_err(perr(&p))
+    };
+    let (vname, vunit) = column_label(&t.value);
+    let vtitle = if vunit.is_empty() {
+        vname.clone()
     } else {
-        " (mean over seeds"
-    });
-    if !t.averaged_axes.is_empty() {
-        title.push_str(&format!(" and {}", t.averaged_axes.join(", ")));
-    }
-    title.push(')');
+        format!("{vname} ({vunit})")
+    };
+    let mut title = format!(
+        "{vtitle}, {}",
+        if t.value.ends_with("_mean") {
+            "late-time mean"
+        } else {
+            "per run"
+        }
+    );
     if !opts.at.is_empty() {
         let at: Vec<String> = opts.at.iter().map(|(a, l)| format!("{a} = {l}")).collect();
         title.push_str(&format!(", {}", at.join(", ")));
     }
     root.draw(&Text::new(
         title,
-        (w as i32 / 2, 40),
+        (w as i32 / 2, 32),
         font(26.0).style(FontStyle::Bold).color(&BLACK).pos(centre),
     ))
     .map_err(perr(&p))?;
-    for (iy, row) in t.cells.iter().enumerate() {
+    let mut sub = format!("column {} of sweep.csv, ", t.value);
+    sub.push_str(if t.y == "replica" {
+        "one cell per seed"
+    } else {
+        "averaged over seeds"
+    });
+    if !t.averaged_axes.is_empty() {
+        sub.push_str(&format!(" and over {}", t.averaged_axes.join(", ")));
+    }
+    sub.push_str("; cell: mean ± s.e. (n runs)");
+    text(sub, (w as i32 / 2, 68), 17.0, centre)?;
+    text(
+        "≈ between two cells: their means differ by less than 2 combined s.e. (no difference resolved)".into(),
+        (w as i32 / 2, 94),
+        17.0,
+        centre,
+    )?;
+    let cell_box = |iy: usize, ix: usize| {
         // the first y label at the bottom
         let y0 = top + ((ny - 1 - iy) as f64 * gh) as i32;
         let y1 = top + ((ny - iy) as f64 * gh) as i32;
-        for (ix, &(v, n)) in row.iter().enumerate() {
-            let x0 = left + (ix as f64 * gw) as i32;
-            let x1 = left + ((ix + 1) as f64 * gw) as i32;
-            let (fill, ink) = match v {
+        let x0 = left + (ix as f64 * gw) as i32;
+        let x1 = left + ((ix + 1) as f64 * gw) as i32;
+        (x0, y0, x1, y1)
+    };
+    for (iy, row) in t.cells.iter().enumerate() {
+        for (ix, c) in row.iter().enumerate() {
+            let (x0, y0, x1, y1) = cell_box(iy, ix);
+            let (fill, ink) = match c.mean {
                 Some(v) => {
                     let f = norm(v);
-                    (ramp(f), if f < 0.6 { WHITE } else { BLACK })
+                    (ramp(f), if f.clamp(0.0, 1.0) < 0.6 { WHITE } else { BLACK })
                 }
                 None => (RGBColor(220, 220, 220), BLACK),
             };
@@ -988,52 +1280,86 @@ pub fn phase_diagram(dir: &Path, opts: &PhaseOptions) -> Result<PathBuf> {
                 .map_err(perr(&p))?;
             root.draw(&Rectangle::new([(x0, y0), (x1, y1)], WHITE.stroke_width(2)))
                 .map_err(perr(&p))?;
-            let text = match v {
-                Some(v) if gw > 60.0 && gh > 40.0 => format!("{}\nn = {n}", short(v)),
-                Some(v) => short(v),
-                None => "no data".into(),
+            let lines: Vec<(String, f64)> = match c.mean {
+                Some(v) => {
+                    let (m, e) = mean_pm(v, c.se);
+                    let mut l = vec![(m, 26.0)];
+                    if let Some(e) = e {
+                        l.push((e, 20.0));
+                    }
+                    if gh > 70.0 {
+                        l.push((format!("n = {}", c.n), 15.0));
+                    }
+                    l
+                }
+                None => vec![("no data".into(), 18.0)],
             };
             let (cxp, cyp) = ((x0 + x1) / 2, (y0 + y1) / 2);
-            let lines: Vec<&str> = text.lines().collect();
-            for (k, line) in lines.iter().enumerate() {
+            for (k, (line, size)) in lines.iter().enumerate() {
                 let dy = (k as i32 * 2 - (lines.len() as i32 - 1)) * 13;
-                let size = if k == 0 { 26.0 } else { 17.0 };
                 root.draw(&Text::new(
-                    line.to_string(),
+                    line.clone(),
                     (cxp, cyp + dy),
-                    font(size).color(&ink).pos(centre),
+                    font(*size).color(&ink).pos(centre),
                 ))
                 .map_err(perr(&p))?;
             }
         }
-        root.draw(&Text::new(
+        let (_, y0, _, y1) = cell_box(iy, 0);
+        text(
             t.y_labels[iy].clone(),
-            (left - 10, (y0 + y1) / 2),
-            font(20.0).color(&BLACK).pos(Pos::new(HPos::Right, VPos::Center)),
+            (left - 12, (y0 + y1) / 2),
+            20.0,
+            Pos::new(HPos::Right, VPos::Center),
+        )?;
+    }
+    for (a, b) in t.unresolved_edges() {
+        let (ax0, ay0, ax1, ay1) = cell_box(a[0], a[1]);
+        let at = if a[0] == b[0] {
+            (ax1, (ay0 + ay1) / 2)
+        } else {
+            // b is the row above a
+            ((ax0 + ax1) / 2, ay0)
+        };
+        root.draw(&Rectangle::new(
+            [(at.0 - 14, at.1 - 12), (at.0 + 14, at.1 + 12)],
+            WHITE.filled(),
         ))
         .map_err(perr(&p))?;
+        root.draw(&Rectangle::new(
+            [(at.0 - 14, at.1 - 12), (at.0 + 14, at.1 + 12)],
+            BLACK.stroke_width(1),
+        ))
+        .map_err(perr(&p))?;
+        text("≈".into(), at, 24.0, centre)?;
     }
     for (ix, l) in t.x_labels.iter().enumerate() {
         let xc = left + ((ix as f64 + 0.5) * gw) as i32;
-        root.draw(&Text::new(
-            l.clone(),
-            (xc, h as i32 - bottom + 20),
-            font(20.0).color(&BLACK).pos(centre),
-        ))
-        .map_err(perr(&p))?;
+        text(l.clone(), (xc, h as i32 - bottom + 22), 20.0, centre)?;
     }
+    text(
+        axis_title(&t.x, &t.x_keys),
+        (left + (w as i32 - left - right) / 2, h as i32 - bottom + 62),
+        22.0,
+        centre,
+    )?;
     root.draw(&Text::new(
-        t.x.clone(),
-        (left + (w as i32 - left - right) / 2, h as i32 - bottom + 60),
-        font(24.0).color(&BLACK).pos(centre),
-    ))
-    .map_err(perr(&p))?;
-    root.draw(&Text::new(
-        t.y.clone(),
+        axis_title(&t.y, &t.y_keys),
         (40, top + (h as i32 - top - bottom) / 2),
-        font(24.0).transform(FontTransform::Rotate270).color(&BLACK).pos(centre),
+        font(22.0).transform(FontTransform::Rotate270).color(&BLACK).pos(centre),
     ))
     .map_err(perr(&p))?;
+    let se_note = if t.cells.iter().flatten().any(|c| c.n == 1) {
+        "s.e.: between the runs of a cell (n ≥ 2); for n = 1 the run's own s.e. over its frames, a lower bound (frames are correlated)"
+    } else {
+        "s.e.: standard error of the mean between the runs of a cell"
+    };
+    text(se_note.into(), (w as i32 / 2, h as i32 - bottom + 105), 15.0, centre)?;
+    let scale_note = match opts.range {
+        Some((a, b)) => format!("colour scale fixed by --range {a},{b}; values outside it take the end colours"),
+        None => "colour scale: lowest to highest mean (fix it with --range LO,HI)".into(),
+    };
+    text(scale_note, (w as i32 / 2, h as i32 - bottom + 130), 15.0, centre)?;
     // colour bar
     let (bx0, bx1) = (w as i32 - right + 40, w as i32 - right + 70);
     let (by0, by1) = (top, h as i32 - bottom);
@@ -1050,16 +1376,24 @@ pub fn phase_diagram(dir: &Path, opts: &PhaseOptions) -> Result<PathBuf> {
     root.draw(&Rectangle::new([(bx0, by0), (bx1, by1)], BLACK.stroke_width(1)))
         .map_err(perr(&p))?;
     if lo.is_finite() {
-        for (f, v) in [(0.0, lo), (0.5, 0.5 * (lo + hi)), (1.0, hi)] {
+        for f in [0.0, 0.25, 0.5, 0.75, 1.0] {
             let yy = by1 - (f * (by1 - by0) as f64) as i32;
-            root.draw(&Text::new(
-                short(v),
-                (bx1 + 8, yy),
-                font(18.0).color(&BLACK).pos(Pos::new(HPos::Left, VPos::Center)),
-            ))
-            .map_err(perr(&p))?;
+            root.draw(&PathElement::new(vec![(bx1, yy), (bx1 + 6, yy)], BLACK.stroke_width(1)))
+                .map_err(perr(&p))?;
+            text(
+                short(lo + f * (hi - lo)),
+                (bx1 + 10, yy),
+                17.0,
+                Pos::new(HPos::Left, VPos::Center),
+            )?;
         }
     }
+    root.draw(&Text::new(
+        vtitle,
+        (bx1 + 110, (by0 + by1) / 2),
+        font(20.0).transform(FontTransform::Rotate270).color(&BLACK).pos(centre),
+    ))
+    .map_err(perr(&p))?;
     root.present().map_err(perr(&p))?;
     drop(root);
     Ok(p)
@@ -1126,5 +1460,101 @@ mod tests {
         let (a, b) = range([2.0].into_iter());
         assert!(a < 2.0 && b > 2.0);
         assert_eq!(range(std::iter::empty()), (0.0, 1.0));
+    }
+
+    fn cell(mean: f64, se: f64) -> PhaseCell {
+        PhaseCell {
+            mean: Some(mean),
+            se: Some(se),
+            n: 2,
+        }
+    }
+
+    #[test]
+    fn neighbours_within_two_errors_are_unresolved() {
+        // four means equal within their errors, and one step far outside them
+        let t = PhaseTable {
+            x: "a".into(),
+            y: "b".into(),
+            x_keys: vec!["physics.a".into()],
+            y_keys: vec![],
+            value: "vcm_mean".into(),
+            x_labels: vec!["0".into(), "1".into(), "2".into()],
+            y_labels: vec!["0".into(), "1".into()],
+            cells: vec![
+                vec![cell(0.231, 0.03), cell(0.267, 0.03), cell(0.9, 0.03)],
+                vec![cell(0.24, 0.03), cell(0.25, 0.03), cell(0.95, 0.03)],
+            ],
+            averaged_axes: vec![],
+        };
+        let e = t.unresolved_edges();
+        // 0.267 − 0.231 = 0.036 < 2·√2·0.03 = 0.085; 0.9 − 0.267 is resolved
+        assert!(e.contains(&([0, 0], [0, 1])));
+        assert!(e.contains(&([0, 0], [1, 0])));
+        assert!(e.contains(&([0, 1], [1, 1])));
+        assert!(e.contains(&([0, 2], [1, 2])), "0.95 − 0.9 = 0.05 < 0.085");
+        assert!(!e
+            .iter()
+            .any(|&(a, b)| (a, b) == ([0, 1], [0, 2]) || (a, b) == ([1, 1], [1, 2])));
+        assert_eq!(e.len(), 5);
+        // a missing error says nothing
+        let mut t2 = t.clone();
+        t2.cells[0][0].se = None;
+        assert!(!t2.unresolved_edges().iter().any(|&(a, _)| a == [0, 0]));
+    }
+
+    #[test]
+    fn cells_take_the_error_between_runs_or_the_runs_own() {
+        let c = cell_of(&[(1.0, Some(0.5)), (3.0, Some(0.5))]);
+        assert_eq!(c.mean, Some(2.0));
+        // s = √2, s.e. = s/√2 = 1 (the frame errors are not used)
+        assert!((c.se.unwrap() - 1.0).abs() < 1e-12);
+        let one = cell_of(&[(1.5, Some(0.2))]);
+        assert_eq!((one.mean, one.se, one.n), (Some(1.5), Some(0.2), 1));
+        assert_eq!(cell_of(&[]).mean, None);
+    }
+
+    #[test]
+    fn labels_carry_names_units_and_matching_decimals() {
+        assert_eq!(column_label("vcm_mean"), ("CoM speed v_cm".to_string(), "l_min/τ"));
+        assert_eq!(column_label("phi_mean").1, "°");
+        assert_eq!(column_label("w_ad_se").0, "s.e. of adhesion energy W_ad");
+        assert_eq!(column_label("frames"), ("frames".to_string(), ""));
+        assert_eq!(key_unit("stage[1].physics.shear_rate"), "k_BT/l_min²");
+        assert_eq!(
+            axis_title("adhesion_strength", &["physics.adhesion_strength".into()]),
+            "adhesion_strength (k_BT) — physics.adhesion_strength"
+        );
+        assert_eq!(mean_pm(0.2314, Some(0.0312)), ("0.231".into(), Some("± 0.031".into())));
+        assert_eq!(mean_pm(152.4, Some(3.1)), ("152.4".into(), Some("± 3.1".into())));
+        assert_eq!(mean_pm(2.0, None).1, None);
+        assert_eq!(parse_range("0,0.5"), Ok((0.0, 0.5)));
+        assert_eq!(parse_range("-1, 2"), Ok((-1.0, 2.0)));
+        for bad in ["1", "2,1", "a,b", "0,inf"] {
+            assert!(parse_range(bad).is_err(), "{bad}");
+        }
+        assert_eq!(nice_below(0.37), 0.2);
+        assert_eq!(nice_below(7.0), 5.0);
+        assert_eq!(nice_below(1.0), 1.0);
+    }
+
+    #[test]
+    fn stage_boundaries_carry_the_stage_names() {
+        let names = vec!["equilibrate".to_string(), "shear".to_string()];
+        let rows = [(0, 0.0), (0, 1.0), (1, 2.0), (2, 3.0)];
+        let st = stage_starts(&rows, &names);
+        assert_eq!(
+            st,
+            vec![
+                StageStart {
+                    time: 1.0,
+                    label: "stage 1: shear".into()
+                },
+                StageStart {
+                    time: 2.0,
+                    label: "stage 2".into()
+                }
+            ]
+        );
     }
 }

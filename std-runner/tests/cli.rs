@@ -119,8 +119,11 @@ fn run_writes_every_output() {
     assert_eq!(fy[4].parse::<f64>().unwrap(), 1.0);
     let fsh: Vec<f64> = column(&rows, "fsh_y").iter().map(|v| v.parse().unwrap()).collect();
     assert!(fsh[..4].iter().all(|&x| x == 0.0) && fsh[4] > 0.0);
+    // angles in degrees
     let phi: f64 = column(&rows, "phi")[4].parse().unwrap();
-    assert!((phi - std::f64::consts::FRAC_PI_2).abs() < 0.6, "phi {phi}");
+    assert!((phi - 90.0).abs() < 35.0, "phi {phi}");
+    let th: f64 = column(&rows, "theta_ax")[4].parse().unwrap();
+    assert!((0.0..=90.0).contains(&th), "theta_ax {th}");
     // delta sums agree with recomputed totals
     for v in column(&rows, "energy_drift") {
         assert!(v.parse::<f64>().unwrap().abs() < 1e-8, "drift {v}");
@@ -282,7 +285,13 @@ fn check_lists_built_and_absent_terms_and_writes_nothing() {
     let bare = write(t.path(), "b.toml", "seed = 1\n[mesh]\nnshell = 3\n[run]\nsweeps = 1\n");
     let text = String::from_utf8_lossy(&ok(&["check", s(&bare)]).stdout).into_owned();
     assert_eq!(text.matches("not built").count(), 5, "{text}");
-    assert!(text.contains("vertex moves None, flips None"), "{text}");
+    assert!(
+        text.contains(
+            "recomputed per trial: vertex moves: nothing (positions and topology suffice); bond flips: nothing"
+        ),
+        "{text}"
+    );
+    assert!(!text.contains("None") && !text.contains("Requirements"), "{text}");
     assert_eq!(fs::read_dir(t.path()).unwrap().count(), 2, "check wrote files");
 }
 

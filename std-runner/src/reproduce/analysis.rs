@@ -224,8 +224,6 @@ pub fn load(plan: &Plan, seeds: &[usize], phenotypes: Vec<Option<PhenotypeRecord
 // series helpers
 // ---------------------------------------------------------------------------
 
-const DEG: f64 = 180.0 / std::f64::consts::PI;
-
 /// Which frames a mean uses.
 #[derive(Clone, Copy, Debug)]
 pub enum Window {
@@ -323,7 +321,7 @@ pub fn flow(rows: &[Observables]) -> [f64; 2] {
 
 /// φ in degrees per frame.
 pub fn phi_deg(rows: &[Observables]) -> Vec<Option<f64>> {
-    rows.iter().map(|r| r.phi.map(|p| p * DEG)).collect()
+    rows.iter().map(|r| r.phi).collect()
 }
 
 /// The time (τ from the run start) from which φ stays above `limit` for
@@ -340,14 +338,14 @@ pub fn time_above(rows: &[Observables], limit: f64) -> Option<f64> {
         .map(|i| rows[i].time_tau - rows[0].time_tau)
 }
 
-/// Mean of cos(θ(t + lag) − θ(t)) of the polarity angle.
+/// Mean of cos(θ(t + lag) − θ(t)) of the polarity angle (degrees in the CSV).
 pub fn autocorrelation(rows: &[Observables], lag: usize) -> Option<f64> {
     let a: Vec<Option<f64>> = rows.iter().map(|r| r.polarity_angle).collect();
     let mut s = 0.0;
     let mut n = 0usize;
     for t in 0..a.len().saturating_sub(lag) {
         if let (Some(x), Some(y)) = (a[t], a[t + lag]) {
-            s += (y - x).cos();
+            s += (y - x).to_radians().cos();
             n += 1;
         }
     }
@@ -477,10 +475,8 @@ fn polar(c: &Ctx<'_>) -> Vec<Criterion> {
         false,
     ));
     // --- U-turn and turning to face the flow
-    let phi_start = |cond: &'static str| {
-        c.per_seed(move |_, k| mean_in(l.rows(cond, k), Window::Start, |r| r.phi.map(|p| p * DEG)))
-    };
-    let phi_end = |cond: &'static str| c.per_seed(move |_, k| c.late_mean(cond, k, |r| r.phi.map(|p| p * DEG)));
+    let phi_start = |cond: &'static str| c.per_seed(move |_, k| mean_in(l.rows(cond, k), Window::Start, |r| r.phi));
+    let phi_end = |cond: &'static str| c.per_seed(move |_, k| c.late_mean(cond, k, |r| r.phi));
     let t_face = |cond: &'static str| c.per_seed(move |_, k| time_above(l.rows(cond, k), PHI_FACING));
     let never = |cond: &'static str| {
         c.per_seed(move |_, k| {
@@ -667,10 +663,9 @@ fn two_arc(c: &Ctx<'_>) -> Vec<Criterion> {
         judge(&[&net0, &d_along], |v| v[0] < v[1]),
         false,
     ));
-    let th_start = |cond: &'static str| {
-        c.per_seed(move |_, k| mean_in(l.rows(cond, k), Window::Start, |r| Some(r.theta_ax * DEG)))
-    };
-    let th_late = |cond: &'static str| c.per_seed(move |_, k| c.late_mean(cond, k, |r| Some(r.theta_ax * DEG)));
+    let th_start =
+        |cond: &'static str| c.per_seed(move |_, k| mean_in(l.rows(cond, k), Window::Start, |r| Some(r.theta_ax)));
+    let th_late = |cond: &'static str| c.per_seed(move |_, k| c.late_mean(cond, k, |r| Some(r.theta_ax)));
     let (s, e) = (th_start("along"), th_late("along"));
     out.push(criterion(
         "two-arc.along.theta_ax_to_90",
@@ -1143,7 +1138,7 @@ mod tests {
         let text = format!("{}\n{}\n", header.join(","), values.join(","));
         let mut rdr = csv::Reader::from_reader(text.as_bytes());
         let mut r: Observables = rdr.deserialize().next().unwrap().unwrap();
-        r.phi = phi_deg.map(|p| p / DEG);
+        r.phi = phi_deg;
         r
     }
 
@@ -1169,7 +1164,7 @@ mod tests {
         assert!((net_rate(&rows).unwrap() - 1.0).abs() < 1e-12);
         assert!((rate_along(&rows, [0.0, 1.0]).unwrap()).abs() < 1e-12);
         assert!((autocorrelation(&rows, 5).unwrap() - 1.0).abs() < 1e-12);
-        let late = mean_in(&rows, Window::Late(0.25), |r| r.phi.map(|p| p * DEG)).unwrap();
+        let late = mean_in(&rows, Window::Late(0.25), |r| r.phi).unwrap();
         assert!(late > 150.0, "{late}");
     }
 

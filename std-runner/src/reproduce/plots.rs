@@ -141,7 +141,6 @@ pub fn group_plots(dir: &Path, l: &Loaded, phenos: &[(usize, PhenotypeSeries)]) 
         files.push(p);
         Ok(())
     };
-    let deg = 180.0 / std::f64::consts::PI;
     if !phenos.is_empty() {
         let mut panels = Vec::new();
         for (k, s) in phenos {
@@ -201,9 +200,7 @@ pub fn group_plots(dir: &Path, l: &Loaded, phenos: &[(usize, PhenotypeSeries)]) 
     let cols = l.conditions.len().min(4);
     save(
         "phi.png",
-        per_condition(l, "φ", "φ (degrees)", &[120.0, 150.0], Some((0.0, 180.0)), &|r| {
-            r.phi.map(|p| p * deg)
-        }),
+        per_condition(l, "φ", "φ (degrees)", &[120.0, 150.0], Some((0.0, 180.0)), &|r| r.phi),
         cols,
     )?;
     let traj: Vec<Panel> = l
@@ -245,7 +242,7 @@ pub fn group_plots(dir: &Path, l: &Loaded, phenos: &[(usize, PhenotypeSeries)]) 
         Group::TwoArc => save(
             "theta_ax.png",
             per_condition(l, "θ_ax", "θ_ax (degrees)", &[60.0], Some((0.0, 90.0)), &|r| {
-                Some(r.theta_ax * deg)
+                Some(r.theta_ax)
             }),
             cols,
         )?,
