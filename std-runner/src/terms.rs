@@ -99,8 +99,13 @@ pub fn describe(t: &Terms, shear_note: Option<&str>) -> String {
         "binding_energy absent or 0",
     );
     line(
-        t.2.as_ref()
-            .map(|a| format!("F = {}, normal = {:?}", a.force(), a.normal_timing())),
+        t.2.as_ref().map(|a| {
+            let normal = match a.normal_timing() {
+                minicell::NormalTiming::PostMove => "post-move (the trial normal)",
+                minicell::NormalTiming::PreMove => "pre-move (the normal before the move)",
+            };
+            format!("F = {}, normal = {normal}", a.force())
+        }),
         "active_force",
         "active_force absent or 0",
     );
