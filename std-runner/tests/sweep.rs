@@ -251,6 +251,31 @@ fn sweep_end_to_end_collect_plot_resume_task_index_and_slurm() {
         .contains("--x = kappa is not an axis of the sweep (allowed: adhesion_strength | shear_rate | replica)"));
     let e = run(&["plot", s(&a), "--value", "nonsense"]);
     assert_eq!(e.status.code(), Some(2));
+    // every cell: the mean of its 2 seeds with the error between them
+    let tab = minicell_runner::plot::phase_table(
+        &a,
+        &minicell_runner::plot::PhaseOptions {
+            value: Some("w_ad".into()),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert!(
+        tab.cells
+            .iter()
+            .flatten()
+            .all(|c| c.n == 2 && c.mean.is_some() && c.se.is_some()),
+        "{tab:?}"
+    );
+    // a fixed colour scale changes the colours, not the file name
+    let o = ok(&["plot", s(&a), "--value", "w_ad", "--range=-100,100"]);
+    assert_eq!(PathBuf::from(String::from_utf8_lossy(&o.stdout).trim()), png);
+    assert_ne!(fs::read(&png).unwrap(), bytes, "--range drew the same picture");
+    for bad in ["3,1", "1", "a,b"] {
+        let e = run(&["plot", s(&a), "--range", bad]);
+        assert_eq!(e.status.code(), Some(2));
+        assert!(stderr(&e).contains("expected LO,HI"), "{}", stderr(&e));
+    }
     ok(&[
         "plot",
         s(&a),
