@@ -45,7 +45,7 @@ pub struct Panel {
     pub ylabel: String,
     /// Lines.
     pub lines: Vec<Line>,
-    /// Dashed horizontal reference lines.
+    /// Dashed horizontal reference lines (the criteria's thresholds), labelled with their values.
     pub hlines: Vec<f64>,
     /// Same scale on both axes (trajectories).
     pub equal: bool,
@@ -77,6 +77,14 @@ pub fn draw(path: &Path, panels: &[Panel], cols: usize) -> Result<()> {
         draw_mesh(&mut chart, path, &p.xlabel, &p.ylabel, 13)?;
         for &h in &p.hlines {
             dashed(&mut chart, path, (x0, h), (x1, h), 0.5)?;
+            // the criterion's threshold, named by its value
+            chart
+                .draw_series(std::iter::once(Text::new(
+                    format!("threshold {h}"),
+                    (x0, h),
+                    ("sans-serif", 12).into_font().color(&BLACK.mix(0.7)),
+                )))
+                .map_err(perr(path))?;
         }
         let mut legend = false;
         for (k, l) in p.lines.iter().enumerate() {
