@@ -45,7 +45,7 @@ pub struct Panel {
     pub ylabel: String,
     /// Lines.
     pub lines: Vec<Line>,
-    /// Dashed horizontal reference lines.
+    /// Dashed horizontal reference lines (the criteria's thresholds), labelled with their values.
     pub hlines: Vec<f64>,
     /// Same scale on both axes (trajectories).
     pub equal: bool,
@@ -77,6 +77,14 @@ pub fn draw(path: &Path, panels: &[Panel], cols: usize) -> Result<()> {
         draw_mesh(&mut chart, path, &p.xlabel, &p.ylabel, 13)?;
         for &h in &p.hlines {
             dashed(&mut chart, path, (x0, h), (x1, h), 0.5)?;
+            // the criterion's threshold, named by its value
+            chart
+                .draw_series(std::iter::once(Text::new(
+                    format!("threshold {h}"),
+                    (x0, h),
+                    ("sans-serif", 12).into_font().color(&BLACK.mix(0.7)),
+                )))
+                .map_err(perr(path))?;
         }
         let mut legend = false;
         for (k, l) in p.lines.iter().enumerate() {
@@ -141,7 +149,6 @@ pub fn group_plots(dir: &Path, l: &Loaded, phenos: &[(usize, PhenotypeSeries)]) 
         files.push(p);
         Ok(())
     };
-    let deg = 180.0 / std::f64::consts::PI;
     if !phenos.is_empty() {
         let mut panels = Vec::new();
         for (k, s) in phenos {
@@ -201,9 +208,7 @@ pub fn group_plots(dir: &Path, l: &Loaded, phenos: &[(usize, PhenotypeSeries)]) 
     let cols = l.conditions.len().min(4);
     save(
         "phi.png",
-        per_condition(l, "φ", "φ (degrees)", &[120.0, 150.0], Some((0.0, 180.0)), &|r| {
-            r.phi.map(|p| p * deg)
-        }),
+        per_condition(l, "φ", "φ (degrees)", &[120.0, 150.0], Some((0.0, 180.0)), &|r| r.phi),
         cols,
     )?;
     let traj: Vec<Panel> = l
@@ -245,7 +250,7 @@ pub fn group_plots(dir: &Path, l: &Loaded, phenos: &[(usize, PhenotypeSeries)]) 
         Group::TwoArc => save(
             "theta_ax.png",
             per_condition(l, "θ_ax", "θ_ax (degrees)", &[60.0], Some((0.0, 90.0)), &|r| {
-                Some(r.theta_ax * deg)
+                Some(r.theta_ax)
             }),
             cols,
         )?,
