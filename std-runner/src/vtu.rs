@@ -562,14 +562,12 @@ mod tests {
 
     #[test]
     fn reads_the_trisurf_dump() {
+        // tests/data/README.md says what wrote this file; a missing copy is a failure
         let p = Path::new(concat!(
             env!("CARGO_MANIFEST_DIR"),
-            "/../../shared/data/trisurf-initial-nshell17-50proteins.vtu"
+            "/../tests/data/trisurf-initial-nshell17-50proteins.vtu"
         ));
-        if !p.exists() {
-            eprintln!("skipping: {} not present", p.display());
-            return;
-        }
+        assert!(p.is_file(), "fixture {} is missing", p.display());
         let d = read(p).unwrap();
         assert_eq!(d.points.len(), 1447);
         assert_eq!(d.triangles.len(), 2890);

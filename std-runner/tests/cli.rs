@@ -288,11 +288,9 @@ fn check_lists_built_and_absent_terms_and_writes_nothing() {
 
 #[test]
 fn trisurf_vtu_input_runs() {
-    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/data/trisurf-polar-sample.vtu");
-    if !data.exists() {
-        eprintln!("skipping: {} not present", data.display());
-        return;
-    }
+    // tests/data/README.md says what wrote this file; a missing copy is a failure
+    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/data/trisurf-polar-sample.vtu");
+    assert!(data.is_file(), "fixture {} is missing", data.display());
     let t = tempfile::tempdir().unwrap();
     let sc = write(
         t.path(),
