@@ -608,33 +608,49 @@ fn existing_output_dir_needs_force_and_force_keeps_foreign_files() {
 fn every_shipped_scene_is_valid() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes");
     let mut names = Vec::new();
+    let mut checked = std::collections::HashMap::new();
     for e in fs::read_dir(&dir).unwrap() {
         let p = e.unwrap().path();
         if p.extension().is_some_and(|x| x == "toml") {
             let o = ok(&["check", s(&p)]);
             let text = String::from_utf8_lossy(&o.stdout).into_owned();
             assert!(text.contains("is valid"), "{text}");
-            names.push(p.file_stem().unwrap().to_string_lossy().into_owned());
+            let name = p.file_stem().unwrap().to_string_lossy().into_owned();
+            names.push(name.clone());
+            checked.insert(name, text);
         }
     }
     names.sort();
-    for required in [
-        "demo",
-        "polar-no-shear",
-        "polar-shear-along",
-        "polar-shear-against",
-        "polar-shear-perpendicular",
-        "two-arc-no-shear",
-        "two-arc-shear-along",
-        "two-arc-shear-perpendicular",
-        "weakly-spread-no-shear",
-        "weakly-spread-shear-x",
-        "weakly-spread-shear-y",
-        "pancake-no-shear",
-        "pancake-shear-x",
-        "pancake-shear-y",
-    ] {
-        assert!(names.iter().any(|n| n == required), "scenes/{required}.toml missing");
+    // the paper's scene names start from the shipped phenotypes, their
+    // random-start variants from random proteins on the dipyramid
+    let paper = [
+        ("polar", &["no-shear", "shear-along", "shear-against", "shear-perpendicular"][..], 50),
+        ("two-arc", &["no-shear", "shear-along", "shear-perpendicular"][..], 50),
+        ("weakly-spread", &["no-shear", "shear-x", "shear-y"][..], 50),
+        ("pancake", &["no-shear", "shear-x", "shear-y"][..], 100),
+    ];
+    assert!(names.iter().any(|n| n == "demo"), "scenes/demo.toml missing");
+    for (group, conditions, proteins) in paper {
+        for c in conditions {
+            let named = dir.join(format!("{group}-{c}.toml"));
+            let text = checked
+                .get(&format!("{group}-{c}"))
+                .unwrap_or_else(|| panic!("{} missing", named.display()));
+            assert!(
+                text.contains(&format!("proteins: {proteins} from the input file")),
+                "{}: {text}",
+                named.display()
+            );
+            let scene = fs::read_to_string(&named).unwrap();
+            assert!(
+                scene.contains(&format!("input = \"../data/phenotypes/{group}/seed-0.vtu\"")),
+                "{} does not start from the shipped phenotype",
+                named.display()
+            );
+            let random = dir.join(format!("{group}-random-start-{c}.toml"));
+            let scene = fs::read_to_string(&random).unwrap_or_else(|e| panic!("{}: {e}", random.display()));
+            assert!(scene.contains("nshell = 17") && scene.contains(&format!("count = {proteins}")));
+        }
     }
     assert_eq!(
         names
