@@ -624,7 +624,11 @@ fn every_shipped_scene_is_valid() {
     // the paper's scene names start from the shipped phenotypes, their
     // random-start variants from random proteins on the dipyramid
     let paper = [
-        ("polar", &["no-shear", "shear-along", "shear-against", "shear-perpendicular"][..], 50),
+        (
+            "polar",
+            &["no-shear", "shear-along", "shear-against", "shear-perpendicular"][..],
+            50,
+        ),
         ("two-arc", &["no-shear", "shear-along", "shear-perpendicular"][..], 50),
         ("weakly-spread", &["no-shear", "shear-x", "shear-y"][..], 50),
         ("pancake", &["no-shear", "shear-x", "shear-y"][..], 100),
