@@ -20,7 +20,7 @@
 //! good state.
 
 use std::fs::{File, OpenOptions};
-use std::io::BufWriter;
+use std::io::{BufWriter, IsTerminal as _};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Arc, LazyLock};
@@ -889,11 +889,17 @@ fn write_summary(
     checkpoint::write_atomic(&p, json.as_bytes())
 }
 
-fn progress(st: &RunState, quiet: bool) -> ProgressBar {
-    let pb = if quiet {
+/// The sweep count this call runs to: the scene's end, or `--stop-after`.
+fn target_sweeps(st: &RunState, opts: &RunOptions) -> u64 {
+    let total = st.scene.total_sweeps();
+    opts.stop_after.map_or(total, |s| s.clamp(st.engine.sweeps, total))
+}
+
+fn progress(st: &RunState, opts: &RunOptions) -> ProgressBar {
+    let pb = if opts.quiet {
         ProgressBar::hidden()
     } else {
-        ProgressBar::with_draw_target(Some(st.scene.total_sweeps()), ProgressDrawTarget::stderr_with_hz(4))
+        ProgressBar::with_draw_target(Some(target_sweeps(st, opts)), ProgressDrawTarget::stderr_with_hz(4))
     };
     pb.set_style(
         ProgressStyle::with_template(
@@ -905,6 +911,63 @@ fn progress(st: &RunState, quiet: bool) -> ProgressBar {
     pb.set_position(st.engine.sweeps);
     pb.reset_eta();
     pb
+}
+
+/// The progress lines of a run whose stderr is not a terminal.
+struct BatchProgress {
+    every: std::time::Duration,
+    start: Instant,
+    start_sweeps: u64,
+    last: Instant,
+    target: u64,
+}
+
+impl BatchProgress {
+    fn new(st: &RunState, target: u64) -> BatchProgress {
+        let secs = std::env::var("MINICELL_PROGRESS_SECONDS")
+            .ok()
+            .and_then(|v| v.parse::<f64>().ok())
+            .filter(|v| v.is_finite() && *v >= 0.0)
+            .unwrap_or(300.0);
+        let now = Instant::now();
+        BatchProgress {
+            every: std::time::Duration::from_secs_f64(secs),
+            start: now,
+            start_sweeps: st.engine.sweeps,
+            last: now,
+            target,
+        }
+    }
+
+    fn maybe_print(&mut self, engine: &Engine<Terms>, st: &RunState) {
+        if self.last.elapsed() < self.every {
+            return;
+        }
+        self.last = Instant::now();
+        let s = engine.sweeps();
+        let rate = (s - self.start_sweeps) as f64 / self.start.elapsed().as_secs_f64().max(1e-9);
+        let eta = if rate > 0.0 {
+            let left = self.target.saturating_sub(s) as f64 / rate;
+            format!(
+                "{}h{:02}m{:02}s",
+                (left / 3600.0) as u64,
+                (left / 60.0) as u64 % 60,
+                left as u64 % 60
+            )
+        } else {
+            "?".into()
+        };
+        let d = observables::stats_since(engine.stats(), &st.last_stats);
+        eprintln!(
+            "minicell: progress: sweep {s} of {} ({:.1} %), {rate:.0} sweeps/s, ETA {eta}, stage {} ({}), acceptance vertex {:.3} flip {:.3}",
+            self.target,
+            100.0 * s as f64 / self.target.max(1) as f64,
+            st.stage,
+            st.scene.stages[st.stage].name,
+            d.vertex.acceptance(),
+            d.flip.acceptance()
+        );
+    }
 }
 
 /// Prints a warning on stderr (above the progress bar when it is drawn).
@@ -941,13 +1004,17 @@ fn drive(
     let external = opts.progress.is_some();
     let pb = match &opts.progress {
         Some(p) => {
-            p.set_length(st.scene.total_sweeps());
+            p.set_length(target_sweeps(&st, opts));
             p.set_position(st.engine.sweeps);
             p.reset_eta();
             p.clone()
         }
-        None => progress(&st, opts.quiet),
+        None => progress(&st, opts),
     };
+    // Without a terminal (a batch job's log) the bar draws nothing: a plain
+    // line every `MINICELL_PROGRESS_SECONDS` (default 300) says how far it is.
+    let mut log = (!opts.quiet && !external && !std::io::stderr().is_terminal())
+        .then(|| BatchProgress::new(&st, target_sweeps(&st, opts)));
     let label = opts.label.as_deref();
     let mut last: Option<Observables> = None;
     let mut watch = |obs: Observables, scene: &Scene, last: &mut Option<Observables>| {
@@ -1005,6 +1072,9 @@ fn drive(
                 });
             }
             if s % st.scene.frame_sweeps == 0 || s == stage_end {
+                if let Some(l) = log.as_mut() {
+                    l.maybe_print(&engine, &st);
+                }
                 let obs = frame(&mut st, &mut engine, &rng, o, &mut csv, &mut manifest)?;
                 watch(obs, &st.scene, &mut last);
             }

@@ -628,7 +628,15 @@ pub fn parse_bytes(path: &Path, bytes: &[u8]) -> Result<VtuData> {
                     }
                 }
             }
-            Event::Eof => break,
+            Event::Eof => {
+                // the XML before an appended block ends inside <VTKFile> by design
+                if let Some(open) = stack.last().filter(|_| appended.is_none()) {
+                    return Err(bad(format!(
+                        "truncated: the file ends inside <{open}> (an interrupted write or copy; allowed: a complete VTU file)"
+                    )));
+                }
+                break;
+            }
             _ => {}
         }
     }

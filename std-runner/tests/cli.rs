@@ -752,3 +752,33 @@ fn sustained_bad_acceptance_warns_on_stderr_and_in_the_summary_also_after_resume
     let o = ok(&["run", s(&fine), "-o", s(&t.path().join("c")), "-q"]);
     assert!(!String::from_utf8_lossy(&o.stderr).contains("vertex acceptance"));
 }
+
+#[test]
+fn batch_jobs_get_progress_lines_towards_the_requested_stop() {
+    let t = tempfile::tempdir().unwrap();
+    let sc = write(t.path(), "s.toml", SCENE);
+    let out = t.path().join("a");
+    // stderr is a pipe here, as in a batch job
+    let o = bin()
+        .args(["run", s(&sc), "-o", s(&out), "--stop-after", "21"])
+        .env("MINICELL_PROGRESS_SECONDS", "0")
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert!(o.status.success(), "{err}");
+    let lines: Vec<&str> = err
+        .lines()
+        .filter(|l| l.starts_with("minicell: progress: sweep"))
+        .collect();
+    assert!(lines.len() >= 2, "{err}");
+    assert!(
+        lines.iter().all(|l| l.contains(" of 21 ") && l.contains("sweeps/s")),
+        "{err}"
+    );
+    let o = bin()
+        .args(["run", s(&sc), "-o", s(&out), "--force", "-q"])
+        .env("MINICELL_PROGRESS_SECONDS", "0")
+        .output()
+        .unwrap();
+    assert!(!String::from_utf8_lossy(&o.stderr).contains("progress"));
+}

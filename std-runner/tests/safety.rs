@@ -402,3 +402,23 @@ fn runs_killed_with_sigkill_at_random_points_resume_to_the_same_bytes() {
 fn runs_stopped_with_sigterm_at_random_points_resume_to_the_same_bytes() {
     survives_kills("TERM");
 }
+
+#[test]
+fn a_truncated_snapshot_is_called_truncated() {
+    let t = tempfile::tempdir().unwrap();
+    let sc = write(t.path(), "s.toml", &scene(8, 6));
+    let out = t.path().join("out");
+    ok(&["run", s(&sc), "-o", s(&out), "-q"]);
+    let snap = out.join("snapshots/frame_000000.vtu");
+    let text = fs::read_to_string(&snap).unwrap();
+    let cut = write(t.path(), "cut.vtu", &text[..text.len() / 2]);
+    let sc2 = write(
+        t.path(),
+        "from-cut.toml",
+        &format!("seed = 1\n[mesh]\ninput = \"{}\"\n[run]\nsweeps = 2\n", s(&cut)),
+    );
+    let o = run(&["check", s(&sc2)]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = stderr_of(&o);
+    assert!(err.contains("cut.vtu") && err.contains("truncated"), "{err}");
+}

@@ -591,7 +591,7 @@ fn status_table(c: &Campaign) -> Result<String> {
             r.name,
             rec.sweeps_done,
             c.plan.sweeps,
-            rec.sweeps_done as f64 / c.plan.frame_sweeps as f64,
+            rec.sweeps_done as f64 / crate::scene::SWEEPS_PER_TAU as f64,
             if rec.status.is_empty() {
                 "not started"
             } else {

@@ -1,0 +1,147 @@
+//! `minicell campaign`: a stretch, the committed state alone on another
+//! "machine" (a new work directory), and the continuation equal bit for bit
+//! to an uninterrupted campaign; the analysis from the state alone.
+
+use std::fs;
+use std::io::Read as _;
+use std::path::{Path, PathBuf};
+
+mod common;
+use common::{ok, run, s, stderr_of};
+
+fn phenotypes() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../data/phenotypes/polar")
+}
+
+fn gunzip(p: &Path) -> Vec<u8> {
+    let mut out = Vec::new();
+    flate2::read::GzDecoder::new(fs::File::open(p).unwrap())
+        .read_to_end(&mut out)
+        .unwrap();
+    out
+}
+
+/// Every row of a run's segments, in order, with one header.
+fn series(state: &Path, run: &str) -> String {
+    let dir = state.join(run).join("observables");
+    let mut names: Vec<_> = fs::read_dir(&dir).unwrap().map(|e| e.unwrap().path()).collect();
+    names.sort();
+    let mut out = String::new();
+    for (k, p) in names.iter().enumerate() {
+        let text = String::from_utf8(gunzip(p)).unwrap();
+        let skip = usize::from(k > 0);
+        for l in text.lines().skip(skip) {
+            out.push_str(l);
+            out.push('\n');
+        }
+    }
+    out
+}
+
+/// The checkpoint's state less what names the directory it ran in.
+fn state_of(state: &Path, run: &str) -> serde_json::Value {
+    let bytes = gunzip(&state.join(run).join("checkpoint.gz"));
+    let mut v: serde_json::Value = serde_json::from_slice(&bytes[24..]).unwrap();
+    let m = v.as_object_mut().unwrap();
+    for k in [
+        "observables_len",
+        "clusters_len",
+        "observables_crc",
+        "clusters_crc",
+        "scene_text",
+        "run_id",
+        "scene",
+    ] {
+        m.remove(k);
+    }
+    v
+}
+
+fn strs(v: &[String]) -> Vec<&str> {
+    v.iter().map(String::as_str).collect()
+}
+
+#[test]
+fn a_campaign_continued_from_its_committed_state_equals_an_uninterrupted_one() {
+    let t = tempfile::tempdir().unwrap();
+    let p = phenotypes();
+    let args = |work: &Path, state: &Path| -> Vec<String> {
+        [
+            "campaign",
+            "polar",
+            "-o",
+            s(work),
+            "--state",
+            s(state),
+            "--from-phenotypes",
+            s(&p),
+            "--cap",
+            "300",
+            "--chunk",
+            "120",
+            "--frame-sweeps",
+            "60",
+            "--seeds",
+            "1",
+            "--jobs",
+            "2",
+            "-q",
+        ]
+        .iter()
+        .map(|x| x.to_string())
+        .collect()
+    };
+    let (wa, sa) = (t.path().join("wa"), t.path().join("sa"));
+    let a = args(&wa, &sa);
+    ok(&strs(&a));
+    // one round, then the work directory is gone (another machine): the
+    // state alone continues
+    let (wb, sb) = (t.path().join("wb"), t.path().join("sb"));
+    let mut b = args(&wb, &sb);
+    b.extend(["--rounds".into(), "1".into()]);
+    ok(&strs(&b));
+    fs::remove_dir_all(&wb).unwrap();
+    let wc = t.path().join("wc");
+    let o = ok(&strs(&args(&wc, &sb)));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("restored 4 runs"));
+    for run in ["along_seed-0", "perpendicular_seed-0", "none_seed-0", "against_seed-0"] {
+        assert_eq!(series(&sa, run), series(&sb, run), "{run}: the time series differ");
+        assert_eq!(state_of(&sa, run), state_of(&sb, run), "{run}: the final states differ");
+        let rec: serde_json::Value =
+            serde_json::from_str(&fs::read_to_string(sb.join(run).join("run.json")).unwrap()).unwrap();
+        assert_eq!(rec["sweeps_done"], 300);
+        assert_eq!(rec["status"], "finished");
+        assert_eq!(rec["segments"], 2, "{run}: one segment per stretch");
+        assert!(sb.join(run).join("snapshots/frame_000000.vtu.gz").exists());
+    }
+    // the analysis from the state alone
+    let o = ok(&[
+        "campaign",
+        "polar",
+        "-o",
+        s(&wc),
+        "--state",
+        s(&sb),
+        "--from-phenotypes",
+        s(&p),
+        "--cap",
+        "300",
+        "--frame-sweeps",
+        "60",
+        "--seeds",
+        "1",
+        "--stage",
+        "analyze",
+        "-q",
+    ]);
+    assert!(wc.join("from-state/verdict.json").exists(), "{}", stderr_of(&o));
+    assert!(wc.join("from-state/report.md").exists());
+    // a state of other options is refused, nothing changed
+    let before = series(&sb, "along_seed-0");
+    let mut other = args(&t.path().join("wd"), &sb);
+    other[9] = "400".into(); // --cap
+    let o = run(&strs(&other));
+    assert_eq!(o.status.code(), Some(2), "{}", stderr_of(&o));
+    assert!(stderr_of(&o).contains("a run of another scene"), "{}", stderr_of(&o));
+    assert_eq!(series(&sb, "along_seed-0"), before);
+}
