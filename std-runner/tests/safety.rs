@@ -75,6 +75,11 @@ fn signal(child: &Child, sig: &str) {
     assert!(st.success());
 }
 
+/// Every output but `summary.json` (which holds wall times).
+fn outputs(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    files_of(dir).into_iter().filter(|f| f.0 != "summary.json").collect()
+}
+
 fn summary(dir: &Path) -> serde_json::Value {
     serde_json::from_str(&fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
 }
@@ -119,10 +124,7 @@ fn a_foreign_checkpoint_is_refused_before_any_file_is_touched() {
     ok(&["resume", s(&a), "-q"]);
     let c = t.path().join("c");
     ok(&["run", s(&sa), "-o", s(&c), "-q"]);
-    assert!(files_of(&a)
-        .into_iter()
-        .filter(|f| f.0 != "summary.json")
-        .eq(files_of(&c).into_iter().filter(|f| f.0 != "summary.json")));
+    assert!(outputs(&a) == outputs(&c));
 }
 
 #[test]
@@ -209,13 +211,7 @@ fn one_process_per_directory_and_sigterm_sighup_checkpoint() {
         // the interrupted run equals one stopped at the same sweep
         let b = t.path().join(format!("{sig}-b"));
         ok(&["run", s(&sc), "-o", s(&b), "-q", "--stop-after", &n.to_string()]);
-        let strip = |d: &Path| {
-            files_of(d)
-                .into_iter()
-                .filter(|f| f.0 != "summary.json")
-                .collect::<Vec<_>>()
-        };
-        assert!(strip(&out) == strip(&b), "SIG{sig}: interrupted state differs");
+        assert!(outputs(&out) == outputs(&b), "SIG{sig}: interrupted state differs");
         ok(&["resume", s(&out), "-q", "--stop-after", &(n + 5).to_string()]);
     }
 }
@@ -379,13 +375,7 @@ fn survives_kills(sig: &str) {
     }
     ok(&["resume", s(&b), "-q"]);
     assert!(kills >= 3, "only {kills} kills landed");
-    let strip = |d: &Path| {
-        files_of(d)
-            .into_iter()
-            .filter(|f| f.0 != "summary.json")
-            .collect::<Vec<_>>()
-    };
-    let (fa, fb) = (strip(&a), strip(&b));
+    let (fa, fb) = (outputs(&a), outputs(&b));
     let names = |f: &[(String, Vec<u8>)]| f.iter().map(|x| x.0.clone()).collect::<Vec<_>>();
     assert_eq!(names(&fa), names(&fb), "SIG{sig}: different files");
     for ((n, x), (_, y)) in fa.iter().zip(&fb) {

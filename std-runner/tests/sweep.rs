@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 mod common;
-use common::{bin, ok, run, s};
+use common::{bin, files_of, ok, run, s};
 
 fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
@@ -53,27 +53,6 @@ values = [1.0, 3.0]
 key = "stage[1].physics.shear_rate"
 range = { from = 0.0, to = 0.02, count = 2 }
 "#;
-
-fn files_of(dir: &Path) -> Vec<(String, Vec<u8>)> {
-    let mut out = Vec::new();
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        for e in fs::read_dir(&d).unwrap() {
-            let p = e.unwrap().path();
-            if p.is_dir() {
-                stack.push(p);
-            } else {
-                let rel = p.strip_prefix(dir).unwrap().to_string_lossy().into_owned();
-                // a lock file holds the pid of the last process
-                if !rel.ends_with(".minicell.lock") {
-                    out.push((rel, fs::read(&p).unwrap()));
-                }
-            }
-        }
-    }
-    out.sort();
-    out
-}
 
 /// `summary.json` less the fields that measure wall time.
 fn summary_without_wall_time(bytes: &[u8]) -> serde_json::Value {
