@@ -94,13 +94,13 @@ fn a_campaign_continued_from_its_committed_state_equals_an_uninterrupted_one() {
     let (wa, sa) = (t.path().join("wa"), t.path().join("sa"));
     let a = args(&wa, &sa);
     ok(&strs(&a));
-    // one round, then the work directory is gone (another machine): the
-    // state alone continues
+    // one round; then a new work directory (another machine) continues from
+    // the state alone
     let (wb, sb) = (t.path().join("wb"), t.path().join("sb"));
     let mut b = args(&wb, &sb);
     b.extend(["--rounds".into(), "1".into()]);
     ok(&strs(&b));
-    fs::remove_dir_all(&wb).unwrap();
+    // wb stays behind on "this machine"; another one (wc) continues from the state
     let wc = t.path().join("wc");
     let o = ok(&strs(&args(&wc, &sb)));
     assert!(String::from_utf8_lossy(&o.stdout).contains("restored 4 runs"));
@@ -114,6 +114,13 @@ fn a_campaign_continued_from_its_committed_state_equals_an_uninterrupted_one() {
         assert_eq!(rec["segments"], 2, "{run}: one segment per stretch");
         assert!(sb.join(run).join("snapshots/frame_000000.vtu.gz").exists());
     }
+    // the stale work directory does not win over the newer state: its runs
+    // are replaced from the state, and nothing is run or changed
+    let series_before = series(&sb, "along_seed-0");
+    let o = ok(&strs(&args(&wb, &sb)));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("restored 4 runs"));
+    assert_eq!(series(&sb, "along_seed-0"), series_before);
+    assert_eq!(state_of(&sb, "along_seed-0"), state_of(&sa, "along_seed-0"));
     // the analysis from the state alone
     let o = ok(&[
         "campaign",

@@ -266,17 +266,24 @@ fn run_dir(c: &Campaign, r: &RunEntry) -> PathBuf {
     shear::shear_dir(&c.plan).join(sweep::run_dir(&r.name))
 }
 
-/// Restores a run that has no local checkpoint from the state's
-/// `checkpoint.gz`. Its rows so far stay in the state's segments; the local
-/// CSVs start empty and collect the rows of this stretch.
+/// Restores a run from the state's `checkpoint.gz` when it has no local
+/// checkpoint, or an older one (the state came from another machine). Its
+/// rows so far stay in the state's segments; the local CSVs start empty and
+/// collect the rows of this stretch.
 fn restore(c: &Campaign, r: &RunEntry) -> Result<bool> {
     let dir = run_dir(c, r);
     let ck = c.state.join(&r.name).join("checkpoint.gz");
-    if dir.join("checkpoint").exists() || !ck.exists() {
+    if !ck.exists() {
         return Ok(false);
     }
     let bytes = gunzip(&ck)?;
     let mut st: RunState = checkpoint::decode(&ck, &bytes)?;
+    if let Some((local, _)) = sweeps_of(&dir) {
+        if local >= st.engine.sweeps {
+            return Ok(false);
+        }
+        crate::rundir::remove_run(&dir)?;
+    }
     if portable(&st.scene_text) != portable(&r.scene_text) {
         return Err(Error::input(format!(
             "{}: a run of another scene than this campaign's {} (cap, frame length, seeds or phenotype differ; allowed: the same options as the campaign that wrote it)",
