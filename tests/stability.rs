@@ -645,32 +645,54 @@ fn dimple_over_face() -> minicell::Mesh {
     minicell::Mesh::from_triangles(&pos, &tris).expect("dimple mesh")
 }
 
+/// The validator's step bound keeps every jump the proposal can draw
+/// shorter than the shortest jump that crosses the dimple's face
+/// (`2·sqrt(d_min² − R²)` = 0.438, `R` the face's circumradius), and a jump
+/// that is long enough does pierce it — so both halves of the check can fail.
 #[test]
 fn no_single_trial_can_move_a_vertex_through_a_face() {
-    let mesh = dimple_over_face();
-    assert_eq!(self_intersections(&mesh), 0);
-    let config = EngineConfig {
+    let config = |s: f64| EngineConfig {
         moves: MoveParams {
-            step_size: 0.5,
+            step_size: s,
             ..MoveParams::default()
         },
         ..EngineConfig::default()
     };
-    let mut e = match Engine::new(mesh, (), config) {
-        Err(err) => {
-            // the guard: s = 0.5 refused, naming the parameter
-            assert!(err.to_string().contains("step_size"), "{err}");
-            return;
+    let admits = |s: f64| Engine::new(dimple_over_face(), (), config(s)).is_ok();
+    // the largest admitted step, by bisection
+    let (mut lo, mut hi) = (0.15, 2.0);
+    assert!(admits(lo), "the paper's step is refused");
+    assert!(!admits(hi), "a step of {hi} is admitted");
+    for _ in 0..50 {
+        let mid = 0.5 * (lo + hi);
+        if admits(mid) {
+            lo = mid;
+        } else {
+            hi = mid;
         }
-        Ok(e) => e,
-    };
-    let d = vec3(0.0, 0.0, -0.46); // |d| < s: a displacement the proposal can draw
-    let valid = e.force_vertex_move(6, d);
+    }
+    let r = 1.69 / 3f64.sqrt();
+    let crossing = 2.0 * (1.0 - r * r).sqrt();
+    println!("largest admitted step {lo:.4}, shortest face-crossing jump {crossing:.4}");
+    assert!(
+        lo < crossing,
+        "the validator admits steps up to {lo}, long enough to cross a face ({crossing})"
+    );
+    let mut e = Engine::new(dimple_over_face(), (), config(lo)).unwrap();
+    // every straight-down jump below the admitted step is refused or leaves the surface whole
+    for k in 1..=100 {
+        let mut t = e.clone();
+        let dz = -lo * (k as f64 / 100.0) * (1.0 - 1e-9);
+        if t.force_vertex_move(6, vec3(0.0, 0.0, dz)) {
+            assert_eq!(self_intersections(t.mesh()), 0, "jump of {dz} pierced the face");
+        }
+    }
+    // the detector itself: a jump of 0.46 (> the bound) is valid and pierces
+    assert!(e.force_vertex_move(6, vec3(0.0, 0.0, -0.46)));
     e.check_invariants().unwrap();
     assert!(
-        !valid || self_intersections(e.mesh()) == 0,
-        "a valid move of length 0.46 put vertex 6 through the face (0, 1, 2): {} piercings",
-        self_intersections(e.mesh())
+        self_intersections(e.mesh()) > 0,
+        "the piercing detector misses a crossing"
     );
 }
 
@@ -679,7 +701,7 @@ fn dimple_mesh_is_a_valid_start_and_the_short_way_down_is_blocked() {
     // Control for the test above: the start satisfies every constraint, and
     // small steps towards the face are invalid (v would come within 1 of
     // a, b, c), so only a jump ≥ 2·sqrt(1 − R²) can cross it.
-    let mut e = Engine::new(dimple_over_face(), (), EngineConfig::default()).expect("valid start");
+    let e = Engine::new(dimple_over_face(), (), EngineConfig::default()).expect("valid start");
     for dz in [-0.02, -0.1, -0.2, -0.3, -0.4] {
         assert!(!e.evaluate_vertex_move(6, vec3(0.0, 0.0, dz)).valid, "dz {dz}");
     }

@@ -33,6 +33,9 @@ struct Harmonic {
     /// Vertex 0 may not go below this height (keeps its accessible set a
     /// single well-connected lobe, so the chain mixes fast).
     floor: f64,
+    /// Factor on the *local* price only (1 = right; the negative control
+    /// plants 1.5 while `total()` stays right).
+    price_scale: f64,
 }
 
 impl Harmonic {
@@ -49,7 +52,7 @@ impl EnergyTerm for Harmonic {
         if mv.vertex == 0 && mv.new_position.z < self.floor {
             return Delta::FORBIDDEN;
         }
-        Delta::energy(self.u(mv.new_position.z) - self.u(mv.old_position.z))
+        Delta::energy(self.price_scale * (self.u(mv.new_position.z) - self.u(mv.old_position.z)))
     }
     fn total(&self, mesh: &Mesh) -> Option<f64> {
         Some(mesh.positions().iter().map(|p| self.u(p.z)).sum())
@@ -194,12 +197,15 @@ fn adhesion_band_occupancy_matches_the_exact_weight() {
 
 /// Harmonic potential on the heights (custom term), top apex moving alone:
 /// its height histogram matches the exact one by a two-sample χ² test.
-fn harmonic_case(drift: Vec3, displacement: Displacement, seed: u64) -> f64 {
+/// `price_scale` multiplies the price the chain sees (1 for the real test);
+/// the exact samples always use the true `U`.
+fn harmonic_case(drift: Vec3, displacement: Displacement, price_scale: f64, seed: u64) -> f64 {
     let top = builder::dipyramid(NSHELL).unwrap().position(0).z;
     let h = Harmonic {
         k: 12.0,
         z_star: top + 0.3,
         floor: top - 0.4,
+        price_scale,
     };
     let mut e = engine(h, displacement);
     let v = 0;
@@ -217,7 +223,7 @@ fn harmonic_case(drift: Vec3, displacement: Displacement, seed: u64) -> f64 {
     let p = chi2_pvalue(chi2, dof);
     let mz = |s: &[Vec3]| s.iter().map(|p| p.z).sum::<f64>() / s.len() as f64;
     println!(
-        "harmonic k = {}, drift {drift:?}, {displacement:?}: tau_int {tau:.1} trials (thin {thin}), chi2 = {chi2:.1} / {dof} dof, p = {p:.3e}; <z> exact {:.4} chain {:.4}",
+        "harmonic k = {}, price x{price_scale}, drift {drift:?}, {displacement:?}: tau_int {tau:.1} trials (thin {thin}), chi2 = {chi2:.1} / {dof} dof, p = {p:.3e}; <z> exact {:.4} chain {:.4}",
         h.k,
         mz(&exact),
         mz(&run)
@@ -227,9 +233,9 @@ fn harmonic_case(drift: Vec3, displacement: Displacement, seed: u64) -> f64 {
 
 #[test]
 fn height_histogram_in_a_harmonic_potential_matches_the_exact_one() {
-    let p = harmonic_case(Vec3::zeros(), Displacement::Reference, 400);
+    let p = harmonic_case(Vec3::zeros(), Displacement::Reference, 1.0, 400);
     assert!(p > 1e-4, "chi2 test failed, p = {p}");
-    let p = harmonic_case(Vec3::zeros(), Displacement::UniformBall, 500);
+    let p = harmonic_case(Vec3::zeros(), Displacement::UniformBall, 1.0, 500);
     assert!(p > 1e-4, "chi2 test failed, p = {p}");
 }
 
@@ -238,8 +244,20 @@ fn height_histogram_in_a_harmonic_potential_matches_the_exact_one() {
 #[test]
 fn height_histogram_detects_a_drifting_proposal() {
     let s = EngineConfig::default().moves.step_size;
-    let p = harmonic_case(vec3(0.0, 0.0, -0.02 * s), Displacement::Reference, 600);
+    let p = harmonic_case(vec3(0.0, 0.0, -0.02 * s), Displacement::Reference, 1.0, 600);
     assert!(p < 1e-8, "biased proposal not detected, p = {p}");
+}
+
+/// Negative control: the term's local price is 50 % too large while its
+/// `total()` is right (the chain then samples `e^{−1.5 U}`); the same χ² test
+/// sees it. The threshold is 1e-8, four orders of magnitude below the 1e-4 a
+/// passing case must clear. (The accessible set, not the potential, shapes
+/// most of this histogram: a 10 % error moves ⟨z⟩ by only 0.002 and gives
+/// p ≈ 0.07, below this test's resolution.)
+#[test]
+fn height_histogram_detects_a_local_price_off_by_half() {
+    let p = harmonic_case(Vec3::zeros(), Displacement::Reference, 1.5, 700);
+    assert!(p < 1e-8, "wrong local price not detected, p = {p}");
 }
 
 /// The two χ² helpers themselves: a fair histogram passes, a skewed one fails.

@@ -13,9 +13,19 @@
 //! recompute every term's `total()` on a from-scratch copy), never from the
 //! local delta the engine accepted on. Error bars: blocking analysis of the
 //! per-snapshot series. Each move type is tested on its own, and the
-//! negative controls show the test detects (a) a local delta off by 10 % on
-//! one term, (b) a drift in the displacement proposal, (c) the work terms
-//! (F > 0, a > 0), which drive the chain out of equilibrium on purpose.
+//! negative controls show the test detects (a) a wrong local delta for each
+//! move type (bending ×1.25 for vertex moves and exchanges, the binding change
+//! with the wrong sign for flips), (b) the shear work (a > 0), which drives
+//! the chain out of equilibrium on purpose. Every control must clear
+//! [`DETECTED`] standard errors, far past the 4 σ that a passing case may
+//! reach, so that a different draw order (a changed seed, a new move in the
+//! sweep) cannot turn a detection into a miss. A drift in the displacement
+//! proposal is *not* visible here (see `drifting`); the exact single-vertex
+//! test in `validation_exact.rs` catches it. Nor is the active force: its
+//! violation is second order in the non-conservative part of its work,
+//! which is small on this vesicle (with the wide probe of the shear control,
+//! max |z| = 1.8, 2.9 and 1.4 at F = 6, 15 and 30), so the active force is checked against an independent
+//! evaluation of its formula instead (`plugins/active-force/tests/work.rs`).
 mod common;
 
 use common::{identity_result, identity_sums, IdentityResult, IdentitySums, MoveKind};
@@ -284,12 +294,29 @@ fn assert_holds(tag: &str, r: &IdentityResult) {
     );
 }
 
-/// The identity is violated by more than `k` error bars in the main form.
-fn assert_violated(tag: &str, r: &IdentityResult, k: f64) {
+/// The |z| a negative control must reach in at least one of the three
+/// forms: 2.5 times the 4 σ a passing case may show. The planted faults are
+/// sized so that the observed |z| is well above this (printed as `margin`).
+const DETECTED: f64 = 10.0;
+
+/// The largest |z| of the three forms of the identity.
+fn max_z(r: &IdentityResult) -> f64 {
+    r.z().abs().max(r.z_bounded().abs()).max(r.z_symmetric().abs())
+}
+
+/// The identity is violated by more than [`DETECTED`] error bars in at least
+/// one form.
+fn assert_violated(tag: &str, r: &IdentityResult) {
     report(tag, r);
+    let z = max_z(r);
+    println!(
+        "{tag}: max |z| = {z:.2}, margin {:.2} x the detection threshold {DETECTED}",
+        z / DETECTED
+    );
+    assert!(r.n_valid > 1000.0, "{tag}: too few valid proposals");
     assert!(
-        r.z().abs() > k || r.z_bounded().abs() > k || r.z_symmetric().abs() > k,
-        "{tag}: broken sampler not detected, z = {}, z_bounded = {}, z_h = {}",
+        z > DETECTED,
+        "{tag}: broken sampler not detected with margin, z = {}, z_bounded = {}, z_h = {} (need |z| > {DETECTED})",
         r.z(),
         r.z_bounded(),
         r.z_symmetric()
@@ -350,39 +377,69 @@ fn identity_holds_for_protein_exchanges() {
     assert_holds("exchange", &x);
 }
 
-/// Negative control: the bending price of vertex moves is 10 % too large
-/// (its `total()` is right), so the chain samples the wrong ensemble.
+/// Negative control: the bending price of vertex moves is 50 % too large
+/// (its `total()` is right), so the chain samples the wrong ensemble. (A 10 %
+/// error shows at |z| ≈ 6 and 25 % at ≈ 12: detectable, but too close to the
+/// threshold.)
 #[test]
-fn identity_detects_a_local_vertex_delta_off_by_ten_percent() {
+fn identity_detects_a_local_vertex_delta_off_by_half() {
     let b = Scaled {
-        vertex: 1.1,
+        vertex: 1.5,
         ..bending()
     };
     let (mut e, mut rng) = build(&DEFAULT, b, binding(), 11);
     let [v, _, _] = measure(&mut e, &mut rng, 5000, 2048, 2, [64, 0, 0], true, symmetric, wide);
-    assert_violated("vertex, bending x1.1", &v, 6.0);
+    assert_violated("vertex, bending x1.5", &v);
 }
 
-/// Negative control: the binding change is left out of the flip price (a
-/// realistic bug). Valid flips have small bending changes (acceptance ≈ 0.94
-/// at κ = 20), so a 10 % error on the flip's *bending* price is below this
-/// test's resolution (see docs/VALIDATION.md); a missing ±w is not.
+/// Negative control: the binding change enters the flip price with the
+/// wrong sign (a realistic bug). Valid flips have small bending changes
+/// (acceptance ≈ 0.94 at κ = 20), so a 10 % error on the flip's *bending*
+/// price is below this test's resolution (see docs/VALIDATION.md); a wrong
+/// ±w is not.
 #[test]
-fn identity_detects_a_flip_delta_without_binding() {
-    let w = Scaled { flip: 0.0, ..binding() };
+fn identity_detects_a_flip_delta_with_the_binding_sign_flipped() {
+    let w = Scaled {
+        flip: -1.0,
+        ..binding()
+    };
     let (mut e, mut rng) = build(&DEFAULT, bending(), w, 12);
+    // twice the snapshots of the passing flip test: |z| ≈ 11.5 with 32 768
     let [_, f, _] = measure(
         &mut e,
         &mut rng,
         5000,
-        32768,
+        65536,
         1,
         [0, ALL_BONDS, 0],
         true,
         symmetric,
         symmetric,
     );
-    assert_violated("flip, binding left out", &f, 6.0);
+    assert_violated("flip, binding sign flipped", &f);
+}
+
+/// Negative control: the bending price of protein exchanges is 25 % too
+/// large (vertex moves and flips are priced right).
+#[test]
+fn identity_detects_an_exchange_delta_off_by_a_quarter() {
+    let b = Scaled {
+        exchange: 1.25,
+        ..bending()
+    };
+    let (mut e, mut rng) = build(&DEFAULT, b, binding(), 13);
+    let [_, _, x] = measure(
+        &mut e,
+        &mut rng,
+        5000,
+        2048,
+        2,
+        [0, 0, ALL_BONDS],
+        true,
+        symmetric,
+        symmetric,
+    );
+    assert_violated("exchange, bending x1.25", &x);
 }
 
 /// MODEL.md §10.5: with work terms the chain is driven out of equilibrium
@@ -397,9 +454,9 @@ fn work_term_run(s: &Setup, seed: u64) -> IdentityResult {
 
 #[test]
 fn identity_fails_with_shear() {
-    let a = env("IDA", 2.0);
+    let a = env("IDA", 3.0);
     let v = work_term_run(&Setup { shear: a, ..DEFAULT }, 16);
-    assert_violated(&format!("vertex, a = {a}"), &v, 6.0);
+    assert_violated(&format!("vertex, a = {a}"), &v);
 }
 
 fn env(name: &str, default: f64) -> f64 {

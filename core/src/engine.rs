@@ -11,7 +11,17 @@
 //!    vertex and its 1-ring, computed once;
 //! 4. **term deltas**: every term prices the same [`VertexMove`];
 //! 5. **accept/reject**: Metropolis on `energy + work`;
-//! 6. **cache update** of only the affected triangles and vertices.
+//! 6. **commit**: every term sees the accepted change
+//!    ([`EnergyTerm::commit`]), then the cache of only the affected
+//!    triangles and vertices is updated.
+//!
+//! One exception to the order of 2.: the self-avoidance search, the dearest
+//! constraint, runs only for a move the Metropolis test accepts (it almost
+//! never fails). A move that overlaps *and* fails the Metropolis test is
+//! therefore counted as rejected, not invalid ([`MoveStats`]); which moves
+//! are made is the same as with a check-first order, but the random stream
+//! is not (a check-first order would not draw the Metropolis uniform for an
+//! overlapping move).
 //!
 //! Bond flips and protein exchanges follow the same pattern. No step of a
 //! trial allocates. One sweep (MODEL.md §4.4) is `N` vertex trials in index
@@ -25,7 +35,9 @@ use crate::error::{InvariantError, ParamError};
 use crate::geometry::{TriGeom, VertexAccumulator, VertexGeom};
 use crate::math::{dist2, uniform, uniform_index, vec3, Vec3};
 use crate::mesh::{canonical_triangle, corner_of, vertex_geometry_with, Mesh, MeshData, Ring, MAX_DEGREE, MIN_DEGREE};
-use crate::term::{BondFlip, Delta, EnergyTerm, GeometryLevel, PatchVertex, ProteinExchange, Requirements, VertexMove};
+use crate::term::{
+    BondFlip, Change, Delta, EnergyTerm, GeometryLevel, PatchVertex, ProteinExchange, Requirements, VertexMove,
+};
 
 /// How a vertex displacement is drawn.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -190,7 +202,10 @@ pub struct MoveStats {
     pub attempted: u64,
     /// Trials accepted.
     pub accepted: u64,
-    /// Trials rejected by a hard constraint (never priced).
+    /// Trials rejected by a hard constraint. Most are never priced; the
+    /// self-avoidance test of a vertex move runs after the Metropolis test,
+    /// so a move that overlaps is counted here only if the Metropolis test
+    /// accepted it, and as rejected otherwise (module docs).
     pub invalid: u64,
     /// Trials a term forbade or priced as non-finite.
     pub forbidden: u64,
@@ -238,7 +253,8 @@ pub struct Stats {
 /// What happened to one trial.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Outcome {
-    /// Rejected by a hard constraint (or, for flips, an impossible topology).
+    /// Rejected by a hard constraint (or, for flips, an impossible topology);
+    /// see [`MoveStats::invalid`] for the self-avoidance test.
     Invalid,
     /// Rejected because a term returned a non-finite price.
     Forbidden,
@@ -411,7 +427,7 @@ pub struct Engine<T> {
     work_sum: f64,
     /// Reused trial buffers (kept here so no trial initialises them).
     scratch: Scratch,
-    /// The current flip trial (filled in place by `flip_prepare`).
+    /// The current flip trial (filled in place by `flip_build`).
     flip: FlipTrial,
 }
 
@@ -425,6 +441,8 @@ impl<T: EnergyTerm> Engine<T> {
         }
         let cells = CellList::new(mesh.positions(), config.constraints.min_distance);
         let req = terms.requirements();
+        let mut terms = terms;
+        terms.sync(&mesh);
         let e = Engine {
             mesh,
             cells,
@@ -482,11 +500,14 @@ impl<T: EnergyTerm> Engine<T> {
     pub fn with_terms_mut<F: FnOnce(&mut T)>(&mut self, f: F) {
         f(&mut self.terms);
         self.req = self.terms.requirements();
+        self.terms.sync(&self.mesh);
     }
 
     /// Replaces the terms, keeping the mesh, counters and sweep count.
     pub fn replace_terms<U: EnergyTerm>(self, terms: U) -> Engine<U> {
         let req = terms.requirements();
+        let mut terms = terms;
+        terms.sync(&self.mesh);
         Engine {
             mesh: self.mesh,
             cells: self.cells,
@@ -541,9 +562,11 @@ impl<T: EnergyTerm> Engine<T> {
         let old = self.mesh.positions().to_vec();
         self.mesh.set_positions_unchecked(positions);
         self.cells = CellList::new(self.mesh.positions(), self.config.constraints.min_distance);
+        self.terms.sync(&self.mesh);
         if let Err(e) = self.check_invariants() {
             self.mesh.set_positions_unchecked(&old);
             self.cells = CellList::new(self.mesh.positions(), self.config.constraints.min_distance);
+            self.terms.sync(&self.mesh);
             return Err(e);
         }
         Ok(())
@@ -551,25 +574,18 @@ impl<T: EnergyTerm> Engine<T> {
 
     /// Marks vertex `i` as a protein with spontaneous curvature `c` (or bare
     /// with `None`) between moves, e.g. from a host simulator. Energies
-    /// change accordingly; [`Self::energy_sum`] counts MC moves only.
-    pub fn set_protein(&mut self, i: usize, c: Option<f64>) -> Result<(), ParamError> {
-        if let Some(c) = c {
-            if !c.is_finite() {
-                return Err(ParamError {
-                    name: "spontaneous_curvature",
-                    value: c,
-                    allowed: "a finite number",
-                });
-            }
+    /// change accordingly; [`Self::energy_sum`] counts MC moves only. Fails,
+    /// changing nothing, for a vertex that does not exist or a non-finite `c`.
+    pub fn set_protein(&mut self, i: usize, c: Option<f64>) -> Result<(), crate::MeshError> {
+        let count = self.mesh.n_vertices();
+        if i >= count {
+            return Err(crate::MeshError::NoSuchVertex { vertex: i, count });
         }
-        if i >= self.mesh.n_vertices() {
-            return Err(ParamError {
-                name: "vertex",
-                value: i as f64,
-                allowed: "an index below the vertex count",
-            });
+        if c.is_some_and(|c| !c.is_finite()) {
+            return Err(crate::MeshError::NonFiniteCurvature(i));
         }
         self.mesh.set_protein(i, c);
+        self.terms.sync(&self.mesh);
         Ok(())
     }
 
@@ -593,6 +609,7 @@ impl<T: EnergyTerm> Engine<T> {
         }
         self.mesh.translate(&d);
         self.cells = CellList::new(self.mesh.positions(), self.config.constraints.min_distance);
+        self.terms.sync(&self.mesh);
         Ok(())
     }
 
@@ -603,6 +620,7 @@ impl<T: EnergyTerm> Engine<T> {
         let c = self.mesh.center_of_mass();
         self.mesh.rotate_about_z(angle, c.x, c.y);
         self.cells = CellList::new(self.mesh.positions(), self.config.constraints.min_distance);
+        self.terms.sync(&self.mesh);
     }
 
     /// Move counters.
@@ -661,7 +679,8 @@ impl<T: EnergyTerm> Engine<T> {
         libm::round(self.config.moves.exchanges_per_vertex * self.mesh.n_vertices() as f64) as usize
     }
 
-    /// One MC sweep (MODEL.md §4.4).
+    /// One MC sweep (MODEL.md §4.4). Ends by re-syncing the terms'
+    /// incremental state ([`EnergyTerm::sync`]).
     pub fn sweep<R: Rng + ?Sized>(&mut self, rng: &mut R) {
         let n = self.mesh.n_vertices();
         for t in 0..n {
@@ -682,6 +701,7 @@ impl<T: EnergyTerm> Engine<T> {
             self.try_exchange(b, rng);
         }
         self.sweeps += 1;
+        self.terms.sync(&self.mesh);
         let every = self.config.recenter_xy_every;
         if every > 0 && self.sweeps % every == 0 {
             self.recenter_xy();
@@ -712,6 +732,7 @@ impl<T: EnergyTerm> Engine<T> {
         let c = self.mesh.center_of_mass();
         self.mesh.translate(&vec3(-c.x, -c.y, 0.0));
         self.cells = CellList::new(self.mesh.positions(), self.config.constraints.min_distance);
+        self.terms.sync(&self.mesh);
     }
 
     /// Metropolis: accept with probability `min(1, e^{−Δ})`; never accepts a
@@ -729,28 +750,16 @@ impl<T: EnergyTerm> Engine<T> {
         uniform(rng) < libm::exp(-dw)
     }
 
-    /// The decision of a flip or exchange trial priced at `delta`: the
-    /// outcome if it is not to be applied — always when pricing only
-    /// (`rng == None`: `Rejected`, or `Forbidden` for a non-finite price),
-    /// otherwise when the price is non-finite or the Metropolis test fails.
+    /// What an `evaluate_*` call reports for a pricing that ended in `r`.
     #[inline]
-    fn decline<R: Rng + ?Sized>(delta: &Delta, rng: Option<&mut R>) -> Option<Outcome> {
-        let dw = delta.total();
-        if !dw.is_finite() {
-            return Some(Outcome::Forbidden);
-        }
-        match rng {
-            Some(rng) => (!Self::metropolis(dw, rng)).then_some(Outcome::Rejected),
-            None => Some(Outcome::Rejected),
-        }
-    }
-
-    /// What an `evaluate_*` call reports for a trial that ended in `o`.
-    #[inline]
-    fn proposal(o: Outcome, delta: Delta) -> Proposal {
-        Proposal {
-            valid: o != Outcome::Invalid,
-            delta: if o == Outcome::Invalid { Delta::ZERO } else { delta },
+    fn proposal(r: Result<Delta, (Outcome, Delta)>) -> Proposal {
+        match r {
+            Ok(delta) => Proposal { valid: true, delta },
+            Err((Outcome::Invalid, _)) => Proposal {
+                valid: false,
+                delta: Delta::ZERO,
+            },
+            Err((_, delta)) => Proposal { valid: true, delta },
         }
     }
 
@@ -788,9 +797,9 @@ impl<T: EnergyTerm> Engine<T> {
 
     /// Self-avoidance (MODEL.md §3.2) of vertex `i` at `new`.
     #[inline]
-    fn vertex_move_avoids(&self, i: usize, new: &Vec3) -> bool {
-        let r = self.config.constraints.min_distance;
-        !self.cells.any_within(new, r * r, i as u32, self.mesh.positions())
+    fn vertex_move_avoids(mesh: &Mesh, cells: &CellList, c: &Constraints, i: usize, new: &Vec3) -> bool {
+        let r = c.min_distance;
+        !cells.any_within(new, r * r, i as u32, mesh.positions())
     }
 
     /// Trial triangles around `i` (into `sc.new_tri`); false if one is
@@ -886,64 +895,67 @@ impl<T: EnergyTerm> Engine<T> {
         }
     }
 
-    /// Shared path of [`Self::try_vertex_move`] and
-    /// [`Self::evaluate_vertex_move`].
-    #[inline]
-    fn vertex_trial<R: Rng + ?Sized>(
-        &mut self,
+    /// Prices moving vertex `i` to `new` into `sc`: `Err` with the outcome
+    /// if a hard constraint or a term refuses it. The self-avoidance test
+    /// runs here only with `avoid_first` (pricing and forced moves); a
+    /// Metropolis trial runs it after an accepting decision (module docs).
+    ///
+    /// Always inlined: as one shared function its callees (the triangle
+    /// constructors) stop being inlined and each trial copies its trial
+    /// triangles through `memcpy` (+7 % instructions per vertex trial).
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn vertex_price(
+        mesh: &Mesh,
+        cells: &CellList,
+        c: &Constraints,
+        terms: &T,
+        level: GeometryLevel,
         i: usize,
-        d: &Vec3,
-        rng: Option<&mut R>,
-        force: bool,
-    ) -> (Outcome, Delta) {
-        let old = self.mesh.pos[i];
-        let new = old + d;
-        if !Self::vertex_move_local_valid(&self.mesh, &self.config.constraints, i, &new, &mut self.scratch.nbpos) {
-            return (Outcome::Invalid, Delta::ZERO);
+        new: &Vec3,
+        sc: &mut Scratch,
+        avoid_first: bool,
+    ) -> Result<Delta, (Outcome, Delta)> {
+        if !Self::vertex_move_local_valid(mesh, c, i, new, &mut sc.nbpos) {
+            return Err((Outcome::Invalid, Delta::ZERO));
         }
-        // The self-avoidance search is the dearest constraint and almost
-        // never fails, so a Metropolis trial runs it only once the move is
-        // accepted (the order of the tests does not change which moves are
-        // made, MODEL.md §4.1); pricing without a decision runs it first.
-        let decide = rng.is_some();
-        if !decide && !self.vertex_move_avoids(i, &new) {
-            return (Outcome::Invalid, Delta::ZERO);
+        if avoid_first && !Self::vertex_move_avoids(mesh, cells, c, i, new) {
+            return Err((Outcome::Invalid, Delta::ZERO));
         }
-        let sc = &mut self.scratch;
         sc.patch_len = 0;
-        if !Self::vertex_move_triangles(&self.mesh, i, &new, sc) {
-            return (Outcome::Invalid, Delta::ZERO);
+        if !Self::vertex_move_triangles(mesh, i, new, sc) {
+            return Err((Outcome::Invalid, Delta::ZERO));
         }
-        let level = self.req.vertex_move;
         if level >= GeometryLevel::MovedVertex {
-            Self::vertex_move_patch(&self.mesh, i, sc, level == GeometryLevel::Patch);
+            Self::vertex_move_patch(mesh, i, sc, level == GeometryLevel::Patch);
         }
-        let delta = {
-            let mv = VertexMove {
-                vertex: i,
-                old_position: old,
-                new_position: new,
-                patch: sc.patch(),
-            };
-            self.terms.vertex_move(&self.mesh, &mv)
+        let mv = VertexMove {
+            vertex: i,
+            old_position: mesh.pos[i],
+            new_position: *new,
+            patch: sc.patch(),
         };
-        let dw = delta.total();
-        if !dw.is_finite() {
-            return (Outcome::Forbidden, delta);
+        let delta = terms.vertex_move(mesh, &mv);
+        if !delta.total().is_finite() {
+            return Err((Outcome::Forbidden, delta));
         }
-        let accept = match rng {
-            Some(rng) => Self::metropolis(dw, rng),
-            None => force,
-        };
-        if !accept {
-            return (Outcome::Rejected, delta);
-        }
-        if decide && !self.vertex_move_avoids(i, &new) {
-            return (Outcome::Invalid, Delta::ZERO);
-        }
-        // Commit: complete the patch if the terms did not need all of it.
+        Ok(delta)
+    }
+
+    /// Applies a priced vertex move (its trial state in `self.scratch`):
+    /// completes the patch, lets the terms commit, updates mesh, caches,
+    /// cell list and energy sums.
+    #[inline]
+    fn vertex_apply(&mut self, i: usize, new: Vec3, delta: Delta) {
         let sc = &mut self.scratch;
         Self::vertex_move_patch(&self.mesh, i, sc, true);
+        let mv = VertexMove {
+            vertex: i,
+            old_position: self.mesh.pos[i],
+            new_position: new,
+            patch: sc.patch(),
+        };
+        self.terms.commit(&self.mesh, &Change::VertexMove(mv));
         let m = &mut self.mesh;
         m.pos[i] = new;
         for (g, &t) in sc.new_tri.iter().zip(m.rings[i].tri.iter()) {
@@ -958,30 +970,88 @@ impl<T: EnergyTerm> Engine<T> {
         if cfg!(debug_assertions) || self.config.check_invariants {
             self.assert_local_vertex(i);
         }
-        (Outcome::Accepted, delta)
     }
 
     /// One vertex-move trial of vertex `i` by displacement `d`, with the
     /// Metropolis decision drawn from `rng` (at most one uniform).
     pub fn try_vertex_move<R: Rng + ?Sized>(&mut self, i: usize, d: Vec3, rng: &mut R) -> Outcome {
-        let (o, _) = self.vertex_trial(i, &d, Some(rng), false);
+        let o = self.vertex_decide(i, &d, rng);
         self.stats.vertex.record(o);
         o
     }
 
-    /// Moves vertex `i` by `d` if the move satisfies every hard constraint
-    /// and no term forbids it (non-finite price), whatever the Metropolis
-    /// test would say (for tests and hosts); returns whether it did.
-    /// Counters are untouched; the energy sums do include the move's price.
+    #[inline]
+    fn vertex_decide<R: Rng + ?Sized>(&mut self, i: usize, d: &Vec3, rng: &mut R) -> Outcome {
+        let new = self.mesh.pos[i] + d;
+        let c = &self.config.constraints;
+        let priced = Self::vertex_price(
+            &self.mesh,
+            &self.cells,
+            c,
+            &self.terms,
+            self.req.vertex_move,
+            i,
+            &new,
+            &mut self.scratch,
+            false,
+        );
+        let delta = match priced {
+            Ok(delta) => delta,
+            Err((o, _)) => return o,
+        };
+        if !Self::metropolis(delta.total(), rng) {
+            return Outcome::Rejected;
+        }
+        if !Self::vertex_move_avoids(&self.mesh, &self.cells, c, i, &new) {
+            return Outcome::Invalid;
+        }
+        self.vertex_apply(i, new, delta);
+        Outcome::Accepted
+    }
+
+    /// Applies moving vertex `i` by `d` if the move satisfies every hard
+    /// constraint and no term forbids it (non-finite price), whatever the
+    /// Metropolis test would say (for tests and hosts); returns whether it
+    /// did. Like an accepted trial, the move is priced, committed to the
+    /// terms and added to the energy sums; counters are untouched.
     pub fn force_vertex_move(&mut self, i: usize, d: Vec3) -> bool {
-        self.vertex_trial::<NoRng>(i, &d, None, true).0 == Outcome::Accepted
+        let new = self.mesh.pos[i] + d;
+        let priced = Self::vertex_price(
+            &self.mesh,
+            &self.cells,
+            &self.config.constraints,
+            &self.terms,
+            self.req.vertex_move,
+            i,
+            &new,
+            &mut self.scratch,
+            true,
+        );
+        match priced {
+            Ok(delta) => {
+                self.vertex_apply(i, new, delta);
+                true
+            }
+            Err(_) => false,
+        }
     }
 
     /// Prices moving vertex `i` by `d` without applying it or touching any
-    /// counter.
-    pub fn evaluate_vertex_move(&mut self, i: usize, d: Vec3) -> Proposal {
-        let (o, delta) = self.vertex_trial::<NoRng>(i, &d, None, false);
-        Self::proposal(o, delta)
+    /// counter (its trial buffers live on the stack, so `&self` suffices).
+    pub fn evaluate_vertex_move(&self, i: usize, d: Vec3) -> Proposal {
+        let mut sc = Scratch::new();
+        let priced = Self::vertex_price(
+            &self.mesh,
+            &self.cells,
+            &self.config.constraints,
+            &self.terms,
+            self.req.vertex_move,
+            i,
+            &(self.mesh.pos[i] + d),
+            &mut sc,
+            true,
+        );
+        Self::proposal(priced)
     }
 
     // ------------------------------------------------------------------
@@ -989,22 +1059,8 @@ impl<T: EnergyTerm> Engine<T> {
     // ------------------------------------------------------------------
 
     /// Topological validity and trial state of flipping bond `b` (into
-    /// `self.flip`); false if the flip is invalid.
-    #[inline]
-    fn flip_prepare(&mut self, b: usize, count: bool) -> bool {
-        match Self::flip_build(&self.mesh, &self.config.constraints, b, &mut self.flip) {
-            Ok(()) => true,
-            Err(capped) => {
-                if capped && count {
-                    self.stats.flip_degree_cap += 1;
-                }
-                false
-            }
-        }
-    }
-
-    /// The body of [`Self::flip_prepare`]: `Err(true)` when the flip fails
-    /// only on the degree cap, `Err(false)` for any other reason.
+    /// `ft`): `Err(true)` when the flip fails only on the degree cap,
+    /// `Err(false)` for any other reason.
     fn flip_build(mesh: &Mesh, c: &Constraints, b: usize, ft: &mut FlipTrial) -> Result<(), bool> {
         let [i, k] = mesh.bonds[b];
         // Most flips fail on the new bond's length: test it first, from the
@@ -1109,63 +1165,123 @@ impl<T: EnergyTerm> Engine<T> {
         }
     }
 
-    fn flip_trial<R: Rng + ?Sized>(&mut self, b: usize, rng: Option<&mut R>) -> (Outcome, Delta) {
-        let count = rng.is_some();
-        if !self.flip_prepare(b, count) {
-            return (Outcome::Invalid, Delta::ZERO);
+    /// Prices flipping bond `b`: the trial state goes into `ft` and `sc`
+    /// (the patch only if the terms need it); `Err` with the outcome if the
+    /// flip is invalid (`capped`: set when only the degree cap stops it) or
+    /// forbidden. Always inlined, like [`Self::vertex_price`].
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn flip_price(
+        mesh: &Mesh,
+        c: &Constraints,
+        terms: &T,
+        level: GeometryLevel,
+        b: usize,
+        ft: &mut FlipTrial,
+        sc: &mut Scratch,
+        capped: &mut bool,
+    ) -> Result<Delta, (Outcome, Delta)> {
+        if let Err(cap) = Self::flip_build(mesh, c, b, ft) {
+            *capped = cap;
+            return Err((Outcome::Invalid, Delta::ZERO));
         }
-        self.scratch.patch_len = 0;
-        if self.req.flip >= GeometryLevel::MovedVertex {
-            Self::flip_patch(&self.mesh, &self.flip, &mut self.scratch);
+        sc.patch_len = 0;
+        if level >= GeometryLevel::MovedVertex {
+            Self::flip_patch(mesh, ft, sc);
         }
-        let ft = &self.flip;
-        let delta = {
-            let flip = BondFlip {
-                bond: b,
-                old: [ft.i, ft.k],
-                new: [ft.m, ft.p],
-                patch: self.scratch.patch(),
-            };
-            self.terms.bond_flip(&self.mesh, &flip)
+        let flip = BondFlip {
+            bond: b,
+            old: [ft.i, ft.k],
+            new: [ft.m, ft.p],
+            patch: sc.patch(),
         };
-        if let Some(o) = Self::decline(&delta, rng) {
-            return (o, delta);
+        let delta = terms.bond_flip(mesh, &flip);
+        if !delta.total().is_finite() {
+            return Err((Outcome::Forbidden, delta));
         }
-        if self.scratch.patch_len == 0 {
-            Self::flip_patch(&self.mesh, &self.flip, &mut self.scratch);
-        }
-        self.commit_flip(b);
-        self.energy_sum += delta.energy;
-        self.work_sum += delta.work;
-        (Outcome::Accepted, delta)
+        Ok(delta)
+    }
+
+    /// Prices flipping bond `b` with the engine's own trial buffers.
+    #[inline]
+    fn flip_price_here(&mut self, b: usize, capped: &mut bool) -> Result<Delta, (Outcome, Delta)> {
+        Self::flip_price(
+            &self.mesh,
+            &self.config.constraints,
+            &self.terms,
+            self.req.flip,
+            b,
+            &mut self.flip,
+            &mut self.scratch,
+            capped,
+        )
     }
 
     /// One flip trial of bond `b` (index into [`Mesh::bonds`]).
     pub fn try_flip<R: Rng + ?Sized>(&mut self, b: usize, rng: &mut R) -> Outcome {
-        let (o, _) = self.flip_trial(b, Some(rng));
+        let mut capped = false;
+        let o = match self.flip_price_here(b, &mut capped) {
+            Err((o, _)) => o,
+            Ok(delta) if Self::metropolis(delta.total(), rng) => {
+                self.commit_flip(b, delta);
+                Outcome::Accepted
+            }
+            Ok(_) => Outcome::Rejected,
+        };
+        self.stats.flip_degree_cap += capped as u64;
         self.stats.flip.record(o);
         o
     }
 
-    /// Prices flipping bond `b` without applying it or touching a counter.
-    pub fn evaluate_flip(&mut self, b: usize) -> Proposal {
-        let (o, delta) = self.flip_trial::<NoRng>(b, None);
-        Self::proposal(o, delta)
+    /// Prices flipping bond `b` without applying it or touching a counter
+    /// (its trial buffers live on the stack, so `&self` suffices).
+    pub fn evaluate_flip(&self, b: usize) -> Proposal {
+        let (mut ft, mut sc) = (FlipTrial::new(), Scratch::new());
+        let c = &self.config.constraints;
+        Self::proposal(Self::flip_price(
+            &self.mesh,
+            c,
+            &self.terms,
+            self.req.flip,
+            b,
+            &mut ft,
+            &mut sc,
+            &mut false,
+        ))
     }
 
-    /// Flips bond `b` unconditionally if the flip is topologically and
-    /// geometrically valid, ignoring the terms (for tests and hosts);
-    /// returns whether it did. Counters and energy sums are untouched.
+    /// Flips bond `b` if the flip is topologically and geometrically valid
+    /// and no term forbids it, whatever the Metropolis test would say (for
+    /// tests and hosts); returns whether it did. The same contract as
+    /// [`Self::force_vertex_move`]: priced, committed to the terms, added to
+    /// the energy sums; counters untouched.
     pub fn force_flip(&mut self, b: usize) -> bool {
-        if !self.flip_prepare(b, false) {
-            return false;
+        match self.flip_price_here(b, &mut false) {
+            Ok(delta) => {
+                self.commit_flip(b, delta);
+                true
+            }
+            Err(_) => false,
         }
-        Self::flip_patch(&self.mesh, &self.flip, &mut self.scratch);
-        self.commit_flip(b);
-        true
     }
 
-    fn commit_flip(&mut self, b: usize) {
+    /// Applies a priced flip (trial state in `self.flip`): completes the
+    /// patch, lets the terms commit, rewrites rings, triangles, bonds and
+    /// caches, adds the price to the energy sums.
+    fn commit_flip(&mut self, b: usize, delta: Delta) {
+        if self.scratch.patch_len == 0 {
+            Self::flip_patch(&self.mesh, &self.flip, &mut self.scratch);
+        }
+        let ft = &self.flip;
+        let flip = BondFlip {
+            bond: b,
+            old: [ft.i, ft.k],
+            new: [ft.m, ft.p],
+            patch: self.scratch.patch(),
+        };
+        self.terms.commit(&self.mesh, &Change::BondFlip(flip));
+        self.energy_sum += delta.energy;
+        self.work_sum += delta.work;
         let m = &mut self.mesh;
         let sc = &self.scratch;
         let ft = &self.flip;
@@ -1213,41 +1329,55 @@ impl<T: EnergyTerm> Engine<T> {
     // protein exchange
     // ------------------------------------------------------------------
 
-    fn exchange_trial<R: Rng + ?Sized>(&mut self, b: usize, rng: Option<&mut R>) -> (Outcome, Delta) {
-        let [u, v] = self.mesh.bonds[b];
+    /// The exchange across bond `b`, if exactly one endpoint is a protein.
+    #[inline]
+    fn exchange_of(mesh: &Mesh, b: usize) -> Option<ProteinExchange> {
+        let [u, v] = mesh.bonds[b];
         let (u, v) = (u as usize, v as usize);
-        if self.mesh.protein[u] == self.mesh.protein[v] {
-            return (Outcome::Invalid, Delta::ZERO);
+        if mesh.protein[u] == mesh.protein[v] {
+            return None;
         }
-        let (from, to) = if self.mesh.protein[u] { (u, v) } else { (v, u) };
-        let ex = ProteinExchange {
+        let (from, to) = if mesh.protein[u] { (u, v) } else { (v, u) };
+        Some(ProteinExchange {
             from,
             to,
-            c: self.mesh.c[from],
-        };
+            c: mesh.c[from],
+        })
+    }
+
+    /// Prices the exchange across bond `b`.
+    #[inline]
+    fn exchange_price(&self, b: usize) -> Result<(ProteinExchange, Delta), (Outcome, Delta)> {
+        let ex = Self::exchange_of(&self.mesh, b).ok_or((Outcome::Invalid, Delta::ZERO))?;
         let delta = self.terms.protein_exchange(&self.mesh, &ex);
-        if let Some(o) = Self::decline(&delta, rng) {
-            return (o, delta);
+        if !delta.total().is_finite() {
+            return Err((Outcome::Forbidden, delta));
         }
-        self.mesh.set_protein(to, Some(ex.c));
-        self.mesh.set_protein(from, None);
-        self.energy_sum += delta.energy;
-        self.work_sum += delta.work;
-        (Outcome::Accepted, delta)
+        Ok((ex, delta))
     }
 
     /// One protein-exchange trial across bond `b`: if exactly one endpoint
     /// carries a protein, propose moving it (label and `c`) to the other.
     pub fn try_exchange<R: Rng + ?Sized>(&mut self, b: usize, rng: &mut R) -> Outcome {
-        let (o, _) = self.exchange_trial(b, Some(rng));
+        let o = match self.exchange_price(b) {
+            Err((o, _)) => o,
+            Ok((ex, delta)) if Self::metropolis(delta.total(), rng) => {
+                self.terms.commit(&self.mesh, &Change::ProteinExchange(ex));
+                self.mesh.set_protein(ex.to, Some(ex.c));
+                self.mesh.set_protein(ex.from, None);
+                self.energy_sum += delta.energy;
+                self.work_sum += delta.work;
+                Outcome::Accepted
+            }
+            Ok(_) => Outcome::Rejected,
+        };
         self.stats.exchange.record(o);
         o
     }
 
     /// Prices a protein exchange across bond `b` without applying it.
-    pub fn evaluate_exchange(&mut self, b: usize) -> Proposal {
-        let (o, delta) = self.exchange_trial::<NoRng>(b, None);
-        Self::proposal(o, delta)
+    pub fn evaluate_exchange(&self, b: usize) -> Proposal {
+        Self::proposal(self.exchange_price(b).map(|(_, d)| d))
     }
 
     // ------------------------------------------------------------------
@@ -1255,9 +1385,10 @@ impl<T: EnergyTerm> Engine<T> {
     // ------------------------------------------------------------------
 
     /// Checks every invariant: topology, bond window, minimal distance,
-    /// wall, cell-list filing and cached geometry (which must equal a
-    /// from-scratch recomputation within 1e-12; the engine keeps it exact).
-    /// O(N).
+    /// wall, cell-list filing, cached geometry (which must equal a
+    /// from-scratch recomputation within 1e-12; the engine keeps it exact)
+    /// and the terms' incremental state ([`EnergyTerm::state_deviation`]
+    /// within 1e-9). O(N).
     pub fn check_invariants(&self) -> Result<(), InvariantError> {
         self.mesh.check_topology()?;
         let c = &self.config.constraints;
@@ -1291,6 +1422,10 @@ impl<T: EnergyTerm> Engine<T> {
         let dev = self.mesh.cache_deviation();
         if !(dev <= 1e-12) {
             return Err(InvariantError::StaleCache { deviation: dev });
+        }
+        let dev = self.terms.state_deviation(&self.mesh);
+        if !(dev <= 1e-9) {
+            return Err(InvariantError::StaleTermState { deviation: dev });
         }
         Ok(())
     }
@@ -1352,21 +1487,5 @@ impl<T: EnergyTerm> Engine<T> {
                 "stale vertex cache at {v} after a flip"
             );
         }
-    }
-}
-
-/// Placeholder RNG type for the evaluate-only paths (never called).
-struct NoRng;
-
-impl rand_core::TryRng for NoRng {
-    type Error = core::convert::Infallible;
-    fn try_next_u32(&mut self) -> Result<u32, Self::Error> {
-        unreachable!("evaluation paths draw no random numbers")
-    }
-    fn try_next_u64(&mut self) -> Result<u64, Self::Error> {
-        unreachable!("evaluation paths draw no random numbers")
-    }
-    fn try_fill_bytes(&mut self, _dst: &mut [u8]) -> Result<(), Self::Error> {
-        unreachable!("evaluation paths draw no random numbers")
     }
 }

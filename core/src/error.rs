@@ -3,16 +3,27 @@
 
 use core::fmt;
 
-/// A mesh that is not a valid closed, oriented surface of sphere topology.
+/// A mesh that is not a valid closed, oriented surface of sphere topology,
+/// or a request the mesh cannot carry out.
 #[derive(Clone, Debug, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum MeshError {
     /// Fewer than four vertices.
     TooFewVertices(usize),
     /// A position is NaN or infinite.
     NonFinitePosition(usize),
-    /// A spontaneous curvature is NaN or infinite (at this vertex, or
-    /// `usize::MAX` for a requested `c0`).
+    /// The spontaneous curvature of this vertex is (or would become) NaN or
+    /// infinite.
     NonFiniteCurvature(usize),
+    /// A requested protein curvature `c0` is NaN or infinite.
+    NonFiniteC0,
+    /// A vertex index beyond the mesh.
+    NoSuchVertex {
+        /// The index given.
+        vertex: usize,
+        /// The number of vertices.
+        count: usize,
+    },
     /// A triangle refers to a vertex that does not exist.
     IndexOutOfRange {
         /// Triangle index.
@@ -87,8 +98,11 @@ impl fmt::Display for MeshError {
         match self {
             TooFewVertices(n) => write!(f, "a closed surface needs at least 4 vertices, got {n}"),
             NonFinitePosition(i) => write!(f, "vertex {i} has a non-finite position"),
-            NonFiniteCurvature(usize::MAX) => write!(f, "the spontaneous curvature c0 is not a finite number"),
             NonFiniteCurvature(i) => write!(f, "vertex {i} has a non-finite spontaneous curvature"),
+            NonFiniteC0 => write!(f, "the spontaneous curvature c0 is not a finite number"),
+            NoSuchVertex { vertex, count } => {
+                write!(f, "vertex {vertex} does not exist (the mesh has {count} vertices)")
+            }
             IndexOutOfRange { triangle } => write!(f, "triangle {triangle} refers to a vertex that does not exist"),
             RepeatedCorner { triangle } => write!(f, "triangle {triangle} uses the same vertex twice"),
             NonManifoldEdge(a, b) => write!(
@@ -162,6 +176,7 @@ impl core::error::Error for ParamError {}
 
 /// A violated invariant of the mesh or the constraints.
 #[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
 pub enum InvariantError {
     /// Topology broken.
     Topology(MeshError),
@@ -195,6 +210,12 @@ pub enum InvariantError {
     },
     /// The cell list disagrees with the positions.
     CellList(usize),
+    /// A term's incremental state differs from its from-scratch value
+    /// ([`crate::EnergyTerm::state_deviation`]).
+    StaleTermState {
+        /// Largest relative deviation found.
+        deviation: f64,
+    },
 }
 
 impl fmt::Display for InvariantError {
@@ -219,6 +240,12 @@ impl fmt::Display for InvariantError {
                 write!(f, "cached geometry deviates from recomputation by {deviation}")
             }
             InvariantError::CellList(v) => write!(f, "vertex {v} is filed in the wrong cell"),
+            InvariantError::StaleTermState { deviation } => {
+                write!(
+                    f,
+                    "a term's incremental state deviates from recomputation by {deviation} (relative)"
+                )
+            }
         }
     }
 }

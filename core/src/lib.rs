@@ -68,6 +68,6 @@ pub use mesh::{Mesh, MeshData, Ring, MAX_DEGREE, MIN_DEGREE};
 pub use nalgebra;
 pub use rand_core;
 pub use term::{
-    BondFlip, Delta, EnergyTerm, FnTerm, GeometryLevel, NormalTiming, PatchVertex, ProteinExchange, Requirements,
-    VertexMove,
+    BondFlip, Change, Delta, EnergyTerm, FnTerm, GeometryLevel, NormalTiming, PatchVertex, ProteinExchange,
+    Requirements, VertexMove,
 };

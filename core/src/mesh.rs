@@ -579,7 +579,7 @@ impl Mesh {
         rng: &mut R,
     ) -> Result<(), MeshError> {
         if !c0.is_finite() {
-            return Err(MeshError::NonFiniteCurvature(usize::MAX));
+            return Err(MeshError::NonFiniteC0);
         }
         let free = self.n_vertices() - self.n_proteins();
         if count > free {

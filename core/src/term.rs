@@ -14,8 +14,26 @@
 //! never priced.
 //!
 //! Terms compose: `Option<T>` (an absent term, costs one branch), tuples of
-//! up to eight terms (static dispatch), `&T`, `Box<dyn EnergyTerm>` and
-//! `Vec<T>` (dynamic lists) all implement the trait.
+//! up to eight terms (static dispatch), `&T`, `&mut T`, `Box<dyn EnergyTerm>`
+//! and `Vec<T>` (dynamic lists) all implement the trait.
+//!
+//! # Global quantities: the commit hook
+//!
+//! A term whose price needs a global quantity (the enclosed volume, the
+//! total area) keeps it as incremental state instead of recomputing it per
+//! trial: it prices from the stored value plus the change in the patch, and
+//! the engine calls [`EnergyTerm::commit`] once per accepted move with the
+//! same change the term priced (the mesh still in the old state), where the
+//! term adds the change to its state. [`EnergyTerm::sync`] recomputes the
+//! state from scratch; the engine calls it when it is built, at the end of
+//! every sweep (so round-off cannot accumulate, and a run resumed from a
+//! checkpoint continues from the same bits as the uninterrupted run) and
+//! after any change that is not an MC move (new positions from a host, a
+//! rigid motion, replaced terms). [`Engine::check_invariants`] compares the
+//! state with a from-scratch value through [`EnergyTerm::state_deviation`].
+//! Stateless terms implement none of the three.
+//!
+//! [`Engine::check_invariants`]: crate::Engine::check_invariants
 //!
 //! # Writing a term
 //!
@@ -251,6 +269,20 @@ pub struct ProteinExchange {
     pub c: f64,
 }
 
+/// An accepted move, as handed to [`EnergyTerm::commit`]: the proposal the
+/// terms priced. The patch of a vertex move or flip is always the full patch
+/// ([`GeometryLevel::Patch`]), whatever level the terms asked for when
+/// pricing.
+#[derive(Clone, Copy, Debug)]
+pub enum Change<'a> {
+    /// A vertex move.
+    VertexMove(VertexMove<'a>),
+    /// A bond flip.
+    BondFlip(BondFlip<'a>),
+    /// A protein exchange.
+    ProteinExchange(ProteinExchange),
+}
+
 /// An energy or work term: prices proposed moves locally.
 ///
 /// Required: [`requirements`](EnergyTerm::requirements) and
@@ -260,8 +292,10 @@ pub struct ProteinExchange {
 /// report their global total through [`total`](EnergyTerm::total), which
 /// tests compare against the summed local deltas; work terms return `None`.
 ///
-/// A term must be a pure function of the mesh and the proposal: the engine
-/// may evaluate a proposal and discard it.
+/// A term's price must be a pure function of the mesh, the proposal and the
+/// term's state: the engine may evaluate a proposal and discard it. State
+/// changes only in [`commit`](EnergyTerm::commit) and
+/// [`sync`](EnergyTerm::sync) (see the module docs).
 pub trait EnergyTerm {
     /// A short name for reports (defaults to the type name).
     fn name(&self) -> &'static str {
@@ -297,8 +331,31 @@ pub trait EnergyTerm {
             f(self.name(), t);
         }
     }
+
+    /// Called once per accepted move, with the change the term priced and
+    /// the mesh still in the old state: update incremental state here
+    /// (default: none).
+    #[inline]
+    fn commit(&mut self, _mesh: &Mesh, _change: &Change<'_>) {}
+
+    /// Recomputes incremental state from the mesh (default: none).
+    #[inline]
+    fn sync(&mut self, _mesh: &Mesh) {}
+
+    /// How far incremental state is from its from-scratch value, as a
+    /// relative deviation (default 0); [`Engine::check_invariants`] fails
+    /// above `1e-9`.
+    ///
+    /// [`Engine::check_invariants`]: crate::Engine::check_invariants
+    fn state_deviation(&self, _mesh: &Mesh) -> f64 {
+        0.0
+    }
 }
 
+/// A shared reference prices like the term itself but cannot update its
+/// incremental state ([`EnergyTerm::commit`] and [`EnergyTerm::sync`] do
+/// nothing, which [`EnergyTerm::state_deviation`] then reports): hold a
+/// stateful term by value, boxed or through `&mut T`.
 impl<T: EnergyTerm + ?Sized> EnergyTerm for &T {
     fn name(&self) -> &'static str {
         (**self).name()
@@ -323,6 +380,47 @@ impl<T: EnergyTerm + ?Sized> EnergyTerm for &T {
     }
     fn for_each_total(&self, mesh: &Mesh, f: &mut dyn FnMut(&'static str, f64)) {
         (**self).for_each_total(mesh, f)
+    }
+    fn state_deviation(&self, mesh: &Mesh) -> f64 {
+        (**self).state_deviation(mesh)
+    }
+}
+
+impl<T: EnergyTerm + ?Sized> EnergyTerm for &mut T {
+    fn name(&self) -> &'static str {
+        (**self).name()
+    }
+    fn requirements(&self) -> Requirements {
+        (**self).requirements()
+    }
+    #[inline]
+    fn vertex_move(&self, mesh: &Mesh, mv: &VertexMove<'_>) -> Delta {
+        (**self).vertex_move(mesh, mv)
+    }
+    #[inline]
+    fn bond_flip(&self, mesh: &Mesh, flip: &BondFlip<'_>) -> Delta {
+        (**self).bond_flip(mesh, flip)
+    }
+    #[inline]
+    fn protein_exchange(&self, mesh: &Mesh, ex: &ProteinExchange) -> Delta {
+        (**self).protein_exchange(mesh, ex)
+    }
+    fn total(&self, mesh: &Mesh) -> Option<f64> {
+        (**self).total(mesh)
+    }
+    fn for_each_total(&self, mesh: &Mesh, f: &mut dyn FnMut(&'static str, f64)) {
+        (**self).for_each_total(mesh, f)
+    }
+    #[inline]
+    fn commit(&mut self, mesh: &Mesh, change: &Change<'_>) {
+        (**self).commit(mesh, change)
+    }
+    #[inline]
+    fn sync(&mut self, mesh: &Mesh) {
+        (**self).sync(mesh)
+    }
+    fn state_deviation(&self, mesh: &Mesh) -> f64 {
+        (**self).state_deviation(mesh)
     }
 }
 
@@ -350,6 +448,17 @@ impl<T: EnergyTerm + ?Sized> EnergyTerm for alloc::boxed::Box<T> {
     }
     fn for_each_total(&self, mesh: &Mesh, f: &mut dyn FnMut(&'static str, f64)) {
         (**self).for_each_total(mesh, f)
+    }
+    #[inline]
+    fn commit(&mut self, mesh: &Mesh, change: &Change<'_>) {
+        (**self).commit(mesh, change)
+    }
+    #[inline]
+    fn sync(&mut self, mesh: &Mesh) {
+        (**self).sync(mesh)
+    }
+    fn state_deviation(&self, mesh: &Mesh) -> f64 {
+        (**self).state_deviation(mesh)
     }
 }
 
@@ -396,6 +505,21 @@ impl<T: EnergyTerm> EnergyTerm for Option<T> {
             t.for_each_total(mesh, f)
         }
     }
+    #[inline]
+    fn commit(&mut self, mesh: &Mesh, change: &Change<'_>) {
+        if let Some(t) = self {
+            t.commit(mesh, change)
+        }
+    }
+    #[inline]
+    fn sync(&mut self, mesh: &Mesh) {
+        if let Some(t) = self {
+            t.sync(mesh)
+        }
+    }
+    fn state_deviation(&self, mesh: &Mesh) -> f64 {
+        self.as_ref().map_or(0.0, |t| t.state_deviation(mesh))
+    }
 }
 
 /// A list of terms (e.g. `Vec<Box<dyn EnergyTerm>>`) is their sum.
@@ -425,6 +549,30 @@ impl<T: EnergyTerm> EnergyTerm for alloc::vec::Vec<T> {
         for t in self {
             t.for_each_total(mesh, f);
         }
+    }
+    #[inline]
+    fn commit(&mut self, mesh: &Mesh, change: &Change<'_>) {
+        for t in self.iter_mut() {
+            t.commit(mesh, change);
+        }
+    }
+    fn sync(&mut self, mesh: &Mesh) {
+        for t in self.iter_mut() {
+            t.sync(mesh);
+        }
+    }
+    fn state_deviation(&self, mesh: &Mesh) -> f64 {
+        self.iter().fold(0.0, |d, t| max_deviation(d, t.state_deviation(mesh)))
+    }
+}
+
+/// The larger of two deviations, NaN winning (a NaN state is stale).
+#[inline]
+fn max_deviation(a: f64, b: f64) -> f64 {
+    if a.is_nan() || b > a || b.is_nan() {
+        b
+    } else {
+        a
     }
 }
 
@@ -478,6 +626,19 @@ macro_rules! tuple_term {
             }
             fn for_each_total(&self, mesh: &Mesh, f: &mut dyn FnMut(&'static str, f64)) {
                 $(self.$idx.for_each_total(mesh, f);)+
+            }
+            #[inline]
+            fn commit(&mut self, mesh: &Mesh, change: &Change<'_>) {
+                $(self.$idx.commit(mesh, change);)+
+            }
+            #[inline]
+            fn sync(&mut self, mesh: &Mesh) {
+                $(self.$idx.sync(mesh);)+
+            }
+            fn state_deviation(&self, mesh: &Mesh) -> f64 {
+                let d = 0.0;
+                $(let d = max_deviation(d, self.$idx.state_deviation(mesh));)+
+                d
             }
         }
     };

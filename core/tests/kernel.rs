@@ -174,22 +174,59 @@ fn displacement_proposals_have_the_specified_distributions() {
     }
 }
 
-#[test]
-fn random_vertex_order_visits_vertices_uniformly() {
-    // With Random order the engine draws indices uniformly; a pure-constraint
-    // run must still keep every invariant.
+/// Counts how often each vertex is handed to the terms (a test probe).
+struct VisitCounter(std::cell::RefCell<Vec<u64>>);
+
+impl minicell_core::EnergyTerm for VisitCounter {
+    fn requirements(&self) -> minicell_core::Requirements {
+        minicell_core::Requirements::NONE
+    }
+    fn vertex_move(&self, _mesh: &minicell_core::Mesh, mv: &minicell_core::VertexMove<'_>) -> Delta {
+        self.0.borrow_mut()[mv.vertex] += 1;
+        Delta::ZERO
+    }
+}
+
+/// Vertex visits per sweep under `order`, with a step so small that every
+/// trial reaches the terms (no bond leaves the window).
+fn visit_counts(order: VertexOrder, sweeps: u64) -> Vec<u64> {
     let config = EngineConfig {
         moves: MoveParams {
-            vertex_order: VertexOrder::Random,
+            step_size: 1e-4,
+            vertex_order: order,
+            flips_per_vertex: 0.0,
             ..MoveParams::default()
         },
         ..EngineConfig::default()
     };
-    let mut engine = Engine::new(builder::dipyramid(5).unwrap(), (), config).unwrap();
+    let mesh = builder::dipyramid(5).unwrap();
+    let n = mesh.n_vertices();
+    let counter = VisitCounter(std::cell::RefCell::new(vec![0; n]));
+    let mut engine = Engine::new(mesh, counter, config).unwrap();
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(1);
-    engine.run(50, &mut rng);
-    assert_eq!(engine.stats().vertex.attempted, 50 * 127);
+    engine.run(sweeps, &mut rng);
+    assert_eq!(engine.stats().vertex.attempted, sweeps * n as u64);
+    assert_eq!(engine.stats().vertex.invalid, 0, "some trial did not reach the terms");
     engine.check_invariants().unwrap();
+    let counts = engine.terms().0.borrow().clone();
+    counts
+}
+
+#[test]
+fn random_vertex_order_visits_vertices_uniformly() {
+    // 400 sweeps × 127 vertices: 400 visits expected per vertex; a vertex
+    // that is never drawn (a draw in [0, N−1)) adds ≈ 400 to χ² (expected
+    // 126 for a uniform draw), far above the 0.1 % critical value 181.
+    let counts = visit_counts(VertexOrder::Random, 400);
+    let x = chi2_uniform(&counts);
+    let crit = chi2_crit(counts.len() - 1);
+    println!(
+        "random order: chi2 = {x:.1} on {} dof (0.1 % point {crit:.1})",
+        counts.len() - 1
+    );
+    assert!(x < crit, "vertex visits are not uniform: chi2 = {x} > {crit}");
+    // and the sequential order visits each vertex exactly once per sweep
+    assert!(visit_counts(VertexOrder::Sequential, 3).iter().all(|&c| c == 3));
 }
 
 #[test]
@@ -371,7 +408,13 @@ fn host_edits_are_validated_and_leave_the_state_consistent() {
     e.set_protein(5, Some(1.0)).unwrap();
     assert!(e.mesh().is_protein(5) && e.mesh().spontaneous_curvature(5) == 1.0);
     assert!(e.set_protein(5, Some(f64::NAN)).is_err());
-    assert!(e.set_protein(10_000, None).is_err());
+    assert_eq!(
+        e.set_protein(10_000, None),
+        Err(minicell_core::MeshError::NoSuchVertex {
+            vertex: 10_000,
+            count: e.mesh().n_vertices()
+        })
+    );
     // a forced vertex move obeys the constraints but not the energy
     let i = 7;
     let p = e.mesh().position(i);

@@ -505,7 +505,7 @@ where
 {
     let e0 = global_energy(engine.terms(), engine.mesh());
     let mut s = IdentitySums::default();
-    let mut probe = engine.clone();
+    let probe = engine;
     let n = engine.mesh().n_vertices();
     let nb = engine.mesh().n_bonds();
     for trial in 0..k {

@@ -35,7 +35,7 @@ fn check_term<T: EnergyTerm + Copy>(term: T) {
     let (mut moves, mut flips) = (0, 0);
     for (nshell, sweeps) in [(3usize, 0u64), (4, 3), (6, 5)] {
         let mesh = relaxed(nshell, sweeps, nshell as u64);
-        let mut e = Engine::new(mesh, term, EngineConfig::default()).unwrap();
+        let e = Engine::new(mesh, term, EngineConfig::default()).unwrap();
         let n = e.mesh().n_vertices();
         let before = term.total(e.mesh()).unwrap();
         // vertex moves: price, then apply to a copy and recompute
@@ -111,7 +111,7 @@ fn apex_push_volume_by_hand() {
     let dv =
         minicell_custom_term::six_volume_change_of_move(&mesh, 0, &(mesh.position(0) + vec3(0.0, 0.0, delta))) / 6.0;
     assert!((dv - pentagon * delta / 3.0).abs() < 1e-14, "{dv}");
-    let mut e = Engine::new(mesh, PressureVolume::new(2.0).unwrap(), EngineConfig::default()).unwrap();
+    let e = Engine::new(mesh, PressureVolume::new(2.0).unwrap(), EngineConfig::default()).unwrap();
     let p = e.evaluate_vertex_move(0, vec3(0.0, 0.0, delta));
     assert!((p.delta.energy + 2.0 * pentagon * delta / 3.0).abs() < 1e-14);
 }

@@ -110,7 +110,7 @@ proptest! {
         };
         let after = moved(e.mesh(), i, d);
         let (n0, n1) = (normal_from_scratch(e.mesh(), i), normal_from_scratch(&after, i));
-        let mut back_engine = Engine::new(after, term(&s), EngineConfig::default()).unwrap();
+        let back_engine = Engine::new(after, term(&s), EngineConfig::default()).unwrap();
         let back = back_engine.evaluate_vertex_move(i, -d);
         prop_assert!(back.valid, "the reverse of a valid move is valid");
         let sign = if s.pre_move { 1.0 } else { -1.0 };
@@ -143,11 +143,42 @@ proptest! {
 /// within 4 ± 0.15). Checked on an irregular mesh, on every vertex where the
 /// move is valid at all step sizes and the remainder at s = 0.04 exceeds
 /// 2·10⁻⁴ (58 of 127 vertices; below that the s³ term is comparable).
+/// Negative control for `work_equals_direct_evaluation`: a price 1 % too
+/// large, and the pre-move normal where the post-move one is expected, both
+/// miss the direct evaluation by far more than its tolerance.
+#[test]
+fn direct_evaluation_detects_a_wrong_price() {
+    let s = Scene {
+        nshell: 4,
+        relax: 2,
+        seed: 9,
+        force: 2.0,
+        protein_fraction: 1.0,
+        pre_move: false,
+    };
+    let mut e = build(&s);
+    let d = vec3(0.08, -0.05, 0.06);
+    let (i, delta) = first_valid_move(&mut e, 0, d).unwrap();
+    let expected = -s.force * normal_from_scratch(&moved(e.mesh(), i, d), i).dot(&d);
+    let tolerance = 1e-13 * s.force;
+    assert!((delta.work - expected).abs() <= tolerance);
+    let off = (1.01 * delta.work - expected).abs();
+    let pre = Engine::new(
+        e.mesh().clone(),
+        term(&Scene { pre_move: true, ..s }),
+        EngineConfig::default(),
+    )
+    .unwrap();
+    let timing = (pre.evaluate_vertex_move(i, d).delta.work - expected).abs();
+    println!("misses of the direct evaluation: price x1.01 {off:.2e}, pre-move normal {timing:.2e}, tolerance {tolerance:.0e}");
+    assert!(off > 1e6 * tolerance && timing > 1e6 * tolerance);
+}
+
 #[test]
 fn forward_then_back_remainder_is_second_order() {
     let mesh = with_proteins(relaxed_dipyramid(5, 3, 11), 127, 1.0, 0);
     let f = ActiveForce::new(2.0).unwrap();
-    let mut e = Engine::new(mesh, f, EngineConfig::default()).unwrap();
+    let e = Engine::new(mesh, f, EngineConfig::default()).unwrap();
     let u = vec3(0.48, -0.6, 0.64); // unit
     let mut checked = 0;
     for i in 0..e.mesh().n_vertices() {
@@ -158,7 +189,7 @@ fn forward_then_back_remainder_is_second_order() {
             if !p.valid {
                 break;
             }
-            let mut back = Engine::new(moved(e.mesh(), i, d), f, EngineConfig::default()).unwrap();
+            let back = Engine::new(moved(e.mesh(), i, d), f, EngineConfig::default()).unwrap();
             rem.push(p.delta.work + back.evaluate_vertex_move(i, -d).delta.work);
         }
         if rem.len() < 4 {
@@ -225,7 +256,7 @@ fn flat_patch_tangential_move_is_free_normal_move_is_minus_f_delta() {
     assert!(flat.len() >= 50, "{} flat vertices", flat.len());
     for timing in [NormalTiming::PostMove, NormalTiming::PreMove] {
         let force = 2.5;
-        let mut e = Engine::new(
+        let e = Engine::new(
             mesh.clone(),
             ActiveForce::new(force).unwrap().with_normal(timing),
             EngineConfig::default(),
@@ -272,7 +303,7 @@ fn apex_moved_along_the_axis() {
     mesh.set_protein(bottom, Some(1.0));
     let force = 2.0;
     for timing in [NormalTiming::PostMove, NormalTiming::PreMove] {
-        let mut e = Engine::new(
+        let e = Engine::new(
             mesh.clone(),
             ActiveForce::new(force).unwrap().with_normal(timing),
             EngineConfig::default(),

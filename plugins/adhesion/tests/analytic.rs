@@ -73,7 +73,7 @@ fn band_edges_and_signs() {
     pos[bottom].z = 2.0; // exactly (the shift may round)
     m.set_positions_unchecked(&pos);
     assert_eq!(m.position(bottom).z, 2.0);
-    let mut e = Engine::new(m, t, EngineConfig::default()).unwrap();
+    let e = Engine::new(m, t, EngineConfig::default()).unwrap();
     let down = e.evaluate_vertex_move(bottom, vec3(0.0, 0.0, -0.0625));
     assert!(down.valid);
     assert_eq!(down.delta, Delta::energy(-2.0));
@@ -83,7 +83,7 @@ fn band_edges_and_signs() {
     assert_eq!(sideways.delta, Delta::ZERO);
     // a vertex in the band leaving it upward costs +E_ad
     let m2 = with_positions(e.mesh(), |p| p - vec3(0.0, 0.0, 0.0625));
-    let mut e2 = Engine::new(m2, t, EngineConfig::default()).unwrap();
+    let e2 = Engine::new(m2, t, EngineConfig::default()).unwrap();
     assert_eq!(
         e2.evaluate_vertex_move(bottom, vec3(0.0, 0.0, 0.0625)).delta,
         Delta::energy(2.0)
@@ -102,7 +102,7 @@ fn band_edges_and_signs() {
         Outcome::Forbidden
     );
     // … and invalid with the wall; z' = z_ad exactly is allowed
-    let mut e4 = Engine::new(
+    let e4 = Engine::new(
         e3.mesh().clone(),
         t,
         EngineConfig {

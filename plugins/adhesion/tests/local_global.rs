@@ -86,7 +86,7 @@ proptest! {
         dz in -0.2..0.2f64,
         targeted in any::<bool>(),
     ) {
-        let mut e = build(&s);
+        let e = build(&s);
         let i = by_distance_to_band_edge(&e)[rank];
         // targeted: aim z' at `dz / 4` from the nearer band edge, so that
         // about half of these moves cross it

@@ -231,7 +231,7 @@ proptest! {
             return Ok(());
         };
         let after = flipped(e.mesh(), b);
-        let mut back = Engine::new(after, *e.terms(), EngineConfig::default()).unwrap();
+        let back = Engine::new(after, *e.terms(), EngineConfig::default()).unwrap();
         let p = back.evaluate_flip(b);
         prop_assert!(p.valid, "the reverse flip must be valid");
         let scale = e.terms().total(e.mesh()).unwrap().abs().max(1.0);

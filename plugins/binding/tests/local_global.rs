@@ -91,7 +91,7 @@ proptest! {
         let t = e.terms();
         check(t, t.total(e.mesh()).unwrap(), t.total(&after).unwrap(), delta, &format!("flip of {:?}", e.mesh().bond(b)))?;
         // and flipping back is priced at exactly minus that
-        let mut back = Engine::new(after, *t, EngineConfig::default()).unwrap();
+        let back = Engine::new(after, *t, EngineConfig::default()).unwrap();
         prop_assert_eq!(back.evaluate_flip(b).delta.energy, -delta.energy);
     }
 

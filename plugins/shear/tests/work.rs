@@ -124,7 +124,7 @@ proptest! {
         let d = vec3(dx, dy, dz);
         let z_ad = (mesh.position(i) + d).z; // exactly the trial height
         let term = Shear::new(s.a.max(0.001), 0.0, s.dir(), z_ad).unwrap();
-        let mut e = Engine::new(mesh, term, EngineConfig::default()).unwrap();
+        let e = Engine::new(mesh, term, EngineConfig::default()).unwrap();
         let p = e.evaluate_vertex_move(i, d);
         if p.valid {
             prop_assert_eq!(p.delta, Delta::ZERO, "move of {} by {:?} to z' = z_ad", i, d);
@@ -152,7 +152,7 @@ proptest! {
         let after = moved(e.mesh(), i, d);
         let (n0, n1) = (normal_from_scratch(e.mesh(), i), normal_from_scratch(&after, i));
         let (z0, z1) = (e.mesh().position(i).z, after.position(i).z);
-        let mut back_engine = Engine::new(after, *e.terms(), EngineConfig::default()).unwrap();
+        let back_engine = Engine::new(after, *e.terms(), EngineConfig::default()).unwrap();
         let back = back_engine.evaluate_vertex_move(i, -d);
         prop_assert!(back.valid);
         let (n_fwd, n_back) = if s.pre_move { (n0, n1) } else { (n1, n0) };
@@ -205,7 +205,7 @@ proptest! {
         let mut m = e.mesh().clone();
         m.rotate_about_z(rot, 0.0, 0.0);
         let rs = Scene { angle: s.angle + rot, ..s.clone() };
-        let mut er = Engine::new(m, rs.term(e.terms().z_ad()), EngineConfig::default()).unwrap();
+        let er = Engine::new(m, rs.term(e.terms().z_ad()), EngineConfig::default()).unwrap();
         let rd = vec3(rot.cos() * d.x - rot.sin() * d.y, rot.sin() * d.x + rot.cos() * d.y, d.z);
         let p = er.evaluate_vertex_move(i, rd);
         prop_assert!(p.valid);
@@ -233,7 +233,7 @@ fn forward_then_back_remainder_is_second_order() {
     let mesh = relaxed_dipyramid(5, 3, 11);
     let z_ad = mesh.min_z();
     let term = Shear::new(0.2, 0.0, vec3(1.0, 0.0, 0.0), z_ad).unwrap();
-    let mut e = Engine::new(mesh, term, EngineConfig::default()).unwrap();
+    let e = Engine::new(mesh, term, EngineConfig::default()).unwrap();
     let u = vec3(0.48, -0.6, 0.64);
     let mut checked = 0;
     for i in 0..e.mesh().n_vertices() {
@@ -244,7 +244,7 @@ fn forward_then_back_remainder_is_second_order() {
             if !p.valid {
                 break;
             }
-            let mut back = Engine::new(moved(e.mesh(), i, d), term, EngineConfig::default()).unwrap();
+            let back = Engine::new(moved(e.mesh(), i, d), term, EngineConfig::default()).unwrap();
             rem.push(p.delta.work + back.evaluate_vertex_move(i, -d).delta.work);
         }
         if rem.len() < 4 || rem[0].abs() < 1e-4 {
@@ -292,7 +292,7 @@ fn flat_patch_normal_move_is_free() {
     for timing in [NormalTiming::PostMove, NormalTiming::PreMove] {
         for dir in [vec3(1.0, 0.0, 0.0), vec3(-0.6, 0.8, 0.0)] {
             let term = Shear::new(0.05, 0.3, dir, z_ad).unwrap().with_normal(timing);
-            let mut e = Engine::new(mesh.clone(), term, EngineConfig::default()).unwrap();
+            let e = Engine::new(mesh.clone(), term, EngineConfig::default()).unwrap();
             for &(i, n) in &flat {
                 for delta in [0.1, -0.1, 0.02] {
                     let p = e.evaluate_vertex_move(i, n * delta);
@@ -328,7 +328,7 @@ fn hand_computed_tangential_move_on_a_face() {
     let edge = vec3(c36, -s36, 0.0);
     let (a, delta) = (0.01, 0.1);
     for (v, expected_factor) in [(vec3(1.0, 0.0, 0.0), -c36), (vec3(0.0, 1.0, 0.0), s36)] {
-        let mut e = Engine::new(
+        let e = Engine::new(
             mesh.clone(),
             Shear::new(a, 0.0, v, z_ad).unwrap(),
             EngineConfig::default(),
@@ -416,7 +416,7 @@ fn rigid_translation_of_the_octahedron() {
             pos[i] -= delta;
             let mut before = translated.clone();
             before.set_positions_unchecked(&pos);
-            let mut e = Engine::new(before, term, EngineConfig::default()).unwrap();
+            let e = Engine::new(before, term, EngineConfig::default()).unwrap();
             let p = e.evaluate_vertex_move(i, delta);
             assert!(p.valid);
             w += p.delta.work;
