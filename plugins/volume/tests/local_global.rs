@@ -1,0 +1,238 @@
+//! Local vs global for the volume terms.
+//!
+//! Random valid meshes (dipyramids of `nshell` 2–6 relaxed by 0–4 sweeps of
+//! accepted random moves and flips), random pressures, stiffnesses and
+//! targets: the price of a vertex move or a flip equals
+//! `total(after) − total(before)` (relative 1e-10, absolute 1e-9), "after"
+//! being the move applied to a copy. For the constraint the price comes
+//! from the term's incremental volume, so the property also checks that the
+//! state is right. Case counts: 128 per property.
+
+use minicell_testkit as common;
+
+use common::*;
+use minicell_core::{
+    vec3, BondFlip, Change, Delta, EnergyTerm, Engine, EngineConfig, InvariantError, Mesh, Outcome, Requirements,
+    VertexMove,
+};
+use minicell_volume::{Pressure, VolumeConstraint};
+use proptest::prelude::*;
+
+#[derive(Clone, Debug)]
+struct Scene {
+    nshell: usize,
+    relax: u64,
+    seed: u64,
+    /// Δp, or K_V for the constraint.
+    strength: f64,
+    /// Target volume relative to the mesh's volume.
+    target: f64,
+}
+
+fn scene() -> impl Strategy<Value = Scene> {
+    (
+        2usize..=6,
+        0u64..=4,
+        0u64..1000,
+        prop_oneof![Just(1.0), -10.0..10.0f64],
+        prop_oneof![Just(1.0), 0.8..1.2f64],
+    )
+        .prop_map(|(nshell, relax, seed, strength, target)| Scene {
+            nshell,
+            relax,
+            seed,
+            strength,
+            target,
+        })
+}
+
+fn pressure(s: &Scene) -> Engine<Pressure> {
+    let mesh = relaxed_dipyramid(s.nshell, s.relax, s.seed);
+    Engine::new(mesh, Pressure::new(s.strength).unwrap(), EngineConfig::default()).unwrap()
+}
+
+fn constraint(s: &Scene) -> Engine<VolumeConstraint> {
+    let mesh = relaxed_dipyramid(s.nshell, s.relax, s.seed);
+    let v0 = s.target * mesh.volume();
+    let k = s.strength.abs();
+    Engine::new(mesh, VolumeConstraint::new(k, v0).unwrap(), EngineConfig::default()).unwrap()
+}
+
+fn check<T: EnergyTerm>(term: &T, before: &Mesh, after: &Mesh, delta: Delta, what: &str) -> Result<(), TestCaseError> {
+    prop_assert_eq!(delta.work, 0.0, "{}: volume terms are conservative", what);
+    let (b, a) = (term.total(before).unwrap(), term.total(after).unwrap());
+    let global = a - b;
+    prop_assert!(
+        (delta.energy - global).abs() <= tol(global.abs().max(b.abs())),
+        "{what}: local {} vs total(after) − total(before) = {a} − {b} = {global}",
+        delta.energy
+    );
+    Ok(())
+}
+
+proptest! {
+    #![proptest_config(cases(128))]
+
+    #[test]
+    fn pressure_vertex_move_delta_equals_global_difference(
+        s in scene(),
+        start in 0usize..1000,
+        dx in -0.2..0.2f64,
+        dy in -0.2..0.2f64,
+        dz in -0.2..0.2f64,
+    ) {
+        let mut e = pressure(&s);
+        let d = vec3(dx, dy, dz);
+        let Some((i, delta)) = first_valid_move(&mut e, start, d) else {
+            return Ok(());
+        };
+        check(e.terms(), e.mesh(), &moved(e.mesh(), i, d), delta, &format!("move of {i}"))?;
+    }
+
+    #[test]
+    fn pressure_flip_delta_equals_global_difference(s in scene(), start in 0usize..100_000) {
+        let mut e = pressure(&s);
+        let Some((b, delta)) = first_valid_flip(&mut e, start) else {
+            return Ok(());
+        };
+        check(e.terms(), e.mesh(), &flipped(e.mesh(), b), delta, &format!("flip of {b}"))?;
+    }
+
+    #[test]
+    fn constraint_vertex_move_delta_equals_global_difference(
+        s in scene(),
+        start in 0usize..1000,
+        dx in -0.2..0.2f64,
+        dy in -0.2..0.2f64,
+        dz in -0.2..0.2f64,
+    ) {
+        let mut e = constraint(&s);
+        let d = vec3(dx, dy, dz);
+        let Some((i, delta)) = first_valid_move(&mut e, start, d) else {
+            return Ok(());
+        };
+        check(e.terms(), e.mesh(), &moved(e.mesh(), i, d), delta, &format!("move of {i}"))?;
+    }
+
+    #[test]
+    fn constraint_flip_delta_equals_global_difference(s in scene(), start in 0usize..100_000) {
+        let mut e = constraint(&s);
+        let Some((b, delta)) = first_valid_flip(&mut e, start) else {
+            return Ok(());
+        };
+        check(e.terms(), e.mesh(), &flipped(e.mesh(), b), delta, &format!("flip of {b}"))?;
+    }
+}
+
+/// Trial moves and flips without the end-of-sweep re-sync: the tracked
+/// volume follows the mesh (checked by `check_invariants` after every
+/// accepted move), and the running sum of prices equals the change of the
+/// total.
+fn trajectory<T: EnergyTerm + Clone>(term: T, moves: u64, seed: u64) -> (Engine<T>, u64) {
+    let mesh = relaxed_dipyramid(5, 2, seed);
+    let mut e = Engine::new(mesh, term, EngineConfig::default()).unwrap();
+    let w0 = e.terms().total(e.mesh()).unwrap();
+    let mut r = rng(seed);
+    let (n, nb) = (e.mesh().n_vertices(), e.mesh().n_bonds());
+    let mut accepted = 0;
+    for t in 0..moves {
+        let o = if t % 4 == 3 {
+            let b = minicell_core::math::uniform_index(&mut r, nb);
+            e.try_flip(b, &mut r)
+        } else {
+            let d = e.propose_displacement(&mut r);
+            e.try_vertex_move((t as usize) % n, d, &mut r)
+        };
+        if o == Outcome::Accepted {
+            accepted += 1;
+            if let Err(err) = e.check_invariants() {
+                panic!("after {accepted} accepted moves: {err}");
+            }
+        }
+    }
+    let wf = e.terms().total(e.mesh()).unwrap();
+    let diff = e.energy_sum() - (wf - w0);
+    println!(
+        "{}: {accepted} accepted, W0 {w0}, Wf {wf}, deviation {diff:e}",
+        e.terms().name()
+    );
+    assert!(
+        diff.abs() <= 1e-9 * (1.0 + wf.abs().max(w0.abs())),
+        "running sum off by {diff}"
+    );
+    (e, accepted)
+}
+
+#[test]
+fn tracked_volume_follows_an_accepted_trajectory() {
+    let mesh = relaxed_dipyramid(5, 2, 7);
+    let v = mesh.volume();
+    // a target 10 % above the start: the constraint inflates the vesicle
+    let (e, accepted) = trajectory(VolumeConstraint::new(0.5, 1.1 * v).unwrap(), 20_000, 7);
+    assert!(accepted > 5_000);
+    let (tracked, scratch) = (e.terms().volume(), e.mesh().volume());
+    assert!((tracked - scratch).abs() <= 1e-10 * scratch, "{tracked} vs {scratch}");
+    assert!(scratch > v, "volume {scratch} did not grow from {v}");
+    // the pressure's sign decides: without bending the surface crumples,
+    // so compare an inflating with a deflating pressure from the same start
+    let (up, accepted) = trajectory(Pressure::new(1.0).unwrap(), 20_000, 8);
+    assert!(accepted > 5_000);
+    let (down, _) = trajectory(Pressure::new(-1.0).unwrap(), 20_000, 8);
+    let (vu, vd) = (up.mesh().volume(), down.mesh().volume());
+    assert!(vu > vd, "volume {vu} at dp = +1 is not above {vd} at dp = -1");
+}
+
+/// The constraint with its commit hook cut off (a planted fault).
+#[derive(Clone)]
+struct NoCommit(VolumeConstraint);
+
+impl EnergyTerm for NoCommit {
+    fn requirements(&self) -> Requirements {
+        self.0.requirements()
+    }
+    fn vertex_move(&self, mesh: &Mesh, mv: &VertexMove<'_>) -> Delta {
+        self.0.vertex_move(mesh, mv)
+    }
+    fn bond_flip(&self, mesh: &Mesh, flip: &BondFlip<'_>) -> Delta {
+        self.0.bond_flip(mesh, flip)
+    }
+    fn total(&self, mesh: &Mesh) -> Option<f64> {
+        self.0.total(mesh)
+    }
+    fn commit(&mut self, _mesh: &Mesh, _change: &Change<'_>) {}
+    fn sync(&mut self, mesh: &Mesh) {
+        self.0.sync(mesh)
+    }
+    fn state_deviation(&self, mesh: &Mesh) -> f64 {
+        self.0.state_deviation(mesh)
+    }
+}
+
+/// Negative control: without the commit, `check_invariants` reports the
+/// stale state after the first accepted move, and the end-of-sweep re-sync
+/// repairs it.
+#[test]
+fn a_missing_commit_is_caught_by_check_invariants() {
+    let mesh = relaxed_dipyramid(4, 1, 3);
+    let v = mesh.volume();
+    let mut e = Engine::new(
+        mesh,
+        NoCommit(VolumeConstraint::new(1.0, v).unwrap()),
+        EngineConfig::default(),
+    )
+    .unwrap();
+    let mut r = rng(3);
+    let mut i = 0;
+    while e.try_vertex_move(i, e.propose_displacement(&mut r), &mut r) != Outcome::Accepted {
+        i += 1;
+    }
+    match e.check_invariants() {
+        Err(InvariantError::StaleTermState { deviation }) => {
+            println!("stale state caught, relative deviation {deviation:e}");
+            assert!(deviation > 1e-9);
+        }
+        other => panic!("a stale volume was not caught: {other:?}"),
+    }
+    e.sweep(&mut r);
+    e.check_invariants().unwrap();
+}
