@@ -168,7 +168,7 @@ fn degree_distribution_is_stationary_and_independent_of_the_start() {
 }
 
 #[test]
-#[ignore]
+#[ignore = "an exploration that prints the relaxation of the degree histogram and asserts nothing; run with --ignored --nocapture"]
 fn explore_relaxation() {
     for (name, m) in [("A", start_a()), ("B", start_b())] {
         let mut e = Engine::new(m, (), EngineConfig::default()).unwrap();

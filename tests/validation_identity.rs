@@ -465,7 +465,7 @@ fn env(name: &str, default: f64) -> f64 {
 
 /// Parameter exploration (not a check): `IDK=20 IDS=0.2 cargo test --test validation_identity explore -- --ignored --nocapture`.
 #[test]
-#[ignore]
+#[ignore = "an exploration that prints and asserts nothing; run with --ignored --nocapture and the ID* variables"]
 fn explore() {
     let s = Setup {
         nshell: env("IDN", 4.0) as usize,

@@ -204,7 +204,7 @@ fn milner_safran_fit_inverts_the_formula() {
 /// between the two κ within 3 σ (proportionality). The full table with more
 /// runs and sizes comes from `examples/validation_report.rs`.
 #[test]
-#[ignore]
+#[ignore = "long measurement: N = 1442, 4 runs of 40 000 sweeps (≈ 6 min CPU); run with --ignored --nocapture"]
 fn kappa_fit_is_proportional_to_kappa() {
     let mut ratios = Vec::new();
     for kappa in [20.0, 10.0] {

@@ -15,7 +15,7 @@
 //! of a vertex move comes exactly from the triangles around the moved
 //! vertex ([`volume_change_of_move`]) and that of a flip from the
 //! tetrahedron of its quadrilateral ([`volume_change_of_flip`]); neither
-//! needs patch geometry ([`GeometryLevel::None`]). Protein exchanges move
+//! needs patch geometry ([`minicell_core::GeometryLevel::None`]). Protein exchanges move
 //! nothing and cost nothing.
 //!
 //! Units: lengths in `l_min`, `Δp` in `k_BT / l_min³`, `K_V` in
