@@ -9,8 +9,9 @@
 //! ```
 //!
 //! `TERM` is `none` (bending only), `stretching` (bending + the local
-//! [`Stretching`]) or `constraint` (bending + the global [`AreaConstraint`],
-//! priced from its tracked area); `NSHELL` sizes the dipyramid (17: N =
+//! [`Stretching`]), `constraint` (bending + the global [`AreaConstraint`],
+//! priced from its tracked area) or `unused` (bending + both area terms as
+//! `None`: what a scene pays for terms it does not set); `NSHELL` sizes the dipyramid (17: N =
 //! 1 447, 30: N = 4 502), `SWEEPS` the run. The difference between two
 //! runs divided by `SWEEPS` is the cost of the term per sweep.
 
@@ -36,7 +37,7 @@ fn run<T: EnergyTerm>(terms: T, mesh: minicell_core::Mesh, sweeps: u64) {
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let usage = "usage: area_trials none|stretching|constraint NSHELL SWEEPS";
+    let usage = "usage: area_trials none|stretching|constraint|unused NSHELL SWEEPS";
     let [term, nshell, sweeps] = args.as_slice() else {
         eprintln!("{usage}");
         std::process::exit(2);
@@ -53,6 +54,7 @@ fn main() {
             run((bending, s), mesh, sweeps)
         }
         "constraint" => run((bending, AreaConstraint::new(1.0, a).unwrap()), mesh, sweeps),
+        "unused" => run((bending, None::<AreaConstraint>, None::<Stretching>), mesh, sweeps),
         _ => {
             eprintln!("{usage}");
             std::process::exit(2);
