@@ -414,6 +414,17 @@ impl Scene {
             .iter()
             .any(|s| s.physics.adhesion_strength != 0.0 || s.physics.shear_on())
     }
+
+    /// The substrate height that adhesion observables and `adhered` flags
+    /// are measured against: set when the scene has a wall or some stage
+    /// uses the substrate, `None` otherwise.
+    pub fn adhesion_plane(&self) -> Option<f64> {
+        if self.wall || self.uses_substrate() {
+            self.substrate_height
+        } else {
+            None
+        }
+    }
 }
 
 // ---------------------------------------------------------------------------

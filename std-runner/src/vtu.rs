@@ -187,6 +187,69 @@ pub fn snapshot_xml(mesh: &Mesh, d: &SnapshotData<'_>) -> String {
     s
 }
 
+/// Where and when a snapshot is taken, for [`snapshot_of`].
+#[derive(Clone, Copy, Debug)]
+pub struct SnapshotContext {
+    /// Global sweep count.
+    pub sweep: u64,
+    /// Stage index.
+    pub stage: usize,
+    /// Frame index.
+    pub frame: u64,
+    /// Substrate height for the `adhered` flags (`None`: no substrate, none adhered).
+    pub z_ad: Option<f64>,
+    /// The stage's adhesion cut-off `δz`.
+    pub adhesion_cutoff: f64,
+    /// Absolute flow direction of the stage, if shear is on.
+    pub flow: Option<[f64; 3]>,
+    /// The run's seed.
+    pub seed: u64,
+}
+
+/// Renders the snapshot of `mesh` under the stage's `terms`: the per-vertex
+/// fields (clusters, adhered flags, active and shear forces, bending
+/// energy, polarity angle) computed as the run loop computes them for its
+/// frames, so that a snapshot written on request equals the run's own.
+pub fn snapshot_of(mesh: &Mesh, terms: &crate::terms::Terms, cx: &SnapshotContext) -> String {
+    let n = mesh.n_vertices();
+    let cl = crate::observables::clusters(mesh);
+    let adhered: Vec<bool> = match cx.z_ad {
+        Some(z) => mesh
+            .positions()
+            .iter()
+            .map(|p| (0.0..cx.adhesion_cutoff).contains(&(p.z - z)))
+            .collect(),
+        None => vec![false; n],
+    };
+    let fa: Vec<Vec3> = (0..n)
+        .map(|i| terms.2.as_ref().map_or(Vec3::zeros(), |a| a.force_on(mesh, i)))
+        .collect();
+    let fs: Vec<Vec3> = (0..n)
+        .map(|i| terms.4.as_ref().map_or(Vec3::zeros(), |s| s.force_on(mesh, i)))
+        .collect();
+    let eb: Vec<f64> = (0..n)
+        .map(|i| terms.0.as_ref().map_or(0.0, |b| b.energy_of(mesh, i)))
+        .collect();
+    let fact = terms.2.as_ref().map_or(Vec3::zeros(), |a| a.total_force(mesh));
+    let th = crate::observables::polarity_angles(mesh, &fact);
+    snapshot_xml(
+        mesh,
+        &SnapshotData {
+            sweep: cx.sweep,
+            stage: cx.stage,
+            frame: cx.frame,
+            cluster_id: &cl.id,
+            adhered: &adhered,
+            active_force: &fa,
+            shear_force: &fs,
+            bending_energy: &eb,
+            theta: &th,
+            flow: cx.flow,
+            seed: cx.seed,
+        },
+    )
+}
+
 /// One `.pvd` entry.
 #[derive(Clone, Debug)]
 pub struct PvdEntry {
