@@ -563,11 +563,23 @@ impl Simulation {
     }
 
     /// The observables of the current state (the columns of
-    /// `observables.csv`), as a dict. The CoM velocity is measured from the
-    /// last frame, the acceptance rates since the last frame.
+    /// `observables.csv`), as a dict: at a frame, the frame's row; between
+    /// frames, measured now, with the CoM velocity and the acceptance
+    /// rates taken since the last frame.
     fn observables<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         let s = &self.state.get().inner;
         let st = &s.st;
+        if st.frames.last().is_some_and(|f| f.sweep == s.engine.sweeps()) && st.observables_len > 0 {
+            // At a frame: the run's own row (with the CoM velocity and the
+            // acceptance rates since the frame before).
+            let p = self.dir.join("observables.csv");
+            let rows = py.detach(|| analyze::read_observables(&p)).map_err(py_err)?;
+            if let Some(last) = rows.last().filter(|r| r.sweep == s.engine.sweeps()) {
+                let t = serde_json::to_string(last)
+                    .map_err(|e| PyRuntimeError::new_err(format!("observables: {e}")))?;
+                return json_loads(py, &t);
+            }
+        }
         let k = s.stage();
         let cx = FrameContext {
             frame: st.frames.len() as u64,

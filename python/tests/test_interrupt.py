@@ -1,0 +1,68 @@
+"""Ctrl-C during Simulation.run: KeyboardInterrupt, a consistent state, an
+exact continuation."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+import minicell
+from conftest import small_scene
+
+SCRIPT = r"""
+import json, sys
+import minicell
+sim = minicell.Simulation.from_scene(sys.argv[1], out=sys.argv[2])
+print("started", flush=True)
+try:
+    sim.run(progress=False)
+    print(json.dumps({"interrupted": False, "sweep": sim.sweep}), flush=True)
+except KeyboardInterrupt:
+    print(json.dumps({"interrupted": True, "sweep": sim.sweep, "finished": sim.finished}), flush=True)
+"""
+
+
+def test_ctrl_c_stops_with_a_consistent_state(tmp_path: Path) -> None:
+    scene = tmp_path / "long.toml"
+    # long enough that the interrupt lands mid-run on a loaded machine
+    scene.write_text(small_scene(s1=4000, s2=4000))
+    out = tmp_path / "run"
+    p = subprocess.Popen(
+        [sys.executable, "-c", SCRIPT, str(scene), str(out)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env={**os.environ, "PYTHONUNBUFFERED": "1"},
+    )
+    assert p.stdout is not None
+    assert p.stdout.readline().strip() == "started"
+    time.sleep(1.0)
+    p.send_signal(signal.SIGINT)
+    stdout, stderr = p.communicate(timeout=120)
+    assert p.returncode == 0, stderr
+    r = json.loads(stdout.strip().splitlines()[-1])
+    assert r["interrupted"] and not r["finished"], r
+    k = r["sweep"]
+    assert 0 < k < 8000
+
+    # the directory holds the state at sweep k; continuing it gives the
+    # uninterrupted run exactly
+    sim = minicell.Simulation.open(out)
+    assert sim.sweep == k
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "interrupted" and summary["sweeps_done"] == k
+    ref = minicell.Simulation.from_scene(scene)
+    ref.run(k, progress=False)
+    assert np.array_equal(ref.positions, sim.positions)
+    assert ref.rng_state == sim.rng_state
+    ref.run(300, progress=False)
+    sim.run(300, progress=False)
+    assert np.array_equal(ref.positions, sim.positions)
+    assert (out / "observables.csv").read_bytes() == (Path(ref.directory) / "observables.csv").read_bytes()
