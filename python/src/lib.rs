@@ -306,7 +306,17 @@ fn json_loads<'py>(py: Python<'py>, text: &str) -> PyResult<Bound<'py, PyAny>> {
 
 #[pymethods]
 impl Simulation {
-    /// Builds a simulation from a scene: a path, or TOML text.
+    /// Builds a simulation from a scene of the runner.
+    ///
+    /// `scene` is a path (a `PathLike`, or a one-line `str` ending in
+    /// `.toml` or naming an existing file) or the TOML text itself. It is
+    /// validated by the runner; an invalid scene raises `SceneError` with
+    /// the message `minicell run` prints. `source` names TOML text in
+    /// messages (default `<scene>`) and anchors a relative `mesh.input`.
+    /// `out` is the run directory (default: a new temporary one, removed
+    /// with the object); a non-empty one is refused unless `force`, which
+    /// removes only minicell's own outputs. Frame 0 and the checkpoint are
+    /// written before this returns.
     #[staticmethod]
     #[pyo3(signature = (scene, out=None, *, force=false, source=None))]
     fn from_scene(
@@ -344,8 +354,10 @@ impl Simulation {
         Ok(Simulation { dir, _tmp: None, state })
     }
 
-    /// Starts a new run directory from a checkpoint file (or a run
-    /// directory's checkpoint).
+    /// Starts a new run directory `out` (default: temporary) from a
+    /// checkpoint file, or from a run directory's checkpoint. The new
+    /// directory's tables start at the checkpoint; the trajectory continues
+    /// exactly as the original run's.
     #[staticmethod]
     #[pyo3(signature = (path, out=None, *, force=false))]
     fn load_checkpoint(py: Python<'_>, path: PathBuf, out: Option<PathBuf>, force: bool) -> PyResult<Simulation> {
@@ -370,8 +382,15 @@ impl Simulation {
         Ok(Simulation { dir, _tmp: tmp, state })
     }
 
-    /// Runs `sweeps` more sweeps (all remaining ones when `None`); returns
-    /// the number of sweeps made.
+    /// Runs `sweeps` more sweeps (all remaining ones when `None`, never
+    /// past the scene's last stage); returns the number of sweeps made.
+    ///
+    /// The GIL is released while the runner works. `progress` draws a bar
+    /// (tqdm's when installed, else a text line on stderr). Ctrl-C stops the
+    /// run before its next sweep, after the runner has written its
+    /// checkpoint, and raises `KeyboardInterrupt`; the simulation then holds
+    /// that state and `run` continues it exactly. One Simulation runs at a
+    /// time per process (`RunError` otherwise).
     #[pyo3(signature = (sweeps=None, progress=true))]
     fn run(&mut self, py: Python<'_>, sweeps: Option<u64>, progress: bool) -> PyResult<u64> {
         let (start, total, finished) = {
