@@ -19,7 +19,7 @@ use std::sync::mpsc;
 use std::time::Duration;
 
 use indicatif::ProgressBar;
-use minicell::{Engine, EnergyTerm, Vec3};
+use minicell::{EnergyTerm, Engine, Vec3};
 use minicell_runner::checkpoint::{self, RunState};
 use minicell_runner::error::{Error, ErrorKind};
 use minicell_runner::observables::{self, FrameContext};
@@ -112,8 +112,8 @@ fn current_terms(st: &RunState) -> Result<Terms, Error> {
 fn load(path: &Path) -> Result<Loaded, Error> {
     let st = checkpoint::read(path)?;
     let terms = current_terms(&st)?;
-    let engine = Engine::from_state(st.engine.clone(), terms)
-        .map_err(|e| Error::input(format!("{}: {e}", path.display())))?;
+    let engine =
+        Engine::from_state(st.engine.clone(), terms).map_err(|e| Error::input(format!("{}: {e}", path.display())))?;
     Ok(Loaded { st, engine })
 }
 
@@ -328,8 +328,7 @@ impl Simulation {
     ) -> PyResult<Simulation> {
         let (path, text) = match scene_arg(scene)? {
             SceneArg::Path(p) => {
-                let text = std::fs::read_to_string(&p)
-                    .map_err(|e| py_err(Error::io(&p, "read the scene file", &e)))?;
+                let text = std::fs::read_to_string(&p).map_err(|e| py_err(Error::io(&p, "read the scene file", &e)))?;
                 (source.unwrap_or(p), text)
             }
             SceneArg::Text(t) => (source.unwrap_or_else(|| PathBuf::from("<scene>")), t),
@@ -594,8 +593,8 @@ impl Simulation {
             let p = self.dir.join("observables.csv");
             let rows = py.detach(|| analyze::read_observables(&p)).map_err(py_err)?;
             if let Some(last) = rows.last().filter(|r| r.sweep == s.engine.sweeps()) {
-                let t = serde_json::to_string(last)
-                    .map_err(|e| PyRuntimeError::new_err(format!("observables: {e}")))?;
+                let t =
+                    serde_json::to_string(last).map_err(|e| PyRuntimeError::new_err(format!("observables: {e}")))?;
                 return json_loads(py, &t);
             }
         }
@@ -664,7 +663,8 @@ impl Simulation {
             seed: st.scene.seed,
         };
         let xml = vtu::snapshot_of(s.engine.mesh(), s.engine.terms(), &cx);
-        py.detach(|| checkpoint::write_atomic(&path, xml.as_bytes())).map_err(py_err)
+        py.detach(|| checkpoint::write_atomic(&path, xml.as_bytes()))
+            .map_err(py_err)
     }
 
     fn __repr__(&self) -> String {

@@ -114,8 +114,10 @@ def test_observables_at_a_frame_are_the_runs_row(sim: minicell.Simulation) -> No
     assert obs["acc_vertex"] == last["acc_vertex"]
 
 
-def test_run_releases_the_gil(scene_file: Path) -> None:
-    sim = minicell.Simulation.from_scene(scene_file)
+def test_run_releases_the_gil() -> None:
+    # a few seconds of sweeps, so that the threshold below is far above
+    # scheduling noise on a loaded machine
+    sim = minicell.Simulation.from_scene(small_scene(s1=2000, s2=2000))
     t = threading.Thread(target=sim.run, kwargs={"sweeps": None, "progress": False})
     stamps = [time.monotonic()]
     t.start()
@@ -131,19 +133,19 @@ def test_run_releases_the_gil(scene_file: Path) -> None:
 
 
 def test_one_run_at_a_time(scene_file: Path) -> None:
-    a = minicell.Simulation.from_scene(scene_file)
+    a = minicell.Simulation.from_scene(small_scene(s1=2000, s2=2000))
     b = minicell.Simulation.from_scene(scene_file)
-    errors: list[BaseException] = []
     t = threading.Thread(target=a.run, kwargs={"progress": False})
     t.start()
-    time.sleep(0.05)
+    time.sleep(0.1)
     try:
-        if t.is_alive():
-            with pytest.raises(minicell.RunError, match="another Simulation is running"):
-                b.run(progress=False)
+        assert t.is_alive()
+        with pytest.raises(minicell.RunError, match="another Simulation is running"):
+            b.run(progress=False)
     finally:
         t.join()
-    assert a.finished and not errors
+    assert a.finished and b.sweep == 0
+    assert b.run(40, progress=False) == 40
 
 
 def test_progress_bar_draws_on_stderr(scene_file: Path, capsys: pytest.CaptureFixture[str], monkeypatch) -> None:
