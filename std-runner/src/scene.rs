@@ -949,6 +949,17 @@ mod tests {
     }
 
     #[test]
+    fn adhesion_plane_only_with_a_substrate() {
+        let h = "[substrate]\nheight = -3.0\n";
+        let bare = p(&format!("{MIN}{h}")).unwrap();
+        assert_eq!(bare.adhesion_plane(), None);
+        let glued = p(&format!("{MIN}{h}[physics]\nadhesion_strength = 1.0\n")).unwrap();
+        assert_eq!(glued.adhesion_plane(), Some(-3.0));
+        let walled = p(&format!("{MIN}[substrate]\nheight = -3.0\nwall = true\n")).unwrap();
+        assert_eq!(walled.adhesion_plane(), Some(-3.0));
+    }
+
+    #[test]
     fn unknown_key_names_file_line_and_key() {
         let e = p("seed = 1\n[mesh]\nnshell = 5\nbogus = 3\n[run]\nsweeps = 10\n").unwrap_err();
         assert!(e.message.starts_with("test.toml:4:"), "{}", e.message);
