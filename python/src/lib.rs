@@ -93,13 +93,10 @@ struct Loaded {
 }
 
 /// The terms of the stage a state is in: the running stage, or the last
-/// one once the run has finished (the same arguments as the run loop uses).
+/// one once the run has finished. The arguments are those the run loop
+/// builds a started stage's terms with (its `stage_terms` is private).
 fn current_terms(st: &RunState) -> Result<Terms, Error> {
-    let n = st.scene.stages.len();
-    if !st.stage_started && st.stage == 0 {
-        return Ok((None, None, None, None, None));
-    }
-    let k = st.stage.min(n - 1);
+    let k = st.stage.min(st.scene.stages.len() - 1);
     terms::build(
         Path::new(&st.scene.source),
         &format!("stage[{k}].physics"),
