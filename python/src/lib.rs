@@ -267,16 +267,21 @@ fn drive_loop(
                 break Err(PyRuntimeError::new_err("the run loop panicked (see stderr)"));
             }
         }
-        if let Err(interrupt) = py.check_signals() {
+        // Ctrl-C, or any exception from the progress display (a
+        // KeyboardInterrupt can also surface inside its Python code): stop
+        // the loop and wait for its checkpoint, so that no run goes on
+        // behind the caller's back.
+        let raised = py
+            .check_signals()
+            .err()
+            .or_else(|| bar.and_then(|b| b.call_method1("update", (pb.position().saturating_sub(start),)).err()));
+        if let Some(e) = raised {
             INTERRUPTED.store(true, Ordering::SeqCst);
             let _ = wait(py, None);
             INTERRUPTED.store(false, Ordering::SeqCst);
             let _ = worker.join();
             drop(guard);
-            return Err(interrupt);
-        }
-        if let Some(b) = bar {
-            b.call_method1("update", (pb.position().saturating_sub(start),))?;
+            return Err(e);
         }
     };
     let _ = py.detach(|| worker.join());

@@ -66,3 +66,38 @@ def test_ctrl_c_stops_with_a_consistent_state(tmp_path: Path) -> None:
     sim.run(300, progress=False)
     assert np.array_equal(ref.positions, sim.positions)
     assert (out / "observables.csv").read_bytes() == (Path(ref.directory) / "observables.csv").read_bytes()
+
+
+class _FailingBar:
+    """A progress display that raises on its second update."""
+
+    def __init__(self, total: int) -> None:
+        self.calls = 0
+
+    def update(self, done: int) -> None:
+        self.calls += 1
+        if self.calls == 2:
+            raise RuntimeError("display broke")
+
+    def close(self) -> None:
+        pass
+
+
+def test_an_error_in_the_progress_display_stops_the_run(monkeypatch) -> None:
+    import minicell._progress
+
+    monkeypatch.setattr(minicell._progress, "Bar", _FailingBar)
+    sim = minicell.Simulation.from_scene(small_scene(s1=2000, s2=2000))
+    try:
+        sim.run()
+    except RuntimeError as e:
+        assert str(e) == "display broke"
+    else:
+        raise AssertionError("the display's error was swallowed")
+    k = sim.sweep
+    assert k < 4000 and not sim.finished
+    # the loop has stopped: nothing moves on behind the caller's back
+    time.sleep(0.5)
+    assert minicell.Simulation.open(sim.directory).sweep == k
+    monkeypatch.undo()
+    assert sim.run(40, progress=False) == 40
