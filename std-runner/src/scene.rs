@@ -414,6 +414,17 @@ impl Scene {
             .iter()
             .any(|s| s.physics.adhesion_strength != 0.0 || s.physics.shear_on())
     }
+
+    /// The substrate height that adhesion observables and `adhered` flags
+    /// are measured against: set when the scene has a wall or some stage
+    /// uses the substrate, `None` otherwise.
+    pub fn adhesion_plane(&self) -> Option<f64> {
+        if self.wall || self.uses_substrate() {
+            self.substrate_height
+        } else {
+            None
+        }
+    }
 }
 
 // ---------------------------------------------------------------------------
@@ -935,6 +946,17 @@ mod tests {
         assert_eq!(s.proteins, ProteinSource::Random { count: 0, c0: 1.0 });
         assert!(!s.wall);
         assert_eq!(s.stages[0].physics.bending_rigidity, 0.0);
+    }
+
+    #[test]
+    fn adhesion_plane_only_with_a_substrate() {
+        let h = "[substrate]\nheight = -3.0\n";
+        let bare = p(&format!("{MIN}{h}")).unwrap();
+        assert_eq!(bare.adhesion_plane(), None);
+        let glued = p(&format!("{MIN}{h}[physics]\nadhesion_strength = 1.0\n")).unwrap();
+        assert_eq!(glued.adhesion_plane(), Some(-3.0));
+        let walled = p(&format!("{MIN}[substrate]\nheight = -3.0\nwall = true\n")).unwrap();
+        assert_eq!(walled.adhesion_plane(), Some(-3.0));
     }
 
     #[test]
