@@ -363,22 +363,13 @@ impl Simulation {
     #[pyo3(signature = (path, out=None, *, force=false))]
     fn load_checkpoint(py: Python<'_>, path: PathBuf, out: Option<PathBuf>, force: bool) -> PyResult<Simulation> {
         let ck = if path.is_dir() { path.join("checkpoint") } else { path };
-        let mut st = py.detach(|| checkpoint::read(&ck)).map_err(py_err)?;
+        let st = py.detach(|| checkpoint::read(&ck)).map_err(py_err)?;
         let (dir, tmp) = output_dir(out)?;
-        prepare_new_dir(&dir, force)?;
         // The new directory starts with empty tables; the frame records are
         // kept (frame numbering and the CoM velocity continue), without the
         // snapshots that stayed in the old directory.
-        st.observables_len = 0;
-        st.clusters_len = 0;
-        for f in &mut st.frames {
-            f.snapshot = None;
-        }
-        for name in ["observables.csv", "clusters.csv"] {
-            let p = dir.join(name);
-            std::fs::write(&p, b"").map_err(|e| py_err(Error::io(&p, "create", &e)))?;
-        }
-        checkpoint::write(&dir.join("checkpoint"), &st).map_err(py_err)?;
+        py.detach(|| run::continue_in(&dir, st, force, false, None))
+            .map_err(py_err)?;
         let state = new_state(py, &dir)?;
         Ok(Simulation { dir, _tmp: tmp, state })
     }
@@ -685,34 +676,6 @@ impl Simulation {
 
 /// Makes `dir` ready for a new run: refuses a non-empty one unless `force`,
 /// then removes only the runner's own outputs (as `minicell run --force`).
-fn prepare_new_dir(dir: &Path, force: bool) -> PyResult<()> {
-    if dir.exists() {
-        let empty = std::fs::read_dir(dir)
-            .map_err(|e| py_err(Error::io(dir, "list", &e)))?
-            .next()
-            .is_none();
-        if !empty && !force {
-            return Err(py_err(Error::input(format!(
-                "{}: output directory already exists and is not empty (allowed: a new or empty directory; pass force=True to replace its minicell outputs)",
-                dir.display()
-            ))));
-        }
-        for name in run::OUTPUTS {
-            let p = dir.join(name);
-            let r = if p.is_dir() {
-                std::fs::remove_dir_all(&p)
-            } else if p.exists() {
-                std::fs::remove_file(&p)
-            } else {
-                Ok(())
-            };
-            r.map_err(|e| py_err(Error::io(&p, "remove", &e)))?;
-        }
-    }
-    let snaps = dir.join("snapshots");
-    std::fs::create_dir_all(&snaps).map_err(|e| py_err(Error::io(dir, "create the output directory", &e)))
-}
-
 /// Reads a run's `observables.csv` with the runner's reader; returns the
 /// rows as JSON text (fields in column order).
 #[pyfunction]

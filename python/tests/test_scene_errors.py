@@ -70,6 +70,13 @@ def test_non_empty_output_directory_is_refused(tmp_path: Path, scene_file: Path)
     (out / "keep.txt").write_text("user file")
     with pytest.raises(minicell.SceneError, match="not empty"):
         minicell.Simulation.from_scene(scene_file, out=out)
+    # force replaces a minicell run only: a directory without one is refused
+    with pytest.raises(minicell.SceneError, match="holds no minicell run"):
+        minicell.Simulation.from_scene(scene_file, out=out, force=True)
+    assert sorted(p.name for p in out.iterdir()) == ["keep.txt"]
+    (out / "keep.txt").unlink()
+    minicell.Simulation.from_scene(scene_file, out=out)
+    (out / "keep.txt").write_text("user file")
     sim = minicell.Simulation.from_scene(scene_file, out=out, force=True)
     assert (out / "keep.txt").read_text() == "user file"
     assert (out / "checkpoint").is_file() and sim.sweep == 0

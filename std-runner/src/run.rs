@@ -462,6 +462,51 @@ pub fn run_text(source: &Path, text: &str, out: &Path, opts: &RunOptions) -> Res
     r
 }
 
+/// Makes `dir` a run directory that continues `st` (a checkpoint of another
+/// directory): a new or empty directory, or with `force` one whose minicell
+/// run is replaced, as for `run`. Its tables start empty at the checkpoint;
+/// the trajectory continues exactly as the original run's would. With
+/// `keep_snapshot_records = false` the frame list forgets the snapshots that
+/// stayed in the old directory (so `series.pvd` names only files that
+/// exist). `scene_text` replaces the stored scene text (and with it the
+/// run id), for a scene whose machine-specific paths differ.
+pub fn continue_in(
+    dir: &Path,
+    mut st: RunState,
+    force: bool,
+    keep_snapshot_records: bool,
+    scene_text: Option<&str>,
+) -> Result<()> {
+    let (lock, created) = prepare_dir(dir, force)?;
+    if let Some(t) = scene_text {
+        st.scene_text = t.to_string();
+    }
+    st.run_id = checkpoint::run_id(&st.scene_text);
+    st.observables_len = 0;
+    st.clusters_len = 0;
+    st.observables_crc = 0;
+    st.clusters_crc = 0;
+    if !keep_snapshot_records {
+        for f in &mut st.frames {
+            f.snapshot = None;
+        }
+    }
+    let r = (|| {
+        let mut m = Manifest::new(&st.run_id, st.scene.seed);
+        m.record(dir, OUTPUTS.iter().copied())?;
+        std::fs::create_dir_all(dir.join("snapshots")).map_err(|e| Error::io(dir, "create snapshots/", &e))?;
+        checkpoint::write_atomic(&dir.join("scene.toml"), st.scene_text.as_bytes())?;
+        for f in ["observables.csv", "clusters.csv"] {
+            checkpoint::write_atomic(&dir.join(f), b"")?;
+        }
+        checkpoint::write(&dir.join("checkpoint"), &st)
+    })();
+    if r.is_err() {
+        discard(dir, created, lock);
+    }
+    r
+}
+
 /// Proves that the checkpoint, the scene copy and the output files of `dir`
 /// belong to one run before anything is touched; the error says what does
 /// not match.

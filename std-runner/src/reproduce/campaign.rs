@@ -35,7 +35,6 @@ use super::{shear, Options, Plan, Summary};
 use crate::checkpoint::{self, RunState};
 use crate::error::{Error, Result};
 use crate::run::{RunEnd, RunOptions, INTERRUPTED};
-use crate::rundir::Manifest;
 use crate::sweep::{self, RunEntry};
 
 /// Frames between two snapshots the state keeps (250 τ).
@@ -277,7 +276,7 @@ fn restore(c: &Campaign, r: &RunEntry) -> Result<bool> {
         return Ok(false);
     }
     let bytes = gunzip(&ck)?;
-    let mut st: RunState = checkpoint::decode(&ck, &bytes)?;
+    let st: RunState = checkpoint::decode(&ck, &bytes)?;
     if let Some((local, _)) = sweeps_of(&dir) {
         if local >= st.engine.sweeps {
             return Ok(false);
@@ -291,20 +290,7 @@ fn restore(c: &Campaign, r: &RunEntry) -> Result<bool> {
             r.name
         )));
     }
-    st.scene_text = r.scene_text.clone();
-    st.run_id = checkpoint::run_id(&r.scene_text);
-    st.observables_len = 0;
-    st.clusters_len = 0;
-    st.observables_crc = 0;
-    st.clusters_crc = 0;
-    std::fs::create_dir_all(dir.join("snapshots")).map_err(|e| Error::io(&dir, "create", &e))?;
-    let mut m = Manifest::new(&st.run_id, st.scene.seed);
-    m.record(&dir, crate::run::OUTPUTS.iter().copied())?;
-    checkpoint::write_atomic(&dir.join("scene.toml"), r.scene_text.as_bytes())?;
-    for f in ["observables.csv", "clusters.csv"] {
-        checkpoint::write_atomic(&dir.join(f), b"")?;
-    }
-    checkpoint::write(&dir.join("checkpoint"), &st)?;
+    crate::run::continue_in(&dir, st, false, true, Some(&r.scene_text))?;
     Ok(true)
 }
 
