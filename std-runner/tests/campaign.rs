@@ -152,3 +152,27 @@ fn a_campaign_continued_from_its_committed_state_equals_an_uninterrupted_one() {
     assert!(stderr_of(&o).contains("a run of another scene"), "{}", stderr_of(&o));
     assert_eq!(series(&sb, "along_seed-0"), before);
 }
+
+/// The campaign state committed under `data/campaign/` must stay readable:
+/// a build that cannot decode it would silently restart the long runs.
+#[test]
+fn every_committed_campaign_checkpoint_is_readable_by_this_build() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../data/campaign");
+    let mut n = 0;
+    for g in fs::read_dir(&root).unwrap_or_else(|e| panic!("{}: {e}", root.display())) {
+        for r in fs::read_dir(g.unwrap().path()).unwrap() {
+            let dir = r.unwrap().path();
+            let ck = dir.join("checkpoint.gz");
+            if !ck.exists() {
+                continue;
+            }
+            let st = minicell_runner::checkpoint::decode(&ck, &gunzip(&ck))
+                .unwrap_or_else(|e| panic!("this build cannot continue {}: {e}", dir.display()));
+            let rec: serde_json::Value =
+                serde_json::from_str(&fs::read_to_string(dir.join("run.json")).unwrap()).unwrap();
+            assert_eq!(rec["sweeps_done"], st.engine.sweeps, "{}", dir.display());
+            n += 1;
+        }
+    }
+    assert!(n > 0, "no committed campaign state under {}", root.display());
+}
