@@ -655,7 +655,8 @@ impl Simulation {
             flow: st.flow,
             seed: st.scene.seed,
         };
-        let xml = vtu::snapshot_of(s.engine.mesh(), s.engine.terms(), &cx);
+        let clusters = observables::clusters(s.engine.mesh());
+        let xml = vtu::snapshot_of(s.engine.mesh(), s.engine.terms(), &cx, &clusters.id);
         py.detach(|| checkpoint::write_atomic(&path, xml.as_bytes()))
             .map_err(py_err)
     }

@@ -776,41 +776,19 @@ fn frame(
     let is_last = engine.sweeps() == st.scene.total_sweeps();
     let snapshot = if index % st.scene.snapshot_every == 0 || is_last {
         let name = format!("snapshots/frame_{index:06}.vtu");
-        let n = mesh.n_vertices();
-        let adhered: Vec<bool> = match z_ad {
-            Some(z) => mesh
-                .positions()
-                .iter()
-                .map(|p| (0.0..stage.physics.adhesion_cutoff).contains(&(p.z - z)))
-                .collect(),
-            None => vec![false; n],
-        };
-        let fa: Vec<Vec3> = (0..n)
-            .map(|i| t.2.as_ref().map_or(Vec3::zeros(), |a| a.force_on(mesh, i)))
-            .collect();
-        let fs: Vec<Vec3> = (0..n)
-            .map(|i| t.4.as_ref().map_or(Vec3::zeros(), |s| s.force_on(mesh, i)))
-            .collect();
-        let eb: Vec<f64> = (0..n)
-            .map(|i| t.0.as_ref().map_or(0.0, |b| b.energy_of(mesh, i)))
-            .collect();
-        let fact = t.2.as_ref().map_or(Vec3::zeros(), |a| a.total_force(mesh));
-        let th = observables::polarity_angles(mesh, &fact);
-        let xml = vtu::snapshot_xml(
+        let xml = vtu::snapshot_of(
             mesh,
-            &vtu::SnapshotData {
+            t,
+            &vtu::SnapshotContext {
                 sweep: engine.sweeps(),
                 stage: k,
                 frame: index,
-                cluster_id: &cl.id,
-                adhered: &adhered,
-                active_force: &fa,
-                shear_force: &fs,
-                bending_energy: &eb,
-                theta: &th,
+                z_ad,
+                adhesion_cutoff: stage.physics.adhesion_cutoff,
                 flow: st.flow,
                 seed: st.scene.seed,
             },
+            &cl.id,
         );
         manifest.record(&o.dir, [name.as_str()])?;
         let p = o.path(&name);

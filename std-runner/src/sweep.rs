@@ -825,15 +825,25 @@ pub fn prepare(dir: &Path, grid: &Grid, runs: &[RunEntry]) -> Result<Manifest> {
     let manifest = grid.manifest(runs);
     let json = serde_json::to_string_pretty(&manifest).map_err(|e| Error::runtime(format!("sweep.json: {e}")))?;
     let mp = dir.join("sweep.json");
-    if mp.exists() {
-        let old = Manifest::read(dir)?;
-        if old != manifest {
+    let same_grid = || -> Result<()> {
+        if Manifest::read(dir)? != manifest {
             return Err(Error::input(format!(
                 "{}: this directory holds a sweep of another grid (axes, values, seeds or base scene differ from {}; allowed: the same grid, or a new -o DIR)",
                 dir.display(),
                 grid.source.display()
             )));
         }
+        Ok(())
+    };
+    // Another array task may rename its manifest into place between the
+    // two looks below; a listing that shows it is the first case again.
+    let listed_manifest = || {
+        std::fs::read_dir(dir)
+            .map(|r| r.filter_map(|e| e.ok()).any(|e| e.file_name() == "sweep.json"))
+            .unwrap_or(false)
+    };
+    if mp.exists() {
+        same_grid()?;
     } else if dir.exists() && !dir.is_dir() {
         return Err(Error::input(format!(
             "{}: output path exists and is not a directory",
@@ -846,10 +856,14 @@ pub fn prepare(dir: &Path, grid: &Grid, runs: &[RunEntry]) -> Result<Manifest> {
             // another array task's manifest being written (see below)
             .any(|e| !e.file_name().to_string_lossy().starts_with(".sweep.json."))
     {
-        return Err(Error::input(format!(
+        if listed_manifest() {
+            same_grid()?;
+        } else {
+            return Err(Error::input(format!(
             "{}: output directory already exists and is not a sweep directory (allowed: a new or empty directory, or one written by `minicell sweep` from the same grid)",
             dir.display()
         )));
+        }
     }
     // The manifest first: a concurrent array task then finds either an empty
     // directory or the manifest, never a half-written sweep without one.

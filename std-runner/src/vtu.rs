@@ -214,12 +214,12 @@ pub struct SnapshotContext {
 }
 
 /// Renders the snapshot of `mesh` under the stage's `terms`: the per-vertex
-/// fields (clusters, adhered flags, active and shear forces, bending
-/// energy, polarity angle) computed as the run loop computes them for its
-/// frames, so that a snapshot written on request equals the run's own.
-pub fn snapshot_of(mesh: &Mesh, terms: &crate::terms::Terms, cx: &SnapshotContext) -> String {
+/// fields (adhered flags, active and shear forces, bending energy, polarity
+/// angle) beside the cluster labels `cluster_id` (from
+/// [`crate::observables::clusters`]). The run loop writes its frames with
+/// it, so a snapshot written on request equals the run's own.
+pub fn snapshot_of(mesh: &Mesh, terms: &crate::terms::Terms, cx: &SnapshotContext, cluster_id: &[i32]) -> String {
     let n = mesh.n_vertices();
-    let cl = crate::observables::clusters(mesh);
     let adhered: Vec<bool> = match cx.z_ad {
         Some(z) => mesh
             .positions()
@@ -245,7 +245,7 @@ pub fn snapshot_of(mesh: &Mesh, terms: &crate::terms::Terms, cx: &SnapshotContex
             sweep: cx.sweep,
             stage: cx.stage,
             frame: cx.frame,
-            cluster_id: &cl.id,
+            cluster_id,
             adhered: &adhered,
             active_force: &fa,
             shear_force: &fs,
