@@ -31,8 +31,8 @@ except KeyboardInterrupt:
 
 def test_ctrl_c_stops_with_a_consistent_state(tmp_path: Path) -> None:
     scene = tmp_path / "long.toml"
-    # long enough that the interrupt lands mid-run on a loaded machine
-    scene.write_text(small_scene(s1=4000, s2=4000))
+    # far longer than the test waits: the interrupt always lands mid-run
+    scene.write_text(small_scene(s1=1_000_000, s2=1_000_000))
     out = tmp_path / "run"
     p = subprocess.Popen(
         [sys.executable, "-c", SCRIPT, str(scene), str(out)],
@@ -43,14 +43,19 @@ def test_ctrl_c_stops_with_a_consistent_state(tmp_path: Path) -> None:
     )
     assert p.stdout is not None
     assert p.stdout.readline().strip() == "started"
-    time.sleep(1.0)
+    # interrupt once the run is under way (a few frames written), however
+    # fast or slow the machine is
+    deadline = time.monotonic() + 120
+    while len((out / "observables.csv").read_text().splitlines()) < 4:
+        assert time.monotonic() < deadline, "the run did not get going"
+        time.sleep(0.01)
     p.send_signal(signal.SIGINT)
     stdout, stderr = p.communicate(timeout=120)
     assert p.returncode == 0, stderr
     r = json.loads(stdout.strip().splitlines()[-1])
     assert r["interrupted"] and not r["finished"], r
     k = r["sweep"]
-    assert 0 < k < 8000
+    assert 0 < k < 2_000_000
 
     # the directory holds the state at sweep k; continuing it gives the
     # uninterrupted run exactly
