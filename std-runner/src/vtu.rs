@@ -925,7 +925,8 @@ mod tests {
     use super::*;
     use minicell::builder;
 
-    fn write_mesh(mesh: &Mesh) -> String {
+    /// A snapshot of `mesh` with empty per-vertex fields and the given flow.
+    fn write_mesh_with(mesh: &Mesh, flow: Option<[f64; 3]>) -> String {
         let n = mesh.n_vertices();
         let z = vec![Vec3::zeros(); n];
         let d = SnapshotData {
@@ -938,10 +939,14 @@ mod tests {
             shear_force: &z,
             bending_energy: &vec![0.0; n],
             theta: &vec![0.0; n],
-            flow: Some([0.0, 1.0, 0.0]),
+            flow,
             seed: 7,
         };
         snapshot_xml(mesh, &d)
+    }
+
+    fn write_mesh(mesh: &Mesh) -> String {
+        write_mesh_with(mesh, Some([0.0, 1.0, 0.0]))
     }
 
     #[test]
@@ -1115,22 +1120,7 @@ mod tests {
     #[test]
     fn every_snapshot_has_a_flow_direction() {
         let mesh = builder::dipyramid(3).unwrap();
-        let n = mesh.n_vertices();
-        let z = vec![Vec3::zeros(); n];
-        let d = SnapshotData {
-            sweep: 0,
-            stage: 0,
-            frame: 0,
-            cluster_id: &vec![-1; n],
-            adhered: &vec![false; n],
-            active_force: &z,
-            shear_force: &z,
-            bending_energy: &vec![0.0; n],
-            theta: &vec![0.0; n],
-            flow: None,
-            seed: 1,
-        };
-        let xml = snapshot_xml(&mesh, &d);
+        let xml = write_mesh_with(&mesh, None);
         assert!(
             xml.contains(
                 "Name=\"flow_direction\" NumberOfComponents=\"3\" NumberOfTuples=\"1\" format=\"ascii\">0 0 0<"
