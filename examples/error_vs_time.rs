@@ -5,10 +5,11 @@
 //! cargo run --release --example error_vs_time -- stat  SCENE EQUIL SWEEPS EVERY OUTDIR [NSHELL]
 //! cargo run --release --example error_vs_time -- disc  OUTDIR
 //! cargo run --release --example error_vs_time -- drift SCENE NSHELL SWEEPS OUTDIR
-//! cargo run --release --example error_vs_time -- speed OUT.csv SECONDS REPEATS SCENE[:NSHELL[:RELAX]]...
+//! cargo run --release --example error_vs_time -- speed OUT.csv SECONDS REPEATS SCENE[:NSHELL[:RELAX[:SCHEDULE]]]...
 //! cargo run --release --example error_vs_time -- termcost OUT.csv REPEATS
 //! cargo run --release --example error_vs_time -- analyse SERIES.csv SCENE DISCARD OUTDIR N
 //! cargo run --release --example error_vs_time -- trials SCENE RELAX NV NF [NSHELL]
+//! cargo run --release --example error_vs_time -- schedules OUT.csv SCENE NSHELL EQUIL SWEEPS EVERY SEEDS
 //! ```
 //!
 //! SCENE: `none`, `bending`, `adhered`, `adhered_shear`, `polar`, `polar_shear`
@@ -30,11 +31,17 @@
 //! * `drift`: |energy_sum − (E(now) − E(start))| at log-spaced sweep counts.
 //!   Writes `drift_SCENE_nNSHELL.csv`.
 //! * `speed`: ms per sweep (wall and thread CPU time) of several cases timed
-//!   round-robin; `termcost`: ns per vertex-move / flip evaluation of the
+//!   round-robin (SCHEDULE `reference`, the default, or `coherent`: flips in
+//!   storage order and the mesh renumbered along a Hilbert curve at the start
+//!   and every 100 sweeps); `termcost`: ns per vertex-move / flip evaluation of the
 //!   same proposals on one mesh with different term sets; `trials`: a fixed
 //!   number of trials, for callgrind; `analyse`: redo the `stat` analysis on
 //!   a written series after dropping a leading fraction. See
 //!   `docs/PERFORMANCE.md` for the exact commands and results.
+//! * `schedules`: the reference and the coherent schedule compared on the
+//!   equilibrium means of W_b, area, volume and the acceptances, SEEDS
+//!   independent runs each (mean over seeds ± the standard error of the
+//!   seed means).
 use minicell::active_force::ActiveForce;
 use minicell::adhesion::Adhesion;
 use minicell::bending::Bending;
@@ -59,6 +66,17 @@ const SWEEPS_PER_TAU: u64 = 2000;
 const KAPPA: f64 = 20.0;
 
 fn scene_engine(scene: &str, nshell: usize, seed: u64) -> (Engine<Terms>, Xoshiro256PlusPlus, f64) {
+    scene_engine_with(scene, nshell, seed, false)
+}
+
+/// `coherent`: the cache-friendly schedule (flips in storage order, the mesh
+/// renumbered along a Hilbert curve at the start and every 100 sweeps).
+fn scene_engine_with(
+    scene: &str,
+    nshell: usize,
+    seed: u64,
+    coherent: bool,
+) -> (Engine<Terms>, Xoshiro256PlusPlus, f64) {
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
     let mut mesh = builder::dipyramid(nshell).unwrap();
     let z_ad = builder::dipyramid_bottom(nshell);
@@ -81,14 +99,22 @@ fn scene_engine(scene: &str, nshell: usize, seed: u64) -> (Engine<Terms>, Xoshir
         e_ad.map(|s| Adhesion::new(s, z_ad, 1.0).unwrap()),
         shear.then(|| Shear::new(0.01, 0.0, vec3(1.0, 0.0, 0.0), z_ad).unwrap()),
     );
-    let config = EngineConfig {
+    let mut config = EngineConfig {
         constraints: Constraints {
             wall: Some(z_ad),
             ..Constraints::default()
         },
         ..EngineConfig::default()
     };
-    (Engine::new(mesh, terms, config).unwrap(), rng, z_ad)
+    if coherent {
+        config.moves.flip_order = minicell::FlipOrder::Sequential;
+        config.renumber_every = 100;
+    }
+    let mut e = Engine::new(mesh, terms, config).unwrap();
+    if coherent {
+        e.renumber_spatially();
+    }
+    (e, rng, z_ad)
 }
 
 fn conservative_total<T: EnergyTerm>(e: &Engine<T>) -> f64 {
@@ -494,8 +520,13 @@ fn speed(args: &[String]) {
         let scene = parts.next().unwrap();
         let nshell: usize = parts.next().map_or(17, |s| s.parse().unwrap());
         let relax: u64 = parts.next().map_or(300, |s| s.parse().unwrap());
+        let coherent = match parts.next() {
+            None | Some("reference") => false,
+            Some("coherent") => true,
+            Some(x) => panic!("unknown schedule {x} (reference | coherent)"),
+        };
         // As benches/kernel.rs: seed 12345.
-        let (mut e, mut rng, _) = scene_engine(scene, nshell, 12345);
+        let (mut e, mut rng, _) = scene_engine_with(scene, nshell, 12345, coherent);
         e.run(relax, &mut rng);
         e.reset_stats();
         // Calibrate the batch size to about `secs` of CPU time.
@@ -687,6 +718,85 @@ fn trials(args: &[String]) {
     );
 }
 
+/// `schedules`: the reference and the coherent schedule on the same scene
+/// and start, each from its own seeds, compared on the equilibrium means of
+/// W_b, total area, volume and the two acceptances (blocking standard
+/// errors of each run, then the mean over seeds with the scatter of the seed
+/// means as its error). Writes one CSV row per schedule and observable.
+fn schedules(args: &[String]) {
+    let out = &args[0];
+    let scene = args[1].as_str();
+    let nshell: usize = args[2].parse().unwrap();
+    let equil: u64 = args[3].parse().unwrap();
+    let sweeps: u64 = args[4].parse().unwrap();
+    let every: u64 = args[5].parse().unwrap();
+    let seeds: u64 = args[6].parse().unwrap();
+    let names = ["W_b", "area", "volume", "vertex_acceptance", "flip_acceptance"];
+    let mut csv = String::from("schedule,observable,mean,sem,seeds,sweeps_per_seed\n");
+    let mut table: Vec<[(f64, f64); 5]> = Vec::new();
+    for coherent in [false, true] {
+        let mut per_seed: Vec<[f64; 5]> = Vec::new();
+        for seed in 0..seeds {
+            let (mut e, mut rng, _) = scene_engine_with(scene, nshell, 1000 + seed, coherent);
+            e.run(equil, &mut rng);
+            e.reset_stats();
+            let mut series: [Vec<f64>; 3] = Default::default();
+            for _ in 0..sweeps / every {
+                e.run(every, &mut rng);
+                let m = e.mesh();
+                series[0].push(e.terms().0.as_ref().and_then(|t| t.total(m)).unwrap_or(0.0));
+                series[1].push(m.total_area());
+                series[2].push(m.volume());
+            }
+            let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+            let st = e.stats();
+            per_seed.push([
+                mean(&series[0]),
+                mean(&series[1]),
+                mean(&series[2]),
+                st.vertex.acceptance(),
+                st.flip.acceptance(),
+            ]);
+            eprintln!(
+                "{} seed {seed}: W_b {:.3} area {:.3} volume {:.3} acc {:.4} / {:.4}",
+                if coherent { "coherent" } else { "reference" },
+                per_seed.last().unwrap()[0],
+                per_seed.last().unwrap()[1],
+                per_seed.last().unwrap()[2],
+                per_seed.last().unwrap()[3],
+                per_seed.last().unwrap()[4]
+            );
+        }
+        let k = per_seed.len() as f64;
+        let mut row = [(0.0, 0.0); 5];
+        for (j, r) in row.iter_mut().enumerate() {
+            let m = per_seed.iter().map(|x| x[j]).sum::<f64>() / k;
+            let var = per_seed.iter().map(|x| (x[j] - m).powi(2)).sum::<f64>() / (k - 1.0);
+            *r = (m, (var / k).sqrt());
+            writeln!(
+                csv,
+                "{},{},{m:.8},{:.8},{seeds},{sweeps}",
+                if coherent { "coherent" } else { "reference" },
+                names[j],
+                r.1
+            )
+            .unwrap();
+        }
+        table.push(row);
+    }
+    println!("| observable | reference | coherent | difference / combined s.e. |");
+    println!("|---|---|---|---|");
+    for (j, name) in names.iter().enumerate() {
+        let (a, b) = (table[0][j], table[1][j]);
+        let z = (b.0 - a.0) / (a.1 * a.1 + b.1 * b.1).sqrt();
+        println!(
+            "| {name} | {:.5} ± {:.5} | {:.5} ± {:.5} | {z:+.2} |",
+            a.0, a.1, b.0, b.1
+        );
+    }
+    write(out, &csv);
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     match args.first().map(String::as_str) {
@@ -697,8 +807,9 @@ fn main() {
         Some("trials") if args.len() == 5 || args.len() == 6 => trials(&args[1..]),
         Some("analyse") if args.len() == 6 => analyse_file(&args[1..]),
         Some("speed") if args.len() >= 5 => speed(&args[1..]),
+        Some("schedules") if args.len() == 8 => schedules(&args[1..]),
         _ => {
-            eprintln!("usage: error_vs_time stat SCENE EQUIL SWEEPS EVERY OUTDIR [NSHELL] | disc OUTDIR | drift SCENE NSHELL SWEEPS OUTDIR | speed OUT.csv SECONDS REPEATS SCENE[:NSHELL[:RELAX]]... | termcost OUT.csv REPEATS | analyse SERIES.csv SCENE DISCARD OUTDIR N | trials SCENE RELAX NV NF [NSHELL]");
+            eprintln!("usage: error_vs_time stat SCENE EQUIL SWEEPS EVERY OUTDIR [NSHELL] | disc OUTDIR | drift SCENE NSHELL SWEEPS OUTDIR | speed OUT.csv SECONDS REPEATS SCENE[:NSHELL[:RELAX[:SCHEDULE]]]... | termcost OUT.csv REPEATS | analyse SERIES.csv SCENE DISCARD OUTDIR N | trials SCENE RELAX NV NF [NSHELL] | schedules OUT.csv SCENE NSHELL EQUIL SWEEPS EVERY SEEDS");
             std::process::exit(2);
         }
     }

@@ -360,6 +360,38 @@ fn identity_holds_for_bond_flips() {
     assert_holds("flip", &f);
 }
 
+/// The cache-friendly schedule samples the same ensemble: on a chain that
+/// flips bonds in storage order and is renumbered along a Hilbert curve
+/// every 10 sweeps, the identity holds for vertex moves and for flips.
+#[test]
+fn identity_holds_under_the_coherent_schedule() {
+    let (e, mut rng) = build(&DEFAULT, bending(), binding(), 14);
+    let mut config = *e.config();
+    config.moves.flip_order = minicell::FlipOrder::Sequential;
+    config.renumber_every = 10;
+    let mut e = Engine::new(e.mesh().clone(), e.terms().clone(), config).unwrap();
+    e.renumber_spatially();
+    let [v, f, _] = measure(
+        &mut e,
+        &mut rng,
+        5000,
+        8192,
+        1,
+        [32, ALL_BONDS, 0],
+        true,
+        symmetric,
+        symmetric,
+    );
+    assert_holds("vertex, coherent schedule", &v);
+    assert_holds("flip, coherent schedule", &f);
+    assert!(e
+        .mesh()
+        .vertex_ids()
+        .iter()
+        .enumerate()
+        .any(|(i, &id)| id as usize != i));
+}
+
 #[test]
 fn identity_holds_for_protein_exchanges() {
     let (mut e, mut rng) = build(&DEFAULT, bending(), binding(), 13);

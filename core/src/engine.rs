@@ -34,7 +34,7 @@ use crate::cells::CellList;
 use crate::error::{InvariantError, ParamError};
 use crate::geometry::{TriGeom, VertexAccumulator, VertexGeom};
 use crate::math::{dist2, uniform, uniform_index, vec3, Vec3};
-use crate::mesh::{canonical_triangle, corner_of, vertex_geometry_with, Mesh, MeshData, Ring, MAX_DEGREE, MIN_DEGREE};
+use crate::mesh::{canonical_triangle, corner_of, vertex_sum_with, Mesh, MeshData, Ring, MAX_DEGREE, MIN_DEGREE};
 use crate::term::{
     BondFlip, Change, Delta, EnergyTerm, GeometryLevel, PatchVertex, ProteinExchange, Requirements, VertexMove,
 };
@@ -64,6 +64,22 @@ pub enum VertexOrder {
     Random,
 }
 
+/// Which bonds the `flips_per_vertex · N` flip trials of a sweep pick.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub enum FlipOrder {
+    /// Each trial draws a bond uniformly (the reference).
+    #[default]
+    Random,
+    /// Bonds in storage order, `0, 1, …` (wrapping around), continuing
+    /// where the previous sweep stopped: a fixed sequence of flip trials,
+    /// each of which satisfies detailed balance, as the sequential vertex
+    /// order is for vertex moves. With a spatially ordered mesh
+    /// ([`EngineConfig::renumber_every`]) consecutive trials touch
+    /// neighbouring memory, which keeps large meshes in cache.
+    Sequential,
+}
+
 /// Move-set parameters.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -84,6 +100,9 @@ pub struct MoveParams {
     /// proposal, the other draws count as invalid trials — so at low protein
     /// density most trials are empty (cheap) draws.
     pub exchanges_per_vertex: f64,
+    /// Which bonds the flip trials pick.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub flip_order: FlipOrder,
 }
 
 impl Default for MoveParams {
@@ -94,6 +113,7 @@ impl Default for MoveParams {
             vertex_order: VertexOrder::Sequential,
             flips_per_vertex: 3.0,
             exchanges_per_vertex: 0.0,
+            flip_order: FlipOrder::Random,
         }
     }
 }
@@ -136,6 +156,13 @@ pub struct EngineConfig {
     /// `x = y = 0` after every this many sweeps (MODEL.md §7: the reference
     /// re-centres once per frame; z is never shifted).
     pub recenter_xy_every: u64,
+    /// If non-zero, renumber the mesh along a Hilbert curve
+    /// ([`Engine::renumber_spatially`]) after every this many sweeps, so that
+    /// vertices, triangles and bonds that are close in space stay close in
+    /// memory while the surface flows. It changes indices, not the state:
+    /// [`crate::Mesh::vertex_ids`] keep every vertex's original id.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub renumber_every: u64,
     /// Check local invariants after every accepted move (always on in debug
     /// builds). A violation panics: it is a kernel bug.
     pub check_invariants: bool,
@@ -332,6 +359,9 @@ struct Scratch {
     nbpos: [Vec3; MAX_DEGREE],
     new_tri: [TriGeom; MAX_DEGREE],
     patch: [PatchVertex; MAX_DEGREE + 1],
+    /// The raw sums behind `patch[k].new` (what an accepted move stores in
+    /// the mesh's per-vertex sums).
+    sums: [VertexAccumulator; MAX_DEGREE + 1],
     patch_len: usize,
 }
 
@@ -348,6 +378,7 @@ impl Scratch {
             nbpos: [Vec3::new(0.0, 0.0, 0.0); MAX_DEGREE],
             new_tri: [TriGeom::ZERO; MAX_DEGREE],
             patch: [EMPTY_PATCH_VERTEX; MAX_DEGREE + 1],
+            sums: [VertexAccumulator::new(); MAX_DEGREE + 1],
             patch_len: 0,
         }
     }
@@ -357,9 +388,15 @@ impl Scratch {
         &self.patch[..self.patch_len]
     }
 
+    /// Appends vertex `index` with its old geometry and its trial sums.
     #[inline]
-    fn push(&mut self, pv: PatchVertex) {
-        self.patch[self.patch_len] = pv;
+    fn push(&mut self, index: u32, old: VertexGeom, acc: VertexAccumulator) {
+        self.patch[self.patch_len] = PatchVertex {
+            index,
+            old,
+            new: acc.finish(),
+        };
+        self.sums[self.patch_len] = acc;
         self.patch_len += 1;
     }
 }
@@ -429,6 +466,10 @@ pub struct Engine<T> {
     scratch: Scratch,
     /// The current flip trial (filled in place by `flip_build`).
     flip: FlipTrial,
+    /// Accepted vertex moves since the vertex sums were last re-summed
+    /// ([`Engine::refresh_caches`]): they bound the round-off the
+    /// incremental neighbour updates can collect.
+    drifting: usize,
 }
 
 impl<T: EnergyTerm> Engine<T> {
@@ -455,6 +496,7 @@ impl<T: EnergyTerm> Engine<T> {
             work_sum: 0.0,
             scratch: Scratch::new(),
             flip: FlipTrial::new(),
+            drifting: 0,
         };
         e.check_invariants()?;
         Ok(e)
@@ -520,6 +562,7 @@ impl<T: EnergyTerm> Engine<T> {
             work_sum: self.work_sum,
             scratch: self.scratch,
             flip: self.flip,
+            drifting: self.drifting,
         }
     }
 
@@ -692,20 +735,68 @@ impl<T: EnergyTerm> Engine<T> {
             self.try_vertex_move(i, d, rng);
         }
         let nb = self.mesh.n_bonds();
-        for _ in 0..self.flips_per_sweep() {
-            let b = uniform_index(rng, nb);
-            self.try_flip(b, rng);
+        match self.config.moves.flip_order {
+            FlipOrder::Random => {
+                for _ in 0..self.flips_per_sweep() {
+                    let b = uniform_index(rng, nb);
+                    self.try_flip(b, rng);
+                }
+            }
+            FlipOrder::Sequential => {
+                // Where the previous sweep stopped: a pure function of the
+                // sweep count, so a resumed run continues the sequence.
+                let per = self.flips_per_sweep() as u64;
+                let mut b = (self.sweeps.wrapping_mul(per) % nb as u64) as usize;
+                for _ in 0..per {
+                    self.try_flip(b, rng);
+                    b = if b + 1 == nb { 0 } else { b + 1 };
+                }
+            }
         }
         for _ in 0..self.exchanges_per_sweep() {
             let b = uniform_index(rng, nb);
             self.try_exchange(b, rng);
         }
         self.sweeps += 1;
-        self.terms.sync(&self.mesh);
+        self.refresh_caches();
         let every = self.config.recenter_xy_every;
         if every > 0 && self.sweeps % every == 0 {
             self.recenter_xy();
         }
+        let every = self.config.renumber_every;
+        if every > 0 && self.sweeps % every == 0 {
+            self.renumber_spatially();
+        }
+    }
+
+    /// Renumbers vertices along a Hilbert curve through the vesicle's
+    /// bounding box, with triangles and bonds in the order of their vertices
+    /// ([`crate::order`], [`Mesh::renumbered`]), and rebuilds the cell list.
+    /// Positions, topology and energies are unchanged; indices change, so
+    /// the random stream picks other vertices and bonds from here on (a
+    /// deterministic change: the same run renumbered at the same sweeps is
+    /// bit-identical). [`crate::Mesh::vertex_ids`] keep the original ids.
+    pub fn renumber_spatially(&mut self) {
+        let order = crate::order::hilbert_order(self.mesh.positions());
+        self.mesh = self.mesh.renumbered(&order);
+        self.cells = CellList::new(self.mesh.positions(), self.config.constraints.min_distance);
+        self.terms.sync(&self.mesh);
+        self.drifting = 0;
+    }
+
+    /// Re-sums every vertex's cached geometry over its ring (see
+    /// [`Mesh::refresh_vertex_sums`]) and re-syncs the terms. Vertex moves
+    /// update their neighbours' sums incrementally, which leaves round-off
+    /// of order 10⁻¹⁵; [`Engine::sweep`] calls this at its end, so at every
+    /// sweep boundary the caches are exactly what a fresh engine built from
+    /// [`Engine::state`] has, and a saved run continues bit for bit. A host
+    /// that drives single trials gets the same after every
+    /// [`Mesh::n_vertices`] accepted vertex moves, or calls this itself
+    /// before it saves a state.
+    pub fn refresh_caches(&mut self) {
+        self.mesh.refresh_vertex_sums();
+        self.terms.sync(&self.mesh);
+        self.drifting = 0;
     }
 
     /// Draws a displacement from the configured proposal (3 uniforms).
@@ -834,9 +925,13 @@ impl<T: EnergyTerm> Engine<T> {
     /// Trial geometry of the moved vertex (`upto_ring == false`) or of the
     /// whole patch, appended to the scratch patch from its current length on.
     ///
-    /// Every vertex is summed over its own ring in ring order, exactly as
-    /// [`Mesh::compute_vertex_geometry`] does, so the trial values are the bits
-    /// a from-scratch recomputation of the new state gives.
+    /// The moved vertex is summed over its new triangles in ring order, as
+    /// [`Mesh::refresh_vertex_sums`] does. A neighbour `j = nb[s]` shares
+    /// only triangles `s` and `s − 1` with the moved vertex, so its trial sums
+    /// are its cached sums with those two shares swapped: no load of its own
+    /// ring or of the other triangles around it. That differs from a re-sum
+    /// by round-off, which [`Mesh::refresh_vertex_sums`] removes at the end
+    /// of the sweep.
     #[inline]
     fn vertex_move_patch(mesh: &Mesh, i: usize, sc: &mut Scratch, upto_ring: bool) {
         let ring_i = &mesh.rings[i];
@@ -846,52 +941,25 @@ impl<T: EnergyTerm> Engine<T> {
             for (g, &q) in sc.new_tri[..d].iter().zip(ring_i.corner.iter()) {
                 acc.add(g, q as usize);
             }
-            sc.push(PatchVertex {
-                index: i as u32,
-                old: mesh.vgeom[i],
-                new: acc.finish(),
-            });
+            sc.push(i as u32, mesh.vgeom[i], acc);
         }
         if !upto_ring || sc.patch_len > 1 {
             return;
         }
+        let (tri, corner) = (&ring_i.tri[..d], &ring_i.corner[..d]);
         for s in 0..d {
             let j = ring_i.nb[s] as usize;
             let sp = if s == 0 { d - 1 } else { s - 1 };
-            let ring_j = &mesh.rings[j];
-            // In ring j, i sits at slot b: ring j's triangle b is ring i's
-            // triangle sp (j, i, nb_i[s−1]) and its triangle b−1 is ring i's
-            // triangle s (j, nb_i[s+1], i); only these two changed.
-            let b = ring_j.nb.iter().position(|&x| x as usize == i).unwrap_or(0);
-            let bm = if b == 0 { ring_j.len() - 1 } else { b - 1 };
-            debug_assert!(ring_j.tri[b] == ring_i.tri[sp] && ring_j.tri[bm] == ring_i.tri[s]);
-            let (g_b, g_bm) = (&sc.new_tri[sp], &sc.new_tri[s]);
-            let (tri, corner) = (&ring_j.tri[..], &ring_j.corner[..]);
-            let dj = tri.len();
-            let mut acc = VertexAccumulator::new();
-            // Ring order, without a per-slot test for the changed slots:
-            // [0, bm) cached, bm and b new, (b, dj) cached — or, when b = 0,
-            // slot 0 new, (0, dj − 1) cached, slot dj − 1 new.
-            let cached = |acc: &mut VertexAccumulator, lo: usize, hi: usize| {
-                for (&t, &q) in tri[lo..hi].iter().zip(&corner[lo..hi]) {
-                    acc.add(&mesh.tri_geom[t as usize], q as usize);
-                }
-            };
-            if b == 0 {
-                acc.add(g_b, corner[0] as usize);
-                cached(&mut acc, 1, dj - 1);
-                acc.add(g_bm, corner[dj - 1] as usize);
-            } else {
-                cached(&mut acc, 0, bm);
-                acc.add(g_bm, corner[bm] as usize);
-                acc.add(g_b, corner[b] as usize);
-                cached(&mut acc, b + 1, dj);
-            }
-            sc.push(PatchVertex {
-                index: j as u32,
-                old: mesh.vgeom[j],
-                new: acc.finish(),
-            });
+            // Triangle s is the cycle (i, nb[s], nb[s+1]) with i at corner
+            // q: nb[s] sits at corner q + 1 there and at corner q' + 2 of
+            // triangle s − 1 = (i, nb[s−1], nb[s]).
+            let (q, qp) = (corner[s] as usize, corner[sp] as usize);
+            let next = if q == 2 { 0 } else { q + 1 };
+            let prev = if qp == 0 { 2 } else { qp - 1 };
+            let mut acc = mesh.vsum[j];
+            acc.replace(&mesh.tri_geom[tri[s] as usize], &sc.new_tri[s], next);
+            acc.replace(&mesh.tri_geom[tri[sp] as usize], &sc.new_tri[sp], prev);
+            sc.push(j as u32, mesh.vgeom[j], acc);
         }
     }
 
@@ -961,10 +1029,12 @@ impl<T: EnergyTerm> Engine<T> {
         for (g, &t) in sc.new_tri.iter().zip(m.rings[i].tri.iter()) {
             m.tri_geom[t as usize].copy_from(g);
         }
-        for pv in sc.patch() {
+        for (pv, acc) in sc.patch().iter().zip(&sc.sums) {
             m.vgeom[pv.index as usize] = pv.new;
+            m.vsum[pv.index as usize] = *acc;
         }
         self.cells.relocate(i, &new);
+        self.drifting += 1;
         self.energy_sum += delta.energy;
         self.work_sum += delta.work;
         if cfg!(debug_assertions) || self.config.check_invariants {
@@ -977,6 +1047,9 @@ impl<T: EnergyTerm> Engine<T> {
     pub fn try_vertex_move<R: Rng + ?Sized>(&mut self, i: usize, d: Vec3, rng: &mut R) -> Outcome {
         let o = self.vertex_decide(i, &d, rng);
         self.stats.vertex.record(o);
+        if self.drifting >= self.mesh.n_vertices() {
+            self.refresh_caches();
+        }
         o
     }
 
@@ -1030,6 +1103,9 @@ impl<T: EnergyTerm> Engine<T> {
         match priced {
             Ok(delta) => {
                 self.vertex_apply(i, new, delta);
+                if self.drifting >= self.mesh.n_vertices() {
+                    self.refresh_caches();
+                }
                 true
             }
             Err(_) => false,
@@ -1148,7 +1224,7 @@ impl<T: EnergyTerm> Engine<T> {
     fn flip_patch(mesh: &Mesh, ft: &FlipTrial, sc: &mut Scratch) {
         sc.patch_len = 0;
         for (n, &v) in [ft.i, ft.k, ft.m, ft.p].iter().enumerate() {
-            let g = vertex_geometry_with(&ft.rings[n], |_, t| {
+            let acc = vertex_sum_with(&ft.rings[n], |_, t| {
                 if t == ft.t1 {
                     &ft.geom_a
                 } else if t == ft.t2 {
@@ -1157,11 +1233,7 @@ impl<T: EnergyTerm> Engine<T> {
                     &mesh.tri_geom[t as usize]
                 }
             });
-            sc.push(PatchVertex {
-                index: v,
-                old: mesh.vgeom[v as usize],
-                new: g,
-            });
+            sc.push(v, mesh.vgeom[v as usize], acc);
         }
     }
 
@@ -1317,8 +1389,9 @@ impl<T: EnergyTerm> Engine<T> {
         for id in ids_a.into_iter().chain(ids_b) {
             m.opp[id as usize] = m.opposite_from_rings(id as usize);
         }
-        for pv in sc.patch() {
+        for (pv, acc) in sc.patch().iter().zip(&sc.sums) {
             m.vgeom[pv.index as usize] = pv.new;
+            m.vsum[pv.index as usize] = *acc;
         }
         if cfg!(debug_assertions) || self.config.check_invariants {
             self.assert_local_flip(quad);
@@ -1440,10 +1513,16 @@ impl<T: EnergyTerm> Engine<T> {
                 "stale triangle cache at {t} after moving {i}"
             );
         }
-        for v in core::iter::once(i).chain(m.rings[i].nb.iter().map(|&j| j as usize)) {
+        assert!(
+            m.vertex_geometry_from_scratch(i) == m.vgeom[i],
+            "stale vertex cache at {i} after moving it"
+        );
+        // The neighbours were updated incrementally: exact up to round-off.
+        for &j in m.rings[i].nb.iter() {
+            let dev = m.vertex_deviation(j as usize);
             assert!(
-                m.vertex_geometry_from_scratch(v) == m.vgeom[v],
-                "stale vertex cache at {v} after moving {i}"
+                dev <= 1e-12,
+                "stale vertex cache at {j} after moving {i} (deviation {dev:e})"
             );
         }
         let c = &self.config.constraints;

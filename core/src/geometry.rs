@@ -176,7 +176,13 @@ impl Default for VertexGeom {
 /// added as one packed operation. The order of the additions is the order of
 /// the calls, so a vertex summed over its ring in ring order gives the same
 /// bits whichever code path does it.
-#[derive(Clone, Copy, Debug)]
+///
+/// The mesh keeps one per vertex (the raw sums behind [`VertexGeom`]) so that
+/// a vertex move updates its neighbours by the two triangles that changed
+/// ([`VertexAccumulator::replace`]) instead of re-summing their rings. 64-byte
+/// aligned: one cache line per vertex.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C, align(64))]
 pub(crate) struct VertexAccumulator {
     ha: [f64; 4],
     n: [f64; 3],
@@ -203,6 +209,29 @@ impl VertexAccumulator {
         self.n[2] += g.normal.z;
     }
 
+    /// Swaps the contribution of `old` to its corner `q` for that of `new`
+    /// (the same triangle before and after a move of another corner). The
+    /// result differs from a re-sum over the ring by round-off only; the
+    /// engine re-sums every vertex once per sweep, so the caches are exact
+    /// again at every sweep boundary.
+    #[inline(always)]
+    pub(crate) fn replace(&mut self, old: &TriGeom, new: &TriGeom, q: usize) {
+        let (o, n) = (&old.corner[q], &new.corner[q]);
+        for ((a, x), y) in self.ha.iter_mut().zip(n).zip(o) {
+            *a += x - y;
+        }
+        self.n[0] += new.normal.x - old.normal.x;
+        self.n[1] += new.normal.y - old.normal.y;
+        self.n[2] += new.normal.z - old.normal.z;
+    }
+
+    /// Largest absolute difference between the lanes of two sums.
+    pub(crate) fn max_abs_difference(&self, other: &VertexAccumulator) -> f64 {
+        let a = self.ha.iter().chain(&self.n);
+        let b = other.ha.iter().chain(&other.n);
+        a.zip(b).fold(0.0, |w: f64, (x, y)| w.max((x - y).abs()))
+    }
+
     #[inline]
     pub(crate) fn finish(&self) -> VertexGeom {
         let [hx, hy, hz, area] = self.ha;
@@ -211,10 +240,13 @@ impl VertexAccumulator {
         let hlen = libm::sqrt(hx * hx + hy * hy + hz * hz);
         // h points inward on convex regions; inward is −normal_sum.
         let sigma = if hx * nx + hy * ny + hz * nz <= 0.0 { 1.0 } else { -1.0 };
+        // One division for the three components: a division costs several
+        // multiplications, and seven vertices are finished per vertex trial.
+        let inv = 1.0 / nlen;
         VertexGeom {
             area,
             curvature: sigma * hlen / area,
-            normal: Vec3::new(nx / nlen, ny / nlen, nz / nlen),
+            normal: Vec3::new(nx * inv, ny * inv, nz * inv),
         }
     }
 }

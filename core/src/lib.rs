@@ -55,11 +55,12 @@ pub mod error;
 pub mod geometry;
 pub mod math;
 pub mod mesh;
+pub mod order;
 pub mod term;
 
 pub use engine::{
-    Constraints, Displacement, Engine, EngineConfig, EngineError, EngineState, MoveParams, MoveStats, Outcome,
-    Proposal, Stats, VertexOrder,
+    Constraints, Displacement, Engine, EngineConfig, EngineError, EngineState, FlipOrder, MoveParams, MoveStats,
+    Outcome, Proposal, Stats, VertexOrder,
 };
 pub use error::{InvariantError, MeshError, ParamError};
 pub use geometry::{TriGeom, VertexGeom};

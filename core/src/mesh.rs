@@ -158,6 +158,11 @@ pub struct Mesh {
     pub(crate) c: Vec<f64>,
     pub(crate) tri_geom: Vec<TriGeom>,
     pub(crate) vgeom: Vec<VertexGeom>,
+    /// Derived: the raw sums behind `vgeom` (its `h`, area and normal sum),
+    /// which vertex moves update by the changed triangles only. Between sweep
+    /// boundaries they may differ from a re-sum by round-off
+    /// ([`Mesh::refresh_vertex_sums`]).
+    pub(crate) vsum: Vec<VertexAccumulator>,
     /// Derived: `tri_bonds[t][e]` is the bond of edge `(t[e], t[e+1])`.
     pub(crate) tri_bonds: Vec<[u32; 3]>,
     /// Derived: for bond `[u, v]`, the two vertices opposite it, `[m, p]`:
@@ -166,6 +171,8 @@ pub struct Mesh {
     /// trials that fail on the new bond's length (most of them) never load
     /// a 1-ring.
     pub(crate) opp: Vec<[u32; 2]>,
+    /// The id each vertex had before any renumbering ([`Mesh::renumbered`]).
+    pub(crate) ids: Vec<u32>,
 }
 
 /// The plain data of a mesh (what a snapshot or checkpoint stores); caches
@@ -185,6 +192,10 @@ pub struct MeshData {
     pub protein: Vec<bool>,
     /// Spontaneous curvature `c_i` per vertex (`c0` on proteins, else 0).
     pub spontaneous_curvature: Vec<f64>,
+    /// The original id of each vertex once the mesh has been renumbered
+    /// ([`Mesh::renumbered`]); empty means "its index" (never renumbered).
+    #[cfg_attr(feature = "serde", serde(default, skip_serializing_if = "Vec::is_empty"))]
+    pub vertex_ids: Vec<u32>,
 }
 
 impl Mesh {
@@ -325,8 +336,10 @@ impl Mesh {
             c: alloc::vec![0.0; n],
             tri_geom: Vec::new(),
             vgeom: Vec::new(),
+            vsum: Vec::new(),
             tri_bonds: Vec::new(),
             opp: Vec::new(),
+            ids: (0..n as u32).collect(),
         };
         mesh.rebuild_bond_tables();
         mesh.refresh_geometry();
@@ -348,9 +361,18 @@ impl Mesh {
             c: data.spontaneous_curvature,
             tri_geom: Vec::new(),
             vgeom: Vec::new(),
+            vsum: Vec::new(),
             tri_bonds: Vec::new(),
             opp: Vec::new(),
+            ids: if data.vertex_ids.is_empty() {
+                (0..n as u32).collect()
+            } else {
+                data.vertex_ids
+            },
         };
+        if mesh.ids.len() != n {
+            return Err(MeshError::LengthMismatch);
+        }
         for (i, p) in mesh.pos.iter().enumerate() {
             if !(p.x.is_finite() && p.y.is_finite() && p.z.is_finite()) {
                 return Err(MeshError::NonFinitePosition(i));
@@ -429,7 +451,93 @@ impl Mesh {
             bonds: self.bonds.clone(),
             protein: self.protein.clone(),
             spontaneous_curvature: self.c.clone(),
+            vertex_ids: if self.ids.iter().enumerate().all(|(i, &id)| id as usize == i) {
+                Vec::new()
+            } else {
+                self.ids.clone()
+            },
         }
+    }
+
+    /// The original id of every vertex: its index in the mesh as built or
+    /// loaded, kept through [`Mesh::renumbered`] (and through checkpoints),
+    /// so that outputs can name a vertex the same way for a whole run.
+    pub fn vertex_ids(&self) -> &[u32] {
+        &self.ids
+    }
+
+    /// The same surface with vertex `v` renamed `new_of_old[v]` (a
+    /// permutation), its triangles numbered in the order of their new
+    /// corners and its bonds sorted: every array is then laid out in the
+    /// order of the new numbering. Caches are rebuilt from scratch;
+    /// [`Mesh::vertex_ids`] follow the vertices. With
+    /// [`crate::order::hilbert_order`] this is the spatially coherent
+    /// layout that keeps a sweep's memory accesses local on large meshes.
+    ///
+    /// Panics if `new_of_old` is not a permutation of `0..N`.
+    pub fn renumbered(&self, new_of_old: &[u32]) -> Mesh {
+        let n = self.n_vertices();
+        assert_eq!(new_of_old.len(), n, "renumbered: one new index per vertex");
+        let mut old_of_new = alloc::vec![u32::MAX; n];
+        for (old, &new) in new_of_old.iter().enumerate() {
+            assert!(
+                (new as usize) < n && old_of_new[new as usize] == u32::MAX,
+                "renumbered: not a permutation"
+            );
+            old_of_new[new as usize] = old as u32;
+        }
+        let map = |v: u32| new_of_old[v as usize];
+        // Triangles in the order of their (new, canonical) corners.
+        let mut tris: Vec<([u32; 3], u32)> = self
+            .tris
+            .iter()
+            .enumerate()
+            .map(|(t, c)| (canonical_triangle([map(c[0]), map(c[1]), map(c[2])]), t as u32))
+            .collect();
+        tris.sort_unstable();
+        let mut tri_new_of_old = alloc::vec![0u32; tris.len()];
+        for (new, &(_, old)) in tris.iter().enumerate() {
+            tri_new_of_old[old as usize] = new as u32;
+        }
+        let mut bonds: Vec<[u32; 2]> = self
+            .bonds
+            .iter()
+            .map(|b| {
+                let (u, v) = (map(b[0]), map(b[1]));
+                [u.min(v), u.max(v)]
+            })
+            .collect();
+        bonds.sort_unstable();
+        let rings = old_of_new
+            .iter()
+            .map(|&old| {
+                let r = &self.rings[old as usize];
+                let mut ring = Ring::default();
+                for (&j, &t) in r.nb.iter().zip(r.tri.iter()) {
+                    let _ = ring.nb.push(map(j));
+                    let _ = ring.tri.push(tri_new_of_old[t as usize]);
+                }
+                ring
+            })
+            .collect();
+        let data = MeshData {
+            positions: old_of_new
+                .iter()
+                .map(|&o| {
+                    let p = self.pos[o as usize];
+                    [p.x, p.y, p.z]
+                })
+                .collect(),
+            rings,
+            triangles: tris.into_iter().map(|(c, _)| c).collect(),
+            bonds,
+            protein: old_of_new.iter().map(|&o| self.protein[o as usize]).collect(),
+            spontaneous_curvature: old_of_new.iter().map(|&o| self.c[o as usize]).collect(),
+            vertex_ids: old_of_new.iter().map(|&o| self.ids[o as usize]).collect(),
+        };
+        // A permutation of a valid mesh is valid: rings are re-rotated and
+        // every table rebuilt by the loader.
+        Mesh::from_data(data).expect("a renumbered valid mesh is valid")
     }
 
     /// Number of vertices `N`.
@@ -640,15 +748,22 @@ impl Mesh {
                 )
             })
             .collect();
-        self.vgeom = (0..self.n_vertices())
-            .map(|v| self.compute_vertex_geometry(v))
-            .collect();
+        self.vsum = alloc::vec![VertexAccumulator::new(); self.n_vertices()];
+        self.vgeom = alloc::vec![VertexGeom::ZERO; self.n_vertices()];
+        self.refresh_vertex_sums();
     }
 
-    /// Geometry of vertex `v` from the cached triangle geometry.
-    #[inline]
-    pub(crate) fn compute_vertex_geometry(&self, v: usize) -> VertexGeom {
-        vertex_geometry_with(&self.rings[v], |_, t| &self.tri_geom[t as usize])
+    /// Re-sums every vertex over its ring from the cached triangle geometry,
+    /// in ring order: afterwards the vertex caches are bit for bit what a
+    /// from-scratch recomputation gives. The engine calls this at the end of
+    /// every sweep (vertex moves update neighbours incrementally in between),
+    /// so a state saved at a sweep boundary continues exactly. No allocation.
+    pub fn refresh_vertex_sums(&mut self) {
+        for ((ring, sum), g) in self.rings.iter().zip(self.vsum.iter_mut()).zip(self.vgeom.iter_mut()) {
+            let acc = vertex_sum_with(ring, |_, t| &self.tri_geom[t as usize]);
+            *sum = acc;
+            *g = acc.finish();
+        }
     }
 
     /// Geometry of vertex `v` recomputed from positions only (no cache), for
@@ -811,12 +926,23 @@ impl Mesh {
             }
         }
         for v in 0..self.n_vertices() {
-            let g = self.vertex_geometry_from_scratch(v);
-            let h = &self.vgeom[v];
-            worst = worst.max((g.area - h.area).abs());
-            worst = worst.max((g.curvature - h.curvature).abs());
-            worst = worst.max(norm2(&(g.normal - h.normal)));
+            worst = worst.max(self.vertex_deviation(v));
         }
+        worst
+    }
+
+    /// Largest deviation of vertex `v`'s cached geometry and raw sums from a
+    /// from-scratch recomputation (0 at a sweep boundary; round-off in
+    /// between, see [`Mesh::refresh_vertex_sums`]).
+    pub fn vertex_deviation(&self, v: usize) -> f64 {
+        let g = self.vertex_geometry_from_scratch(v);
+        let h = &self.vgeom[v];
+        let fresh = vertex_sum_with(&self.rings[v], |_, t| &self.tri_geom[t as usize]);
+        let sum = &self.vsum[v];
+        let mut worst = (g.area - h.area).abs();
+        worst = worst.max((g.curvature - h.curvature).abs());
+        worst = worst.max(norm2(&(g.normal - h.normal)));
+        worst = worst.max(fresh.max_abs_difference(sum));
         worst
     }
 
@@ -827,6 +953,7 @@ impl Mesh {
         if self.n_vertices() != other.n_vertices()
             || self.pos != other.pos
             || self.protein != other.protein
+            || self.ids != other.ids
             || self.c.iter().zip(&other.c).any(|(a, b)| a.to_bits() != b.to_bits())
         {
             return false;
@@ -884,11 +1011,21 @@ pub(crate) fn vertex_geometry_with<'a, G>(ring: &Ring, geom: G) -> VertexGeom
 where
     G: Fn(usize, u32) -> &'a TriGeom,
 {
+    vertex_sum_with(ring, geom).finish()
+}
+
+/// The raw sums of [`vertex_geometry_with`], before they are turned into a
+/// [`VertexGeom`].
+#[inline(always)]
+pub(crate) fn vertex_sum_with<'a, G>(ring: &Ring, geom: G) -> VertexAccumulator
+where
+    G: Fn(usize, u32) -> &'a TriGeom,
+{
     let mut acc = VertexAccumulator::new();
     for (s, (&t, &q)) in ring.tri.iter().zip(ring.corner.iter()).enumerate() {
         acc.add(geom(s, t), q as usize);
     }
-    acc.finish()
+    acc
 }
 
 #[cfg(test)]

@@ -116,6 +116,7 @@ fn config(p: &Params, z_ad: f64) -> EngineConfig {
             },
             flips_per_vertex: p.flips_per_vertex,
             exchanges_per_vertex: p.protein_exchanges_per_vertex,
+            ..MoveParams::default()
         },
         constraints: Constraints {
             max_bond: p.max_bond_length,
@@ -123,6 +124,7 @@ fn config(p: &Params, z_ad: f64) -> EngineConfig {
             ..Constraints::default()
         },
         recenter_xy_every: p.recenter_xy_every,
+        renumber_every: 0,
         check_invariants: false,
     }
 }

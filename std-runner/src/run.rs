@@ -194,6 +194,7 @@ pub fn engine_config(scene: &Scene, check_invariants: bool) -> EngineConfig {
             wall: if scene.wall { scene.substrate_height } else { None },
         },
         recenter_xy_every: 0,
+        renumber_every: scene.moves.renumber_every,
         check_invariants: check_invariants || scene.check_invariants,
     }
 }

@@ -8,7 +8,7 @@
 
 use std::path::{Path, PathBuf};
 
-use minicell::{Displacement, MoveParams, VertexOrder};
+use minicell::{Displacement, FlipOrder, MoveParams, VertexOrder};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
@@ -142,6 +142,12 @@ pub struct MovesSpec {
     pub vertex_order: Option<String>,
     /// "reference" (default: radius s·U) or "uniform-ball".
     pub displacement: Option<String>,
+    /// "random" (default, reference: each flip trial draws a bond) or
+    /// "sequential" (bonds in storage order).
+    pub flip_order: Option<String>,
+    /// Renumber the mesh along a Hilbert curve every this many sweeps
+    /// (default 0: never).
+    pub renumber_every: Option<u64>,
 }
 
 /// `[run]`.
@@ -374,6 +380,12 @@ pub struct MovesResolved {
     pub random_order: bool,
     /// Uniform-in-ball displacement instead of the reference rule.
     pub uniform_ball: bool,
+    /// Flip trials visit bonds in storage order instead of drawing them.
+    #[serde(default)]
+    pub sequential_flips: bool,
+    /// Sweeps between spatial renumberings (0: never).
+    #[serde(default)]
+    pub renumber_every: u64,
 }
 
 impl MovesResolved {
@@ -393,6 +405,11 @@ impl MovesResolved {
             },
             flips_per_vertex: self.flips_per_vertex,
             exchanges_per_vertex: self.protein_exchanges_per_vertex,
+            flip_order: if self.sequential_flips {
+                FlipOrder::Sequential
+            } else {
+                FlipOrder::Random
+            },
         }
     }
 }
@@ -641,6 +658,11 @@ fn resolve(path: &Path, f: SceneFile) -> Result<Scene> {
             Some(s) => cx.choice("moves.displacement", s, &["reference", "uniform-ball"])? == "uniform-ball",
             None => false,
         },
+        sequential_flips: match m.flip_order.as_deref() {
+            Some(s) => cx.choice("moves.flip_order", s, &["random", "sequential"])? == "sequential",
+            None => false,
+        },
+        renumber_every: m.renumber_every.unwrap_or(0),
     };
 
     let bound = no_tunnelling_step(moves.max_bond_length);

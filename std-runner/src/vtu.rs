@@ -175,7 +175,8 @@ pub fn snapshot_xml(mesh: &Mesh, d: &SnapshotData<'_>) -> String {
     );
     vectors(&mut s, "active_force", d.active_force.iter().copied());
     vectors(&mut s, "shear_force", d.shear_force.iter().copied());
-    scalars(&mut s, "Int64", "vertex_index", 0..n);
+    // the vertex's original id, stable through spatial renumbering
+    scalars(&mut s, "Int64", "vertex_index", mesh.vertex_ids().iter());
     scalars(&mut s, "Int32", "degree", (0..n).map(|i| mesh.degree(i)));
     s.push_str("      </PointData>\n      <Points>\n");
     vectors(&mut s, "Points", mesh.positions().iter().copied());

@@ -1,0 +1,188 @@
+//! Spatial renumbering and the sequential flip order: a renumbered mesh is
+//! the same surface, original ids survive renumbering and checkpoints, the
+//! incremental vertex sums are exact again at every sweep boundary, and
+//! runs that renumber or flip sequentially resume bit for bit.
+
+use minicell_core::math::norm;
+use minicell_core::order::hilbert_order;
+use minicell_core::{builder, Delta, Engine, EngineConfig, FlipOrder, FnTerm, GeometryLevel, Mesh, MoveParams};
+use rand_core::SeedableRng;
+use rand_xoshiro::Xoshiro256PlusPlus;
+
+/// A weak radial spring on the moved vertex, plus a curvature-squared
+/// term on the patch, so that both the move's geometry and its neighbours'
+/// trial sums enter the price.
+fn term() -> impl minicell_core::EnergyTerm {
+    FnTerm::new(GeometryLevel::Patch, |_, mv| {
+        let e = |p: &minicell_core::Vec3| 0.05 * (norm(p) - 8.0).powi(2);
+        let bend: f64 = mv
+            .patch
+            .iter()
+            .map(|pv| {
+                let (o, n) = (&pv.old, &pv.new);
+                n.area * n.curvature * n.curvature - o.area * o.curvature * o.curvature
+            })
+            .sum();
+        Delta::energy(e(&mv.new_position) - e(&mv.old_position) + 2.0 * bend)
+    })
+}
+
+/// Σ_v A_v C_v² (a bending-energy-like sum over the caches).
+fn curvature_sum(m: &Mesh) -> f64 {
+    (0..m.n_vertices())
+        .map(|v| {
+            let g = m.vertex_geometry(v);
+            g.area * g.curvature * g.curvature
+        })
+        .sum()
+}
+
+fn relaxed_mesh(sweeps: u64) -> Mesh {
+    let mut e = Engine::new(builder::dipyramid(9).unwrap(), term(), EngineConfig::default()).unwrap();
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(5);
+    e.run(sweeps, &mut rng);
+    e.mesh().clone()
+}
+
+#[test]
+fn a_renumbered_mesh_is_the_same_surface_with_its_ids_kept() {
+    let m = relaxed_mesh(40);
+    let order = hilbert_order(m.positions());
+    let r = m.renumbered(&order);
+    r.check_topology().unwrap();
+    assert_eq!(r.n_vertices(), m.n_vertices());
+    assert_eq!(r.n_bonds(), m.n_bonds());
+    assert_eq!(r.n_triangles(), m.n_triangles());
+    for old in 0..m.n_vertices() {
+        let new = order[old] as usize;
+        assert_eq!(r.position(new), m.position(old));
+        assert_eq!(r.vertex_ids()[new], old as u32);
+        assert_eq!(r.is_protein(new), m.is_protein(old));
+        // the same neighbours, renamed
+        let mut a: Vec<u32> = m.neighbours(old).iter().map(|&j| order[j as usize]).collect();
+        let mut b: Vec<u32> = r.neighbours(new).to_vec();
+        a.sort_unstable();
+        b.sort_unstable();
+        assert_eq!(a, b);
+    }
+    let rel = |a: f64, b: f64| ((a - b) / b).abs();
+    assert!(rel(r.total_area(), m.total_area()) < 1e-13);
+    assert!(rel(r.volume(), m.volume()) < 1e-13);
+    assert!(rel(curvature_sum(&r), curvature_sum(&m)) < 1e-12);
+    assert_eq!(r.cache_deviation(), 0.0);
+    // bonds are sorted, so storage order follows the new numbering
+    assert!(r.bonds().windows(2).all(|w| w[0] < w[1]));
+    // ids survive the plain data (what checkpoints store)
+    let back = Mesh::from_data(r.to_data()).unwrap();
+    assert_eq!(back.vertex_ids(), r.vertex_ids());
+    assert!(back.same_state(&r));
+    // a second renumbering composes: ids still name the original vertices
+    let rev: Vec<u32> = (0..r.n_vertices() as u32).rev().collect();
+    let rr = r.renumbered(&rev);
+    for v in 0..rr.n_vertices() {
+        let id = rr.vertex_ids()[v] as usize;
+        assert_eq!(rr.position(v), m.position(id));
+    }
+}
+
+#[test]
+fn hilbert_order_makes_neighbours_close_in_memory() {
+    // Scatter the numbering first, then renumber: the typical index distance
+    // between bonded vertices must drop far below that of the scattered one.
+    let m = relaxed_mesh(5);
+    let n = m.n_vertices() as u64;
+    // a fixed pseudo-random permutation
+    let mut perm: Vec<u32> = (0..n as u32).collect();
+    let mut x = 12345u64;
+    for i in (1..perm.len()).rev() {
+        x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        perm.swap(i, (x >> 33) as usize % (i + 1));
+    }
+    let scattered = m.renumbered(&perm);
+    // the median index distance across a bond (a few long jumps where the
+    // curve leaves and re-enters the surface dominate a mean)
+    let spread = |m: &Mesh| {
+        let mut d: Vec<u32> = m.bonds().iter().map(|b| b[1] - b[0]).collect();
+        d.sort_unstable();
+        d[d.len() / 2] as f64
+    };
+    let sorted = scattered.renumbered(&hilbert_order(scattered.positions()));
+    let (a, b) = (spread(&scattered), spread(&sorted));
+    assert!(a > n as f64 / 4.0, "scattered spread {a}");
+    assert!(b < a / 8.0, "sorted spread {b} vs scattered {a}");
+}
+
+#[test]
+fn vertex_caches_are_exact_at_every_sweep_boundary() {
+    let mut e = Engine::new(builder::dipyramid(9).unwrap(), term(), EngineConfig::default()).unwrap();
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(9);
+    for _ in 0..30 {
+        e.sweep(&mut rng);
+        assert_eq!(e.mesh().cache_deviation(), 0.0);
+    }
+    // within a sweep, single trials leave only round-off
+    for t in 0..e.mesh().n_vertices() / 2 {
+        let d = e.propose_displacement(&mut rng);
+        e.try_vertex_move(t, d, &mut rng);
+    }
+    let dev = e.mesh().cache_deviation();
+    assert!(dev < 1e-13, "{dev:e}");
+    e.refresh_caches();
+    assert_eq!(e.mesh().cache_deviation(), 0.0);
+}
+
+fn config(renumber_every: u64, flip_order: FlipOrder) -> EngineConfig {
+    EngineConfig {
+        moves: MoveParams {
+            flip_order,
+            ..MoveParams::default()
+        },
+        renumber_every,
+        ..EngineConfig::default()
+    }
+}
+
+#[test]
+fn renumbering_and_sequential_flip_runs_resume_bit_for_bit() {
+    for (every, order) in [
+        (7, FlipOrder::Random),
+        (0, FlipOrder::Sequential),
+        (5, FlipOrder::Sequential),
+    ] {
+        let mesh = builder::dipyramid(9).unwrap();
+        let mut a = Engine::new(mesh, term(), config(every, order)).unwrap();
+        let mut rng_a = Xoshiro256PlusPlus::seed_from_u64(77);
+        a.run(23, &mut rng_a);
+        let saved = a.state();
+        let mut rng_b = rng_a.clone();
+        a.run(31, &mut rng_a);
+        let mut b = Engine::from_state(saved, term()).unwrap();
+        b.run(31, &mut rng_b);
+        assert!(a.mesh().same_state(b.mesh()), "every {every}, {order:?}");
+        assert_eq!(a.stats(), b.stats());
+        assert_eq!(a.energy_sum().to_bits(), b.energy_sum().to_bits());
+        a.check_invariants().unwrap();
+        if every > 0 {
+            // renumbered during the run (at sweeps 5, 10, … or 7, 14, …)
+            assert!(a
+                .mesh()
+                .vertex_ids()
+                .iter()
+                .enumerate()
+                .any(|(i, &id)| id as usize != i));
+        }
+    }
+}
+
+#[test]
+fn sequential_flips_visit_every_bond() {
+    // With 3N trials per sweep and 3N − 6 bonds, two sweeps try each bond at
+    // least once: on a fresh dipyramid some flips are accepted everywhere.
+    let mut e = Engine::new(builder::dipyramid(9).unwrap(), term(), config(0, FlipOrder::Sequential)).unwrap();
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(3);
+    e.run(2, &mut rng);
+    let f = e.stats().flip;
+    assert_eq!(f.attempted, 2 * e.flips_per_sweep() as u64);
+    assert!(f.accepted > 0);
+    e.check_invariants().unwrap();
+}
