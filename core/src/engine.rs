@@ -316,7 +316,31 @@ pub struct EngineState {
     pub energy_sum: f64,
     /// Sum of the `work` of all accepted moves.
     pub work_sum: f64,
+    /// The per-vertex sums behind the vertex geometry (`[h_x, h_y, h_z, A,
+    /// n_x, n_y, n_z]`), stored only when they may differ from a re-sum by
+    /// round-off (a state saved between two re-sums,
+    /// [`REFRESH_SWEEPS`]): restoring them makes the continuation exact.
+    #[cfg_attr(feature = "serde", serde(default, skip_serializing_if = "Option::is_none"))]
+    pub vertex_sums: Option<alloc::vec::Vec<[f64; 7]>>,
+    /// Accepted vertex moves since the last re-sum (what schedules the next
+    /// one for a host that drives single trials).
+    #[cfg_attr(feature = "serde", serde(default, skip_serializing_if = "is_zero"))]
+    pub unrefreshed_moves: u64,
 }
+
+#[cfg(feature = "serde")]
+fn is_zero(x: &u64) -> bool {
+    *x == 0
+}
+
+/// Sweeps between two exact re-sums of every vertex's cached geometry
+/// ([`Engine::refresh_caches`]). In between, vertex moves update their
+/// neighbours' sums by the changed triangles only, which collects round-off
+/// of order 10⁻¹⁵ per hundred sweeps; a re-sum costs about a sweep's worth of
+/// vertex sums, so doing it every sweep would cost ~4 % at N = 1447 and
+/// ~15 % at N = 10⁵ (cache misses). A divisor of the 2000-sweep frame, so a
+/// runner's frame checkpoints need no stored sums.
+pub const REFRESH_SWEEPS: u64 = 100;
 
 /// An error building an engine.
 #[derive(Clone, Debug, PartialEq)]
@@ -510,6 +534,11 @@ impl<T: EnergyTerm> Engine<T> {
         e.sweeps = state.sweeps;
         e.energy_sum = state.energy_sum;
         e.work_sum = state.work_sum;
+        if let Some(sums) = &state.vertex_sums {
+            e.mesh.set_vertex_sums(sums).map_err(InvariantError::Topology)?;
+            e.terms.sync(&e.mesh);
+        }
+        e.drifting = state.unrefreshed_moves as usize;
         Ok(e)
     }
 
@@ -522,6 +551,8 @@ impl<T: EnergyTerm> Engine<T> {
             sweeps: self.sweeps,
             energy_sum: self.energy_sum,
             work_sum: self.work_sum,
+            vertex_sums: (self.drifting > 0).then(|| self.mesh.vertex_sums()),
+            unrefreshed_moves: self.drifting as u64,
         }
     }
 
@@ -758,7 +789,11 @@ impl<T: EnergyTerm> Engine<T> {
             self.try_exchange(b, rng);
         }
         self.sweeps += 1;
-        self.refresh_caches();
+        if self.sweeps % REFRESH_SWEEPS == 0 {
+            self.refresh_caches();
+        } else {
+            self.terms.sync(&self.mesh);
+        }
         let every = self.config.recenter_xy_every;
         if every > 0 && self.sweeps % every == 0 {
             self.recenter_xy();
@@ -784,15 +819,21 @@ impl<T: EnergyTerm> Engine<T> {
         self.drifting = 0;
     }
 
+    /// Accepted vertex moves after which single trials re-sum the caches.
+    #[inline]
+    fn refresh_after(&self) -> usize {
+        REFRESH_SWEEPS as usize * self.mesh.n_vertices()
+    }
+
     /// Re-sums every vertex's cached geometry over its ring (see
     /// [`Mesh::refresh_vertex_sums`]) and re-syncs the terms. Vertex moves
     /// update their neighbours' sums incrementally, which leaves round-off
-    /// of order 10⁻¹⁵; [`Engine::sweep`] calls this at its end, so at every
-    /// sweep boundary the caches are exactly what a fresh engine built from
-    /// [`Engine::state`] has, and a saved run continues bit for bit. A host
-    /// that drives single trials gets the same after every
-    /// [`Mesh::n_vertices`] accepted vertex moves, or calls this itself
-    /// before it saves a state.
+    /// of order 10⁻¹⁵; [`Engine::sweep`] calls this after every
+    /// [`REFRESH_SWEEPS`]-th sweep, and a host that drives single trials
+    /// gets it after every `REFRESH_SWEEPS · N` accepted vertex moves. A
+    /// state saved in between carries the sums
+    /// ([`EngineState::vertex_sums`]), so a saved run continues bit for bit
+    /// wherever it was saved.
     pub fn refresh_caches(&mut self) {
         self.mesh.refresh_vertex_sums();
         self.terms.sync(&self.mesh);
@@ -1047,7 +1088,7 @@ impl<T: EnergyTerm> Engine<T> {
     pub fn try_vertex_move<R: Rng + ?Sized>(&mut self, i: usize, d: Vec3, rng: &mut R) -> Outcome {
         let o = self.vertex_decide(i, &d, rng);
         self.stats.vertex.record(o);
-        if self.drifting >= self.mesh.n_vertices() {
+        if self.drifting >= self.refresh_after() {
             self.refresh_caches();
         }
         o

@@ -12,6 +12,8 @@ pub enum MeshError {
     TooFewVertices(usize),
     /// A position is NaN or infinite.
     NonFinitePosition(usize),
+    /// Saved vertex sums of this vertex are NaN or infinite.
+    NonFiniteVertexSums(usize),
     /// The spontaneous curvature of this vertex is (or would become) NaN or
     /// infinite.
     NonFiniteCurvature(usize),
@@ -98,6 +100,7 @@ impl fmt::Display for MeshError {
         match self {
             TooFewVertices(n) => write!(f, "a closed surface needs at least 4 vertices, got {n}"),
             NonFinitePosition(i) => write!(f, "vertex {i} has a non-finite position"),
+            NonFiniteVertexSums(i) => write!(f, "the saved geometry sums of vertex {i} are not finite"),
             NonFiniteCurvature(i) => write!(f, "vertex {i} has a non-finite spontaneous curvature"),
             NonFiniteC0 => write!(f, "the spontaneous curvature c0 is not a finite number"),
             NoSuchVertex { vertex, count } => {

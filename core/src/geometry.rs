@@ -225,6 +225,21 @@ impl VertexAccumulator {
         self.n[2] += new.normal.z - old.normal.z;
     }
 
+    /// The seven sums `[h_x, h_y, h_z, A, n_x, n_y, n_z]`.
+    pub(crate) fn to_array(self) -> [f64; 7] {
+        let [a, b, c, d] = self.ha;
+        let [e, f, g] = self.n;
+        [a, b, c, d, e, f, g]
+    }
+
+    /// The inverse of [`VertexAccumulator::to_array`].
+    pub(crate) fn from_array(x: &[f64; 7]) -> Self {
+        VertexAccumulator {
+            ha: [x[0], x[1], x[2], x[3]],
+            n: [x[4], x[5], x[6]],
+        }
+    }
+
     /// Largest absolute difference between the lanes of two sums.
     pub(crate) fn max_abs_difference(&self, other: &VertexAccumulator) -> f64 {
         let a = self.ha.iter().chain(&self.n);

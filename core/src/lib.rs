@@ -60,7 +60,7 @@ pub mod term;
 
 pub use engine::{
     Constraints, Displacement, Engine, EngineConfig, EngineError, EngineState, FlipOrder, MoveParams, MoveStats,
-    Outcome, Proposal, Stats, VertexOrder,
+    Outcome, Proposal, Stats, VertexOrder, REFRESH_SWEEPS,
 };
 pub use error::{InvariantError, MeshError, ParamError};
 pub use geometry::{TriGeom, VertexGeom};

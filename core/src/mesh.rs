@@ -459,6 +459,28 @@ impl Mesh {
         }
     }
 
+    /// Every vertex's raw sums `[h_x, h_y, h_z, A, n_x, n_y, n_z]` (see
+    /// [`crate::EngineState::vertex_sums`]).
+    pub fn vertex_sums(&self) -> Vec<[f64; 7]> {
+        self.vsum.iter().map(|s| s.to_array()).collect()
+    }
+
+    /// Installs saved raw sums (one per vertex, finite) and the vertex
+    /// geometry they give.
+    pub(crate) fn set_vertex_sums(&mut self, sums: &[[f64; 7]]) -> Result<(), MeshError> {
+        if sums.len() != self.n_vertices() {
+            return Err(MeshError::LengthMismatch);
+        }
+        if let Some(v) = sums.iter().position(|s| s.iter().any(|x| !x.is_finite())) {
+            return Err(MeshError::NonFiniteVertexSums(v));
+        }
+        for ((sum, g), a) in self.vsum.iter_mut().zip(self.vgeom.iter_mut()).zip(sums) {
+            *sum = VertexAccumulator::from_array(a);
+            *g = sum.finish();
+        }
+        Ok(())
+    }
+
     /// The original id of every vertex: its index in the mesh as built or
     /// loaded, kept through [`Mesh::renumbered`] (and through checkpoints),
     /// so that outputs can name a vertex the same way for a whole run.

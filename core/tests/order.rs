@@ -113,20 +113,36 @@ fn hilbert_order_makes_neighbours_close_in_memory() {
 }
 
 #[test]
-fn vertex_caches_are_exact_at_every_sweep_boundary() {
+fn vertex_caches_are_exact_after_every_re_sum_and_states_carry_the_sums_in_between() {
+    use minicell_core::REFRESH_SWEEPS;
     let mut e = Engine::new(builder::dipyramid(9).unwrap(), term(), EngineConfig::default()).unwrap();
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(9);
-    for _ in 0..30 {
+    let mut worst: f64 = 0.0;
+    for _ in 0..2 * REFRESH_SWEEPS {
         e.sweep(&mut rng);
-        assert_eq!(e.mesh().cache_deviation(), 0.0);
+        let dev = e.mesh().cache_deviation();
+        worst = worst.max(dev);
+        if e.sweeps() % REFRESH_SWEEPS == 0 {
+            assert_eq!(dev, 0.0);
+            assert!(e.state().vertex_sums.is_none());
+        }
     }
-    // within a sweep, single trials leave only round-off
+    assert!(worst > 0.0 && worst < 1e-13, "{worst:e}");
+    // a state between two re-sums carries the sums and continues exactly
+    e.run(REFRESH_SWEEPS / 2, &mut rng);
+    let saved = e.state();
+    assert!(saved.vertex_sums.is_some() && saved.unrefreshed_moves > 0);
+    let mut b = Engine::from_state(saved, term()).unwrap();
+    let mut rng_b = rng.clone();
+    e.run(REFRESH_SWEEPS, &mut rng);
+    b.run(REFRESH_SWEEPS, &mut rng_b);
+    assert!(e.mesh().same_state(b.mesh()));
+    assert_eq!(e.energy_sum().to_bits(), b.energy_sum().to_bits());
+    // single trials leave only round-off; an explicit re-sum removes it
     for t in 0..e.mesh().n_vertices() / 2 {
         let d = e.propose_displacement(&mut rng);
         e.try_vertex_move(t, d, &mut rng);
     }
-    let dev = e.mesh().cache_deviation();
-    assert!(dev < 1e-13, "{dev:e}");
     e.refresh_caches();
     assert_eq!(e.mesh().cache_deviation(), 0.0);
 }
