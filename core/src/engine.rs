@@ -344,6 +344,7 @@ pub const REFRESH_SWEEPS: u64 = 100;
 
 /// An error building an engine.
 #[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
 pub enum EngineError {
     /// A parameter out of range.
     Param(ParamError),

@@ -118,6 +118,7 @@ impl From<EngineError> for Error {
         match e {
             EngineError::Param(p) => p.into(),
             EngineError::Invariant(i) => Error::constraint(format!("initial state: {i}")),
+            other => Error::constraint(format!("{other}")),
         }
     }
 }

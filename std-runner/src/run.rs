@@ -325,8 +325,6 @@ pub fn start(source: &Path, text: &str, check_invariants: bool) -> Result<Start>
     }
     let config = engine_config(&scene, check_invariants);
     let engine = Engine::new(mesh, no_terms(), config).map_err(|e| match e {
-        // parameters are checked by the scene parser; this is a safety net
-        EngineError::Param(_) => Error::input(format!("{}: {e}", scene.source)),
         EngineError::Invariant(_) => {
             let origin = match &scene.mesh {
                 MeshSource::Vtu { path } => format!("{path} (mesh.input of {})", scene.source),
@@ -337,6 +335,8 @@ pub fn start(source: &Path, text: &str, check_invariants: bool) -> Result<Start>
                 scene.moves.max_bond_length
             ))
         }
+        // parameters are checked by the scene parser; this is a safety net
+        _ => Error::input(format!("{}: {e}", scene.source)),
     })?;
     let mut trial = engine.clone();
     enter_stage(&scene, 0, &mut trial)?;
