@@ -384,12 +384,7 @@ fn identity_holds_under_the_coherent_schedule() {
     );
     assert_holds("vertex, coherent schedule", &v);
     assert_holds("flip, coherent schedule", &f);
-    assert!(e
-        .mesh()
-        .vertex_ids()
-        .iter()
-        .enumerate()
-        .any(|(i, &id)| id as usize != i));
+    assert!(e.mesh().is_renumbered());
 }
 
 #[test]

@@ -451,10 +451,10 @@ impl Mesh {
             bonds: self.bonds.clone(),
             protein: self.protein.clone(),
             spontaneous_curvature: self.c.clone(),
-            vertex_ids: if self.ids.iter().enumerate().all(|(i, &id)| id as usize == i) {
-                Vec::new()
-            } else {
+            vertex_ids: if self.is_renumbered() {
                 self.ids.clone()
+            } else {
+                Vec::new()
             },
         }
     }
@@ -479,6 +479,12 @@ impl Mesh {
             *g = sum.finish();
         }
         Ok(())
+    }
+
+    /// True if some vertex's index differs from its original id
+    /// ([`Mesh::vertex_ids`]).
+    pub fn is_renumbered(&self) -> bool {
+        self.ids.iter().enumerate().any(|(i, &id)| id as usize != i)
     }
 
     /// The original id of every vertex: its index in the mesh as built or

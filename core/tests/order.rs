@@ -180,12 +180,7 @@ fn renumbering_and_sequential_flip_runs_resume_bit_for_bit() {
         a.check_invariants().unwrap();
         if every > 0 {
             // renumbered during the run (at sweeps 5, 10, … or 7, 14, …)
-            assert!(a
-                .mesh()
-                .vertex_ids()
-                .iter()
-                .enumerate()
-                .any(|(i, &id)| id as usize != i));
+            assert!(a.mesh().is_renumbered());
         }
     }
 }
