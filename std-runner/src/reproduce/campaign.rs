@@ -4,8 +4,9 @@
 //! A campaign has two directories:
 //!
 //! - the **work** directory (default `out/campaign/GROUP`), an ordinary
-//!   `minicell reproduce` directory whose shear runs are run in chunks,
-//!   round-robin, on `--jobs` threads, until every run reaches its cap or the
+//!   `minicell reproduce` directory whose shear runs are run in chunks, in
+//!   rounds of one chunk per unfinished run (least advanced run first), on
+//!   `--jobs` threads, until every run reaches its cap or the
 //!   wall-clock `--budget` ends or a stop signal arrives (each run then
 //!   checkpoints where it is);
 //! - the **state** directory (default `data/campaign/GROUP`, meant to be
@@ -34,12 +35,12 @@ use super::phenotype::PhenotypeRecord;
 use super::{shear, Options, Plan, Summary};
 use crate::checkpoint::{self, RunState};
 use crate::error::{Error, Result};
-use crate::run::{RunEnd, RunOptions, INTERRUPTED};
+use crate::run::{RunOptions, INTERRUPTED};
 use crate::sweep::{self, RunEntry};
 
 /// Frames between two snapshots the state keeps (250 τ).
 pub const STATE_SNAPSHOT_FRAMES: u64 = 250;
-/// Default sweeps a run advances per turn of the round-robin.
+/// Default sweeps a run advances per turn (one chunk per run and round).
 pub const DEFAULT_CHUNK: u64 = 100_000;
 
 /// The cap of a group's runs: the length a run goes to unless its
@@ -507,52 +508,52 @@ pub fn run(o: &CampaignOptions) -> Result<(CampaignEnd, Vec<String>)> {
                 CampaignEnd::Interrupted
             };
         }
-        let todo: Vec<&RunEntry> = c
-            .runs
-            .iter()
-            .filter(|r| !sweeps_of(&run_dir(&c, r)).is_some_and(|(_, fin)| fin))
+        // Least advanced first (ties in the group's priority order), taken
+        // from one shared queue: with a budget shorter than a round, every
+        // run still advances evenly, and the order does not depend on how
+        // the thread pool splits work (each run is independent, so it never
+        // changes a result either).
+        let progress: Vec<Option<(u64, bool)>> = c.runs.iter().map(|r| sweeps_of(&run_dir(&c, r))).collect();
+        let todo: Vec<(u64, usize, &RunEntry)> = chunk_order(&progress)
+            .into_iter()
+            .map(|k| (progress[k].map_or(0, |x| x.0), k, &c.runs[k]))
             .collect();
         if todo.is_empty() {
             break CampaignEnd::Finished;
         }
-        let results: Vec<(String, Result<RunEnd>, f64, u64)> = pool.install(|| {
-            todo.par_iter()
-                .with_max_len(1)
-                .map(|r| {
-                    let done = sweeps_of(&run_dir(&c, r)).map_or(0, |x| x.0);
-                    let t = Instant::now();
-                    let opts = RunOptions {
-                        stop_after: Some((done + o.chunk).min(cap)),
-                        quiet: true,
-                        ..RunOptions::default()
-                    };
-                    let e = if INTERRUPTED.load(Ordering::SeqCst) {
-                        Ok(RunEnd::Interrupted(done))
-                    } else {
-                        sweep::run_one(&shear::shear_dir(&c.plan), r, &opts).map(|x| match x {
-                            sweep::Outcome::Skipped => RunEnd::Finished,
-                            sweep::Outcome::Ran(e) | sweep::Outcome::Resumed(e) => e,
-                        })
-                    };
-                    (r.name.clone(), e, t.elapsed().as_secs_f64(), done)
-                })
-                .collect()
-        });
-        for (name, e, secs, before) in results {
-            let now =
-                sweeps_of(&run_dir(&c, c.runs.iter().find(|r| r.name == name).expect("a run"))).map_or(0, |x| x.0);
-            match e {
-                Err(e) => return Err(Error::runtime(format!("{name}: {e}"))),
-                Ok(_) if !o.quiet => {
-                    let rate = if secs > 0.0 { (now - before) as f64 / secs } else { 0.0 };
+        let next = std::sync::atomic::AtomicUsize::new(0);
+        let worker = || -> Result<()> {
+            loop {
+                let Some(&(done, _, r)) = todo.get(next.fetch_add(1, Ordering::SeqCst)) else {
+                    return Ok(());
+                };
+                if INTERRUPTED.load(Ordering::SeqCst) {
+                    return Ok(());
+                }
+                let t = Instant::now();
+                let opts = RunOptions {
+                    stop_after: Some((done + o.chunk).min(cap)),
+                    quiet: true,
+                    ..RunOptions::default()
+                };
+                sweep::run_one(&shear::shear_dir(&c.plan), r, &opts)
+                    .map_err(|e| Error::runtime(format!("{}: {e}", r.name)))?;
+                if !o.quiet {
+                    let now = sweeps_of(&run_dir(&c, r)).map_or(0, |x| x.0);
+                    let secs = t.elapsed().as_secs_f64();
+                    let rate = if secs > 0.0 { (now - done) as f64 / secs } else { 0.0 };
                     eprintln!(
-                        "minicell campaign {}: {name} at {now} / {cap} sweeps ({rate:.0} sweeps/s, {:.0} s into this call)",
+                        "minicell campaign {}: {} at {now} / {cap} sweeps ({rate:.0} sweeps/s, {:.0} s into this call)",
                         c.plan.group.name(),
+                        r.name,
                         started.elapsed().as_secs_f64()
                     );
                 }
-                Ok(_) => {}
             }
+        };
+        let results: Vec<Result<()>> = pool.install(|| (0..jobs).into_par_iter().map(|_| worker()).collect());
+        if let Some(e) = results.into_iter().find_map(|r| r.err()) {
+            return Err(e);
         }
         save(&c, &base)?;
         rounds += 1;
@@ -563,6 +564,22 @@ pub fn run(o: &CampaignOptions) -> Result<(CampaignEnd, Vec<String>)> {
     save(&c, &base)?;
     lines.push(status_table(&c)?);
     Ok((end, lines))
+}
+
+/// The order in which a round runs the unfinished runs, given each run's
+/// `(sweeps done, finished)` (None: not started): least advanced first, ties
+/// in list (priority) order.
+fn chunk_order(progress: &[Option<(u64, bool)>]) -> Vec<usize> {
+    let mut k: Vec<(u64, usize)> = progress
+        .iter()
+        .enumerate()
+        .filter_map(|(k, p)| match p {
+            Some((_, true)) => None,
+            p => Some((p.map_or(0, |x| x.0), k)),
+        })
+        .collect();
+    k.sort_unstable();
+    k.into_iter().map(|(_, k)| k).collect()
 }
 
 /// Sweeps done / cap per run, as a Markdown table (from the state).
@@ -667,6 +684,19 @@ mod tests {
         for bad in ["", "2", "h", "2x", "0s", "-1h"] {
             assert!(parse_budget(bad).is_err(), "{bad}");
         }
+    }
+
+    #[test]
+    fn rounds_take_the_least_advanced_runs_first() {
+        let p = [
+            Some((500, false)),
+            Some((300, false)),
+            None,
+            Some((900, true)),
+            Some((300, false)),
+        ];
+        assert_eq!(chunk_order(&p), vec![2, 1, 4, 0]);
+        assert!(chunk_order(&[Some((1, true))]).is_empty());
     }
 
     #[test]
