@@ -97,13 +97,7 @@ struct Loaded {
 /// builds a started stage's terms with (its `stage_terms` is private).
 fn current_terms(st: &RunState) -> Result<Terms, Error> {
     let k = st.stage.min(st.scene.stages.len() - 1);
-    terms::build(
-        Path::new(&st.scene.source),
-        &format!("stage[{k}].physics"),
-        &st.scene.stages[k].physics,
-        st.scene.substrate_height.unwrap_or(0.0),
-        st.flow,
-    )
+    terms::build(&st.scene, k, st.flow)
 }
 
 fn load(path: &Path) -> Result<Loaded, Error> {

@@ -298,8 +298,7 @@ mod tests {
 
     fn row(frame: u64, stage: usize, v: Option<f64>, f: Option<f64>) -> Observables {
         let mesh = minicell::builder::dipyramid(2).unwrap();
-        let terms: crate::terms::Terms = (None, None, None, None, None);
-        let (mut r, _, _) = crate::observables::measure(&mesh, &terms, &Default::default());
+        let (mut r, _, _) = crate::observables::measure(&mesh, &Default::default(), &Default::default());
         r.frame = frame;
         r.stage = stage;
         r.acc_vertex = v;

@@ -48,7 +48,6 @@ pub fn analyze(dir: &Path) -> Result<AnalysisReport> {
         csv::Writer::from_path(&out_path).map_err(|e| Error::runtime(format!("{}: {e}", out_path.display())))?;
     let cl_path = dir.join("analysis_clusters.csv");
     let mut wc = csv::Writer::from_path(&cl_path).map_err(|e| Error::runtime(format!("{}: {e}", cl_path.display())))?;
-    let file = PathBuf::from(&scene.source);
     let z_ad = if scene.wall || scene.uses_substrate() {
         scene.substrate_height
     } else {
@@ -67,13 +66,7 @@ pub fn analyze(dir: &Path) -> Result<AnalysisReport> {
         } else {
             None
         };
-        let t = terms::build(
-            &file,
-            &format!("stage[{stage}].physics"),
-            physics,
-            scene.substrate_height.unwrap_or(0.0),
-            flow,
-        )?;
+        let t = terms::build(scene, stage, flow)?;
         let sweep = d
             .sweep
             .unwrap_or((e.time * crate::scene::SWEEPS_PER_TAU as f64).round() as u64);

@@ -8,7 +8,7 @@ use minicell::{EnergyTerm, GeometryLevel, Requirements};
 
 use crate::error::{Error, Result};
 use crate::run;
-use crate::scene::{self, MeshSource, Orient, ProteinSource};
+use crate::scene::{self, MeshSource, Orient, ProteinSource, SubstrateShape};
 
 /// Validates `path` completely (scene, mesh, proteins, substrate, every
 /// stage's terms, the engine's constraints on the initial state) and returns
@@ -65,12 +65,28 @@ pub fn check_text(path: &Path, text: &str) -> Result<String> {
         ProteinSource::FromInput => writeln!(w, "proteins: {} from the input file", mesh.n_proteins()),
     };
     let z = sc.substrate_height.unwrap_or(0.0);
-    let _ = writeln!(
-        w,
-        "substrate: z_ad = {z}{}; wall {}",
-        if sc.wall { "" } else { " (unused)" },
-        if sc.wall { "on (z >= z_ad)" } else { "off" }
-    );
+    let _ = match sc.substrate_shape {
+        SubstrateShape::Plane => writeln!(
+            w,
+            "substrate: z_ad = {z}{}; wall {}",
+            if sc.wall { "" } else { " (unused)" },
+            if sc.wall { "on (z >= z_ad)" } else { "off" }
+        ),
+        shape => {
+            let what = match shape {
+                SubstrateShape::Sphere { radius, center } => {
+                    format!("a sphere of radius {radius} below ({}, {})", center[0], center[1])
+                }
+                SubstrateShape::CylinderX { radius, y } => format!("a cylinder of radius {radius} along x at y = {y}"),
+                SubstrateShape::CylinderY { radius, x } => format!("a cylinder of radius {radius} along y at x = {x}"),
+                _ => "the plane, adhesive on stripes".to_string(),
+            };
+            writeln!(
+                w,
+                "substrate: {what}, its top at z_ad = {z}; a hard surface in every stage"
+            )
+        }
+    };
     let m = &sc.moves;
     let _ = writeln!(
         w,

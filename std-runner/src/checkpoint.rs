@@ -65,7 +65,8 @@ pub struct RunState {
     /// The scene file's text as the run read it (the source of `scene`).
     pub scene_text: String,
     /// The resolved scene. Stored for readers of the JSON, but rebuilt from
-    /// `scene_text` (and the resolved substrate height) on reading.
+    /// `scene_text` (and what was resolved from the initial mesh: the
+    /// substrate height, the initial geometry) on reading.
     pub scene: Scene,
     /// Engine state (mesh, configuration, counters, sweep count, delta sums).
     pub engine: EngineState,
@@ -173,9 +174,15 @@ pub fn decode(path: &Path, bytes: &[u8]) -> Result<RunState> {
         .ok_or_else(|| bad(&"no scene.source"))?
         .to_string();
     let z = value.pointer("/scene/substrate_height").and_then(|t| t.as_f64());
+    let initial = match value.pointer("/scene/initial_geometry") {
+        Some(g) => Some(serde_json::from_value(g.clone()).map_err(|e| bad(&e))?),
+        None => None,
+    };
     let mut scene = scene::parse(Path::new(&source), &text)
         .map_err(|e| Error::input(format!("{p}: the scene stored in the checkpoint no longer parses: {e}")))?;
+    // what was resolved from the initial mesh, which the checkpoint no longer has
     scene.substrate_height = z;
+    scene.initial_geometry = initial;
     value["scene"] = serde_json::to_value(&scene).map_err(|e| bad(&e))?;
     let state: RunState = serde_json::from_value(value).map_err(|e| bad(&e))?;
     if state.crate_version != env!("CARGO_PKG_VERSION") {

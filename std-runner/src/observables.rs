@@ -449,11 +449,13 @@ pub struct Observables {
     pub w_b: f64,
     /// Binding energy W_d.
     pub w_d: f64,
-    /// Adhesion energy W_ad.
+    /// Adhesion energy W_ad (to the plane, or to a shaped substrate).
     pub w_ad: f64,
-    /// Sum of the conservative terms.
+    /// Sum of the conservative terms (with the area, stretching, pressure,
+    /// volume and plate terms where a scene builds them).
     pub w_conservative: f64,
-    /// Number of adhered vertices N_ad (0 ≤ z − z_ad < δz).
+    /// Number of adhered vertices N_ad (0 ≤ z − z_ad < δz, or within δz of
+    /// a shaped substrate's surface).
     pub n_adhered: Option<usize>,
     /// Adhered area A_ad = Σ_adhered A_i.
     pub adhered_area: Option<f64>,
@@ -547,10 +549,11 @@ pub fn measure(mesh: &Mesh, terms: &Terms, cx: &FrameContext) -> (Observables, C
         }
         _ => (None, None, None),
     };
-    let fact = terms.2.as_ref().map_or(Vec3::zeros(), |a| a.total_force(mesh));
+    let active = terms.protein_force();
+    let fact = active.as_ref().map_or(Vec3::zeros(), |a| a.total_force(mesh));
     let fact_xy = (fact.x * fact.x + fact.y * fact.y).sqrt();
     let (fsh, fsh_max) = terms
-        .4
+        .shear
         .as_ref()
         .map_or((Vec3::zeros(), 0.0), |s| (s.total_force(mesh), s.max_force(mesh)));
     let flow = cx.flow.unwrap_or([1.0, 0.0, 0.0]);
@@ -571,15 +574,16 @@ pub fn measure(mesh: &Mesh, terms: &Terms, cx: &FrameContext) -> (Observables, C
     let c_avg = (!prot.is_empty())
         .then(|| prot.iter().map(|&i| mesh.vertex_geometry(i).curvature).sum::<f64>() / prot.len() as f64);
     let total = |t: Option<f64>| t.unwrap_or(0.0);
-    let w_b = total(terms.0.total(mesh));
-    let w_d = total(terms.1.total(mesh)) + 0.0; // + 0.0 turns −0 into 0
-    let w_ad = total(terms.3.total(mesh));
-    let adhered: Option<Vec<bool>> = cx.z_ad.map(|z| {
-        mesh.positions()
-            .iter()
-            .map(|p| (0.0..cx.adhesion_cutoff).contains(&(p.z - z)))
-            .collect()
-    });
+    let w_b = total(terms.bending.total(mesh));
+    let w_d = total(terms.binding.total(mesh)) + 0.0; // + 0.0 turns −0 into 0
+    let w_ad = total(terms.adhesion_energy(mesh));
+    // the terms beyond the paper's have no column of their own; a scene
+    // without them keeps the paper's sum bit for bit
+    let w_conservative = match terms.extra_energy(mesh) {
+        Some(x) => w_b + w_d + w_ad + x,
+        None => w_b + w_d + w_ad,
+    };
+    let adhered = terms.adhered(mesh, cx.z_ad, cx.adhesion_cutoff);
     let (n_ad, a_ad, a_tri) = match &adhered {
         Some(a) => {
             let count = a.iter().filter(|&&x| x).count();
@@ -632,7 +636,7 @@ pub fn measure(mesh: &Mesh, terms: &Terms, cx: &FrameContext) -> (Observables, C
         w_b,
         w_d,
         w_ad,
-        w_conservative: w_b + w_d + w_ad,
+        w_conservative,
         n_adhered: n_ad,
         adhered_area: a_ad,
         adhered_triangle_area: a_tri,
@@ -667,7 +671,7 @@ pub fn measure(mesh: &Mesh, terms: &Terms, cx: &FrameContext) -> (Observables, C
             let mut f = Vec3::zeros();
             let mut c = Vec3::zeros();
             for &i in m {
-                if let Some(a) = &terms.2 {
+                if let Some(a) = &active {
                     f += a.force_on(mesh, i);
                 }
                 c += mesh.position(i);
@@ -854,7 +858,11 @@ mod tests {
         let bending = minicell::bending::Bending::new(20.0).unwrap();
         let z = builder::dipyramid_bottom(17);
         let adh = minicell::adhesion::Adhesion::new(3.0, z, 1.0).unwrap();
-        let terms: Terms = (Some(bending), None, None, Some(adh), None);
+        let terms = Terms {
+            bending: Some(bending),
+            adhesion: Some(adh),
+            ..Terms::default()
+        };
         let cx = FrameContext {
             z_ad: Some(z),
             adhesion_cutoff: 1.0,

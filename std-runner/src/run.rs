@@ -126,7 +126,8 @@ pub enum RunEnd {
 }
 
 /// The initial mesh of a scene (with proteins placed from `rng`) and the
-/// resolved substrate height; fills `scene.substrate_height`.
+/// resolved substrate height; fills `scene.substrate_height` (and
+/// `scene.initial_geometry` where a term takes a default from it).
 pub fn initial_mesh(scene: &mut Scene, rng: &mut Xoshiro256PlusPlus) -> Result<Mesh> {
     let file = PathBuf::from(&scene.source);
     let (mut mesh, default_z) = match &scene.mesh {
@@ -180,6 +181,13 @@ pub fn initial_mesh(scene: &mut Scene, rng: &mut Xoshiro256PlusPlus) -> Result<M
         ));
     }
     scene.substrate_height = Some(z);
+    if scene.needs_initial_geometry() {
+        scene.initial_geometry = Some(scene::InitialGeometry {
+            area: minicell::area::vertex_area_sum(&mesh),
+            volume: mesh.volume(),
+            vertices: mesh.n_vertices(),
+        });
+    }
     Ok(mesh)
 }
 
@@ -201,21 +209,11 @@ pub fn engine_config(scene: &Scene, check_invariants: bool) -> EngineConfig {
 /// Builds every stage's terms once with a placeholder flow direction, so
 /// that parameter errors surface before anything is written.
 pub fn validate_stages(scene: &Scene) -> Result<Vec<Terms>> {
-    let file = PathBuf::from(&scene.source);
-    let z = scene.substrate_height.unwrap_or(0.0);
     scene
         .stages
         .iter()
         .enumerate()
-        .map(|(k, s)| {
-            let prefix = if scene.stages.len() == 1 {
-                "physics".to_string()
-            } else {
-                format!("stage[{k}].physics")
-            };
-            let dir = s.physics.shear_direction.resolve([1.0, 0.0]);
-            terms::build(&file, &prefix, &s.physics, z, Some(dir))
-        })
+        .map(|(k, s)| terms::build(scene, k, Some(s.physics.shear_direction.resolve([1.0, 0.0]))))
         .collect()
 }
 
@@ -228,10 +226,6 @@ fn polarity(mesh: &Mesh) -> Vec3 {
         }
     }
     s
-}
-
-fn no_terms() -> Terms {
-    (None, None, None, None, None)
 }
 
 /// Where a run's outputs go.
@@ -323,7 +317,7 @@ pub fn start(source: &Path, text: &str, check_invariants: bool) -> Result<Start>
         }
     }
     let config = engine_config(&scene, check_invariants);
-    let engine = Engine::new(mesh, no_terms(), config).map_err(|e| match e {
+    let engine = Engine::new(mesh, Terms::default(), config).map_err(|e| match e {
         // parameters are checked by the scene parser; this is a safety net
         EngineError::Param(_) => Error::input(format!("{}: {e}", scene.source)),
         EngineError::Invariant(_) => {
@@ -619,7 +613,7 @@ pub fn resume(dir: &Path, opts: &RunOptions) -> Result<RunEnd> {
     let terms = if st.stage_started && st.stage < st.scene.stages.len() {
         stage_terms(&st.scene, st.stage, st.flow)?
     } else {
-        no_terms()
+        Terms::default()
     };
     let engine = Engine::from_state(st.engine.clone(), terms)
         .map_err(|e| Error::input(format!("{}: {e}", ck_path.display())))?;
@@ -635,15 +629,7 @@ pub fn resume(dir: &Path, opts: &RunOptions) -> Result<RunEnd> {
 }
 
 fn stage_terms(scene: &Scene, k: usize, flow: Option<[f64; 3]>) -> Result<Terms> {
-    let file = PathBuf::from(&scene.source);
-    let prefix = format!("stage[{k}].physics");
-    terms::build(
-        &file,
-        &prefix,
-        &scene.stages[k].physics,
-        scene.substrate_height.unwrap_or(0.0),
-        flow,
-    )
+    terms::build(scene, k, flow)
 }
 
 /// Applies stage `k`'s start actions to `engine` (orientation, CoM
@@ -683,6 +669,7 @@ fn enter_stage(scene: &Scene, k: usize, engine: &mut Engine<Terms>) -> Result<Op
         .shear_on()
         .then(|| stage.physics.shear_direction.resolve(unit));
     let t = stage_terms(scene, k, flow)?;
+    terms::check_start(scene, k, &t, engine.mesh())?;
     engine.with_terms_mut(|x| *x = t);
     Ok(flow)
 }

@@ -90,11 +90,24 @@ pub struct ProteinSpec {
 #[derive(Clone, Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SubstrateSpec {
-    /// Height `z_ad` of the plane (default: the lowest vertex of the initial mesh).
+    /// Height `z_ad` of the plane, or of the top of a sphere or cylinder
+    /// (default: the lowest vertex of the initial mesh).
     #[serde(alias = "z_adhesion")]
     pub height: Option<f64>,
-    /// Hard wall `z ≥ z_ad` (default: on iff some stage has adhesion or shear).
+    /// Hard wall `z ≥ z_ad` (default: on iff some stage has adhesion or
+    /// shear; only for `shape = "plane"`).
     pub wall: Option<bool>,
+    /// "plane" (default), "sphere", "cylinder-x", "cylinder-y" or "stripes".
+    pub shape: Option<String>,
+    /// Radius of a sphere or cylinder (l_min).
+    pub radius: Option<f64>,
+    /// Horizontal position `[x, y]` of a sphere's centre or a cylinder's
+    /// axis (default `[0, 0]`; a cylinder along x uses y, one along y uses x).
+    pub center: Option<Vec<f64>>,
+    /// Stripes: period along x (l_min).
+    pub stripe_period: Option<f64>,
+    /// Stripes: adhesive width of each stripe (l_min).
+    pub stripe_width: Option<f64>,
 }
 
 /// `[physics]` (and `[stage.physics]`): every key optional; an absent or
@@ -122,6 +135,31 @@ pub struct PhysicsSpec {
     /// Flow direction: `[x, y]`/`[x, y, 0]`, or "along" | "against" |
     /// "perpendicular" (relative to the polarity at the start of the stage).
     pub shear_direction: Option<toml::Value>,
+    /// Cancel the net upward active force by a uniform counter-force on
+    /// every vertex (default false).
+    pub force_balance_z: Option<bool>,
+    /// K_A, stiffness of the total-area constraint (k_BT / l_min⁴).
+    pub area_stiffness: Option<f64>,
+    /// A₀, target of the area constraint (l_min², default: the initial area).
+    pub target_area: Option<f64>,
+    /// K_s, local area-stretching modulus (k_BT / l_min²).
+    pub stretching_modulus: Option<f64>,
+    /// a₀, preferred vertex area of the stretching energy (l_min², default:
+    /// the initial mean vertex area).
+    pub stretching_vertex_area: Option<f64>,
+    /// Δp, pressure difference inside minus outside (k_BT / l_min³).
+    pub pressure_difference: Option<f64>,
+    /// K_V, stiffness of the volume constraint (k_BT / l_min⁶).
+    pub volume_stiffness: Option<f64>,
+    /// V₀, target of the volume constraint (l_min³, default: the initial volume).
+    pub target_volume: Option<f64>,
+    /// V₀ as a reduced volume `V₀ / (4π R_A³ / 3)` with `R_A` from the
+    /// initial area (instead of `target_volume`).
+    pub reduced_volume: Option<f64>,
+    /// Height of the lower hard plate (l_min).
+    pub plate_bottom: Option<f64>,
+    /// Height of the upper hard plate (l_min).
+    pub plate_top: Option<f64>,
 }
 
 /// `[moves]`.
@@ -262,7 +300,110 @@ pub enum NormalChoice {
     PreMove,
 }
 
+/// The substrate's shape (`substrate.shape`); its top (or plane) is at the
+/// substrate height.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub enum SubstrateShape {
+    /// The plane `z = z_ad` (the paper's substrate: [`minicell::adhesion`]
+    /// and the hard wall).
+    #[default]
+    Plane,
+    /// A sphere touching `z = z_ad` from below.
+    Sphere {
+        /// Radius.
+        radius: f64,
+        /// Horizontal position of the centre.
+        center: [f64; 2],
+    },
+    /// A cylinder along x whose top line is at `z = z_ad`.
+    CylinderX {
+        /// Radius.
+        radius: f64,
+        /// The axis' y.
+        y: f64,
+    },
+    /// A cylinder along y whose top line is at `z = z_ad`.
+    CylinderY {
+        /// Radius.
+        radius: f64,
+        /// The axis' x.
+        x: f64,
+    },
+    /// The plane `z = z_ad`, adhesive only on stripes along y.
+    Stripes {
+        /// Period along x.
+        period: f64,
+        /// Adhesive width of each stripe.
+        width: f64,
+    },
+}
+
+impl SubstrateShape {
+    /// True for the paper's plane.
+    pub fn is_plane(&self) -> bool {
+        *self == SubstrateShape::Plane
+    }
+}
+
+/// The total-area constraint of a stage.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct AreaPhysics {
+    /// K_A (> 0).
+    pub stiffness: f64,
+    /// A₀; `None`: the area of the initial mesh.
+    pub target: Option<f64>,
+}
+
+/// The local stretching energy of a stage.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StretchingPhysics {
+    /// K_s (> 0).
+    pub modulus: f64,
+    /// a₀; `None`: the mean vertex area of the initial mesh.
+    pub vertex_area: Option<f64>,
+}
+
+/// What the volume constraint holds the volume at.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub enum VolumeTarget {
+    /// The volume of the initial mesh.
+    Initial,
+    /// A volume.
+    Volume(f64),
+    /// A reduced volume, with `R_A` from the area of the initial mesh.
+    Reduced(f64),
+}
+
+/// The volume constraint of a stage.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct VolumePhysics {
+    /// K_V (> 0).
+    pub stiffness: f64,
+    /// V₀.
+    pub target: VolumeTarget,
+}
+
+/// What the initial mesh is, for the defaults of the area, stretching and
+/// volume terms (resolved once the mesh is built).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct InitialGeometry {
+    /// `Σ_i A_i`.
+    pub area: f64,
+    /// The enclosed volume.
+    pub volume: f64,
+    /// The number of vertices.
+    pub vertices: usize,
+}
+
+fn is_false(b: &bool) -> bool {
+    !*b
+}
+
 /// The complete physics of one stage. A zero strength means "not built".
+///
+/// The terms beyond the paper's model are `None` (and left out of the
+/// serialised form) unless the scene sets them, so scenes without them
+/// serialise as before.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Physics {
     /// κ.
@@ -283,12 +424,39 @@ pub struct Physics {
     pub shear_offset: f64,
     /// Flow direction.
     pub shear_direction: ShearDirection,
+    /// The active force is z-balanced.
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub force_balance_z: bool,
+    /// Total-area constraint.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub area: Option<AreaPhysics>,
+    /// Local area stretching.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stretching: Option<StretchingPhysics>,
+    /// Δp (never `Some(0)`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pressure_difference: Option<f64>,
+    /// Volume constraint.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub volume: Option<VolumePhysics>,
+    /// Hard plates `[bottom, top]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub plates: Option<[f64; 2]>,
 }
 
 impl Physics {
     /// True if the shear term is built (a > 0 or b > 0).
     pub fn shear_on(&self) -> bool {
         self.shear_rate > 0.0 || self.shear_offset > 0.0
+    }
+
+    /// True if a term of the stage takes a default from the initial mesh.
+    pub fn needs_initial_geometry(&self) -> bool {
+        self.area.is_some_and(|a| a.target.is_none())
+            || self.stretching.is_some_and(|s| s.vertex_area.is_none())
+            || self
+                .volume
+                .is_some_and(|v| !matches!(v.target, VolumeTarget::Volume(_)))
     }
 }
 
@@ -338,6 +506,13 @@ pub struct Scene {
     pub placement: Placement,
     /// Substrate height `z_ad` (resolved once the mesh is built; `None` before).
     pub substrate_height: Option<f64>,
+    /// The substrate's shape.
+    #[serde(default, skip_serializing_if = "SubstrateShape::is_plane")]
+    pub substrate_shape: SubstrateShape,
+    /// The initial mesh's area, volume and size, resolved with the mesh
+    /// when a stage's term takes a default from them (`None` otherwise).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub initial_geometry: Option<InitialGeometry>,
     /// Hard wall at the substrate.
     pub wall: bool,
     /// Move set.
@@ -408,11 +583,20 @@ impl Scene {
         self.stages[..k].iter().map(|s| s.sweeps).sum()
     }
 
-    /// True if some stage has adhesion or shear (the default for the wall).
+    /// True if some stage has adhesion or shear (the default for the wall),
+    /// or the substrate has a shape (it is an obstacle in every stage).
     pub fn uses_substrate(&self) -> bool {
-        self.stages
-            .iter()
-            .any(|s| s.physics.adhesion_strength != 0.0 || s.physics.shear_on())
+        !self.substrate_shape.is_plane()
+            || self
+                .stages
+                .iter()
+                .any(|s| s.physics.adhesion_strength != 0.0 || s.physics.shear_on())
+    }
+
+    /// True if some stage's term takes a default from the initial mesh
+    /// ([`Scene::initial_geometry`] must then be resolved).
+    pub fn needs_initial_geometry(&self) -> bool {
+        self.stages.iter().any(|s| s.physics.needs_initial_geometry())
     }
 
     /// The substrate height that adhesion observables and `adhered` flags
@@ -740,6 +924,8 @@ fn resolve(path: &Path, f: SceneFile) -> Result<Scene> {
         proteins,
         placement,
         substrate_height: None,
+        substrate_shape: SubstrateShape::Plane,
+        initial_geometry: None,
         wall: false,
         moves,
         frame_sweeps,
@@ -751,8 +937,90 @@ fn resolve(path: &Path, f: SceneFile) -> Result<Scene> {
         cx.finite("substrate.height", h, true, "a finite number")?;
         scene.substrate_height = Some(h);
     }
-    scene.wall = f.substrate.wall.unwrap_or_else(|| scene.uses_substrate());
+    scene.substrate_shape = substrate_shape_from(&cx, &f.substrate)?;
+    scene.wall = if scene.substrate_shape.is_plane() {
+        f.substrate.wall.unwrap_or_else(|| scene.uses_substrate())
+    } else {
+        false
+    };
     Ok(scene)
+}
+
+/// `substrate.shape` and its parameters.
+fn substrate_shape_from(cx: &Ctx<'_>, s: &SubstrateSpec) -> Result<SubstrateShape> {
+    const SHAPES: [&str; 5] = ["plane", "sphere", "cylinder-x", "cylinder-y", "stripes"];
+    let name = cx.choice("substrate.shape", s.shape.as_deref().unwrap_or("plane"), &SHAPES)?;
+    let file = cx.file.display();
+    let misplaced = |key: &str, for_: &str| {
+        Error::input(format!(
+            "{file}: substrate.{key} is for substrate.shape = {for_}, not \"{name}\""
+        ))
+    };
+    let round = matches!(name, "sphere" | "cylinder-x" | "cylinder-y");
+    if !round {
+        if s.radius.is_some() {
+            return Err(misplaced("radius", "\"sphere\" | \"cylinder-x\" | \"cylinder-y\""));
+        }
+        if s.center.is_some() {
+            return Err(misplaced("center", "\"sphere\" | \"cylinder-x\" | \"cylinder-y\""));
+        }
+    }
+    if name != "stripes" {
+        if s.stripe_period.is_some() {
+            return Err(misplaced("stripe_period", "\"stripes\""));
+        }
+        if s.stripe_width.is_some() {
+            return Err(misplaced("stripe_width", "\"stripes\""));
+        }
+    }
+    if name != "plane" && s.wall.is_some() {
+        return Err(Error::input(format!(
+            "{file}: substrate.wall is for substrate.shape = \"plane\" (a \"{name}\" substrate is a hard surface by itself)"
+        )));
+    }
+    let needed = |key: &str, v: Option<f64>, what: &str| {
+        v.ok_or_else(|| {
+            Error::input(format!(
+                "{file}: substrate.{key} is missing: substrate.shape = \"{name}\" needs {what}"
+            ))
+        })
+    };
+    if round {
+        let r = needed("radius", s.radius, "a radius > 0 (l_min)")?;
+        let radius = cx.finite("substrate.radius", r, r > 0.0, "a finite number > 0 (l_min)")?;
+        let center = match &s.center {
+            None => [0.0, 0.0],
+            Some(c) => match c.as_slice() {
+                [x, y] if x.is_finite() && y.is_finite() => [*x, *y],
+                _ => {
+                    let shown = c.iter().map(|x| format!("{x:?}")).collect::<Vec<_>>().join(", ");
+                    return Err(cx.range(
+                        "substrate.center",
+                        format!("[{shown}]"),
+                        "[x, y], two finite numbers (the horizontal position of the centre or axis)",
+                    ));
+                }
+            },
+        };
+        return Ok(match name {
+            "sphere" => SubstrateShape::Sphere { radius, center },
+            "cylinder-x" => SubstrateShape::CylinderX { radius, y: center[1] },
+            _ => SubstrateShape::CylinderY { radius, x: center[0] },
+        });
+    }
+    if name == "stripes" {
+        let p = needed("stripe_period", s.stripe_period, "a stripe period > 0 (l_min)")?;
+        let period = cx.finite("substrate.stripe_period", p, p > 0.0, "a finite number > 0 (l_min)")?;
+        let w = needed("stripe_width", s.stripe_width, "a stripe width (l_min)")?;
+        let width = cx.finite(
+            "substrate.stripe_width",
+            w,
+            w > 0.0 && w <= period,
+            &format!("0 < stripe_width ≤ stripe_period = {period}"),
+        )?;
+        return Ok(SubstrateShape::Stripes { period, width });
+    }
+    Ok(SubstrateShape::Plane)
 }
 
 /// `proteins.placement` / `patches` / `height`.
@@ -875,6 +1143,130 @@ fn physics_from(cx: &Ctx<'_>, prefix: &str, p: &PhysicsSpec, base: Option<&Physi
         (Some(v), o) => direction_from(cx, &key(o, "shear_direction"), &v)?,
         (None, _) => ShearDirection::Absolute([1.0, 0.0, 0.0]),
     };
+    let force_balance_z = pick(&p.force_balance_z, base.map(|b| &b.force_balance_z))
+        .0
+        .unwrap_or(false);
+    // An optional positive quantity (a target, an area): validated if given.
+    let positive = |own: &Option<f64>, b: Option<&Option<f64>>, name: &str, unit: &str| -> Result<Option<f64>> {
+        match pick(own, b) {
+            (Some(v), o) => Ok(Some(cx.finite(
+                &key(o, name),
+                v,
+                v > 0.0,
+                &format!("a finite number > 0 ({unit})"),
+            )?)),
+            (None, _) => Ok(None),
+        }
+    };
+    let area_stiffness = nonneg(
+        &p.area_stiffness,
+        base.map(|b| &b.area_stiffness),
+        "area_stiffness",
+        "k_BT/l_min⁴",
+    )?;
+    let target_area = positive(&p.target_area, base.map(|b| &b.target_area), "target_area", "l_min²")?;
+    let area = (area_stiffness != 0.0).then_some(AreaPhysics {
+        stiffness: area_stiffness,
+        target: target_area,
+    });
+    let stretching_modulus = nonneg(
+        &p.stretching_modulus,
+        base.map(|b| &b.stretching_modulus),
+        "stretching_modulus",
+        "k_BT/l_min²",
+    )?;
+    let stretching_area = positive(
+        &p.stretching_vertex_area,
+        base.map(|b| &b.stretching_vertex_area),
+        "stretching_vertex_area",
+        "l_min²",
+    )?;
+    let stretching = (stretching_modulus != 0.0).then_some(StretchingPhysics {
+        modulus: stretching_modulus,
+        vertex_area: stretching_area,
+    });
+    let pressure_difference = match pick(&p.pressure_difference, base.map(|b| &b.pressure_difference)) {
+        (Some(v), o) => Some(cx.finite(
+            &key(o, "pressure_difference"),
+            v,
+            true,
+            "a finite number (k_BT/l_min³; > 0 inflates)",
+        )?),
+        (None, _) => None,
+    }
+    .filter(|&dp| dp != 0.0);
+    let volume_stiffness = nonneg(
+        &p.volume_stiffness,
+        base.map(|b| &b.volume_stiffness),
+        "volume_stiffness",
+        "k_BT/l_min⁶",
+    )?;
+    // The two ways to give V₀ are one setting: a stage that gives either
+    // replaces the top-level one.
+    let (tv, rv, own_target) = match base {
+        Some(b) if p.target_volume.is_none() && p.reduced_volume.is_none() => {
+            (b.target_volume, b.reduced_volume, false)
+        }
+        _ => (p.target_volume, p.reduced_volume, true),
+    };
+    let volume_target = match (tv, rv) {
+        (Some(_), Some(_)) => {
+            return Err(Error::input(format!(
+                "{}: {} and {} exclude each other: give the volume constraint's target once",
+                cx.file.display(),
+                key(own_target, "target_volume"),
+                key(own_target, "reduced_volume")
+            )))
+        }
+        (Some(v), None) => VolumeTarget::Volume(cx.finite(
+            &key(own_target, "target_volume"),
+            v,
+            v > 0.0,
+            "a finite number > 0 (l_min³)",
+        )?),
+        (None, Some(r)) => VolumeTarget::Reduced(cx.finite(
+            &key(own_target, "reduced_volume"),
+            r,
+            r > 0.0 && r <= 1.0,
+            "0 < reduced_volume ≤ 1 (1 is the sphere of the initial area)",
+        )?),
+        (None, None) => VolumeTarget::Initial,
+    };
+    let volume = (volume_stiffness != 0.0).then_some(VolumePhysics {
+        stiffness: volume_stiffness,
+        target: volume_target,
+    });
+    let finite_height = |own: &Option<f64>, b: Option<&Option<f64>>, name: &str| -> Result<Option<(f64, String)>> {
+        match pick(own, b) {
+            (Some(v), o) => {
+                let k = key(o, name);
+                Ok(Some((cx.finite(&k, v, true, "a finite height (l_min)")?, k)))
+            }
+            (None, _) => Ok(None),
+        }
+    };
+    let bottom = finite_height(&p.plate_bottom, base.map(|b| &b.plate_bottom), "plate_bottom")?;
+    let top = finite_height(&p.plate_top, base.map(|b| &b.plate_top), "plate_top")?;
+    let plates = match (bottom, top) {
+        (None, None) => None,
+        (Some((b, _)), Some((t, k))) => {
+            if !(t > b) {
+                return Err(cx.range(&k, t, &format!("a finite height above plate_bottom = {b}")));
+            }
+            Some([b, t])
+        }
+        (Some((_, k)), None) | (None, Some((_, k))) => {
+            let other = if k.ends_with("plate_bottom") {
+                "plate_top"
+            } else {
+                "plate_bottom"
+            };
+            return Err(Error::input(format!(
+                "{}: {k} is given without {other}: the plates need both heights",
+                cx.file.display()
+            )));
+        }
+    };
     Ok(Physics {
         bending_rigidity,
         binding_energy,
@@ -885,6 +1277,12 @@ fn physics_from(cx: &Ctx<'_>, prefix: &str, p: &PhysicsSpec, base: Option<&Physi
         shear_rate,
         shear_offset,
         shear_direction,
+        force_balance_z,
+        area,
+        stretching,
+        pressure_difference,
+        volume,
+        plates,
     })
 }
 
@@ -1068,5 +1466,185 @@ mod tests {
         );
         assert_eq!(ShearDirection::Perpendicular.resolve([1.0, 0.0]), [0.0, 1.0, 0.0]);
         assert_eq!(ShearDirection::Against.resolve([1.0, 0.0]), [-1.0, 0.0, 0.0]);
+    }
+
+    #[test]
+    fn terms_beyond_the_paper_resolve_and_stages_override_them() {
+        let s = p(&format!(
+            "{MIN}[physics]\narea_stiffness = 2.0\ntarget_area = 500.0\nstretching_modulus = 1.0\n\
+             pressure_difference = -0.1\nvolume_stiffness = 3.0\nreduced_volume = 0.8\nplate_bottom = -9.0\nplate_top = 9.0\n"
+        ))
+        .unwrap();
+        let ph = s.stages[0].physics;
+        assert_eq!(
+            ph.area,
+            Some(AreaPhysics {
+                stiffness: 2.0,
+                target: Some(500.0)
+            })
+        );
+        assert_eq!(
+            ph.stretching,
+            Some(StretchingPhysics {
+                modulus: 1.0,
+                vertex_area: None
+            })
+        );
+        assert_eq!(ph.pressure_difference, Some(-0.1));
+        assert_eq!(ph.volume.unwrap().target, VolumeTarget::Reduced(0.8));
+        assert_eq!(ph.plates, Some([-9.0, 9.0]));
+        assert!(
+            s.needs_initial_geometry(),
+            "the stretching area and the reduced volume need it"
+        );
+        // a stage's target_volume replaces the top-level reduced_volume
+        let s = p("seed = 1\n[mesh]\nnshell = 5\n[physics]\nvolume_stiffness = 3.0\nreduced_volume = 0.8\n\
+             [[stage]]\nsweeps = 1\n[[stage]]\nsweeps = 1\n[stage.physics]\ntarget_volume = 40.0\narea_stiffness = 0.0\n")
+        .unwrap();
+        assert_eq!(s.stages[0].physics.volume.unwrap().target, VolumeTarget::Reduced(0.8));
+        assert_eq!(s.stages[1].physics.volume.unwrap().target, VolumeTarget::Volume(40.0));
+        // zero strengths and an unset scene build nothing new and need nothing
+        let s = p(&format!(
+            "{MIN}[physics]\narea_stiffness = 0.0\npressure_difference = 0.0\n"
+        ))
+        .unwrap();
+        let ph = s.stages[0].physics;
+        assert!(ph.area.is_none() && ph.pressure_difference.is_none() && !s.needs_initial_geometry());
+    }
+
+    #[test]
+    fn an_unset_scene_serialises_as_before() {
+        // the keys of a scene without the newer terms: no new field appears
+        let s = p(MIN).unwrap();
+        let json = serde_json::to_string(&s).unwrap();
+        for k in [
+            "force_balance_z",
+            "area",
+            "stretching",
+            "pressure",
+            "volume\"",
+            "plates",
+            "substrate_shape",
+            "initial_geometry",
+        ] {
+            assert!(!json.contains(k), "{k} in {json}");
+        }
+        let back: Scene = serde_json::from_str(&json).unwrap();
+        assert_eq!(back, s);
+    }
+
+    #[test]
+    fn substrate_shapes_parse_and_bad_ones_name_the_key() {
+        let shape = |t: &str| p(&format!("{MIN}[substrate]\n{t}")).map(|s| (s.substrate_shape, s.wall));
+        assert_eq!(
+            shape("shape = \"sphere\"\nradius = 4.0\ncenter = [1.0, -2.0]\n").unwrap(),
+            (
+                SubstrateShape::Sphere {
+                    radius: 4.0,
+                    center: [1.0, -2.0]
+                },
+                false
+            )
+        );
+        assert_eq!(
+            shape("shape = \"cylinder-x\"\nradius = 3\ncenter = [5, 2]\n")
+                .unwrap()
+                .0,
+            SubstrateShape::CylinderX { radius: 3.0, y: 2.0 }
+        );
+        assert_eq!(
+            shape("shape = \"stripes\"\nstripe_period = 4.0\nstripe_width = 1.0\n")
+                .unwrap()
+                .0,
+            SubstrateShape::Stripes {
+                period: 4.0,
+                width: 1.0
+            }
+        );
+        for (t, want) in [
+            ("shape = \"cone\"\n", "substrate.shape = \"cone\" is not allowed"),
+            ("shape = \"sphere\"\n", "substrate.radius is missing"),
+            (
+                "shape = \"sphere\"\nradius = -1.0\n",
+                "substrate.radius = -1 is out of range",
+            ),
+            (
+                "shape = \"sphere\"\nradius = 1.0\ncenter = [1.0]\n",
+                "substrate.center = [1.0] is out of range",
+            ),
+            (
+                "shape = \"sphere\"\nradius = 1.0\nwall = true\n",
+                "substrate.wall is for substrate.shape = \"plane\"",
+            ),
+            ("radius = 1.0\n", "substrate.radius is for substrate.shape"),
+            (
+                "shape = \"stripes\"\nstripe_period = 2.0\nstripe_width = 3.0\n",
+                "substrate.stripe_width = 3 is out of range (allowed: 0 < stripe_width ≤ stripe_period = 2)",
+            ),
+            (
+                "shape = \"sphere\"\nradius = 1.0\nstripe_width = 3.0\n",
+                "substrate.stripe_width is for substrate.shape = \"stripes\"",
+            ),
+        ] {
+            let e = shape(t).unwrap_err();
+            assert!(e.message.contains(want), "{t}: {}", e.message);
+            assert!(e.message.starts_with("test.toml: "), "{}", e.message);
+        }
+    }
+
+    #[test]
+    fn bad_values_of_the_newer_terms_name_key_value_and_range() {
+        for (patch, want) in [
+            (
+                "area_stiffness = -1.0\n",
+                "physics.area_stiffness = -1 is out of range (allowed: a finite number ≥ 0 (k_BT/l_min⁴))",
+            ),
+            (
+                "target_area = 0.0\n",
+                "physics.target_area = 0 is out of range (allowed: a finite number > 0 (l_min²))",
+            ),
+            (
+                "stretching_modulus = nan\n",
+                "physics.stretching_modulus = NaN is out of range",
+            ),
+            (
+                "stretching_vertex_area = -2.0\n",
+                "physics.stretching_vertex_area = -2 is out of range",
+            ),
+            (
+                "pressure_difference = inf\n",
+                "physics.pressure_difference = inf is out of range (allowed: a finite number",
+            ),
+            (
+                "volume_stiffness = -3.0\n",
+                "physics.volume_stiffness = -3 is out of range",
+            ),
+            ("target_volume = -3.0\n", "physics.target_volume = -3 is out of range"),
+            (
+                "reduced_volume = 1.5\n",
+                "physics.reduced_volume = 1.5 is out of range (allowed: 0 < reduced_volume ≤ 1",
+            ),
+            (
+                "target_volume = 3.0\nreduced_volume = 0.5\n",
+                "physics.target_volume and physics.reduced_volume exclude each other",
+            ),
+            (
+                "plate_bottom = 1.0\nplate_top = 1.0\n",
+                "physics.plate_top = 1 is out of range (allowed: a finite height above plate_bottom = 1)",
+            ),
+            ("plate_top = 1.0\n", "physics.plate_top is given without plate_bottom"),
+            ("force_balance_z = 1\n", "physics.force_balance_z"),
+        ] {
+            let e = p(&format!("{MIN}[physics]\n{patch}")).unwrap_err();
+            assert!(e.message.contains(want), "{patch}: {}", e.message);
+            assert!(!e.message.contains('\n'));
+        }
+        let e = p("seed = 1\n[mesh]\nnshell = 5\n[[stage]]\nsweeps = 1\n[stage.physics]\nvolume_stiffness = -1.0\n")
+            .unwrap_err();
+        assert!(
+            e.message.contains("stage[0].physics.volume_stiffness = -1"),
+            "{}",
+            e.message
+        );
     }
 }

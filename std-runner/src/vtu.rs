@@ -220,24 +220,20 @@ pub struct SnapshotContext {
 /// it, so a snapshot written on request equals the run's own.
 pub fn snapshot_of(mesh: &Mesh, terms: &crate::terms::Terms, cx: &SnapshotContext, cluster_id: &[i32]) -> String {
     let n = mesh.n_vertices();
-    let adhered: Vec<bool> = match cx.z_ad {
-        Some(z) => mesh
-            .positions()
-            .iter()
-            .map(|p| (0.0..cx.adhesion_cutoff).contains(&(p.z - z)))
-            .collect(),
-        None => vec![false; n],
-    };
+    let adhered: Vec<bool> = terms
+        .adhered(mesh, cx.z_ad, cx.adhesion_cutoff)
+        .unwrap_or_else(|| vec![false; n]);
+    let active = terms.protein_force();
     let fa: Vec<Vec3> = (0..n)
-        .map(|i| terms.2.as_ref().map_or(Vec3::zeros(), |a| a.force_on(mesh, i)))
+        .map(|i| active.as_ref().map_or(Vec3::zeros(), |a| a.force_on(mesh, i)))
         .collect();
     let fs: Vec<Vec3> = (0..n)
-        .map(|i| terms.4.as_ref().map_or(Vec3::zeros(), |s| s.force_on(mesh, i)))
+        .map(|i| terms.shear.as_ref().map_or(Vec3::zeros(), |s| s.force_on(mesh, i)))
         .collect();
     let eb: Vec<f64> = (0..n)
-        .map(|i| terms.0.as_ref().map_or(0.0, |b| b.energy_of(mesh, i)))
+        .map(|i| terms.bending.as_ref().map_or(0.0, |b| b.energy_of(mesh, i)))
         .collect();
-    let fact = terms.2.as_ref().map_or(Vec3::zeros(), |a| a.total_force(mesh));
+    let fact = active.as_ref().map_or(Vec3::zeros(), |a| a.total_force(mesh));
     let th = crate::observables::polarity_angles(mesh, &fact);
     snapshot_xml(
         mesh,

@@ -6,13 +6,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 mod common;
-use common::{bin, ok, run, s};
-
-fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
-    let p = dir.join(name);
-    fs::write(&p, text).unwrap();
-    p
-}
+use common::{bad_scene, bin, ok, run, s, write};
 
 /// A small two-stage scene using every term, a stage-start rotation, a
 /// relative shear direction, x–y fixing in stage 0 and frames that do not
@@ -277,15 +271,15 @@ fn check_lists_built_and_absent_terms_and_writes_nothing() {
     let text = String::from_utf8_lossy(&o.stdout).into_owned();
     let stage0 = &text[text.find("stage 0").unwrap()..text.find("stage 1").unwrap()];
     let stage1 = &text[text.find("stage 1").unwrap()..];
-    assert!(stage0.contains("built      bending       kappa = 20"), "{text}");
+    assert!(stage0.contains("built      bending               kappa = 20"), "{text}");
     assert!(stage0.contains("not built  shear"), "{text}");
-    assert!(stage1.contains("built      shear         a = 0.02"), "{text}");
+    assert!(stage1.contains("built      shear                 a = 0.02"), "{text}");
     assert!(stage1.contains("perpendicular to the polarity"), "{text}");
     assert!(text.contains("82 vertices"), "{text}");
-    // bending only: the other four are not built, and an empty scene asks the engine for no geometry
+    // an empty scene builds none of the ten terms and asks the engine for no geometry
     let bare = write(t.path(), "b.toml", "seed = 1\n[mesh]\nnshell = 3\n[run]\nsweeps = 1\n");
     let text = String::from_utf8_lossy(&ok(&["check", s(&bare)]).stdout).into_owned();
-    assert_eq!(text.matches("not built").count(), 5, "{text}");
+    assert_eq!(text.matches("not built").count(), 10, "{text}");
     assert!(
         text.contains(
             "recomputed per trial: vertex moves: nothing (positions and topology suffice); bond flips: nothing"
@@ -332,32 +326,6 @@ fn trisurf_vtu_input_runs() {
 // ---------------------------------------------------------------------------
 // bad input: one line naming file, key, value and range; exit code 2; nothing harmed
 // ---------------------------------------------------------------------------
-
-/// Runs `minicell run` on `scene_text` into an existing directory holding a
-/// sentinel file (with --force, so only the input error can stop it) and
-/// checks the error line and that the directory is untouched.
-fn bad_scene(scene_text: &str, must_contain: &[&str]) {
-    let t = tempfile::tempdir().unwrap();
-    let sc = write(t.path(), "bad.toml", scene_text);
-    let out = t.path().join("out");
-    fs::create_dir(&out).unwrap();
-    write(&out, "keep.txt", "precious");
-    let o = run(&["run", s(&sc), "-o", s(&out), "-q", "--force"]);
-    let err = String::from_utf8_lossy(&o.stderr).into_owned();
-    assert_eq!(o.status.code(), Some(2), "{err}");
-    assert_eq!(err.trim_end().lines().count(), 1, "not one line: {err}");
-    assert!(err.contains("bad.toml"), "no file name: {err}");
-    for m in must_contain {
-        assert!(err.contains(m), "missing `{m}` in: {err}");
-    }
-    let left: Vec<_> = fs::read_dir(&out).unwrap().map(|e| e.unwrap().file_name()).collect();
-    assert_eq!(left, ["keep.txt"], "the output directory was touched");
-    assert_eq!(fs::read_to_string(out.join("keep.txt")).unwrap(), "precious");
-    // check reports the same error
-    let c = run(&["check", s(&sc)]);
-    assert_eq!(c.status.code(), Some(2));
-    assert_eq!(String::from_utf8_lossy(&c.stderr), err);
-}
 
 const BASE: &str = "seed = 1\n[mesh]\nnshell = 4\n[run]\nsweeps = 5\n";
 

@@ -111,6 +111,11 @@ impl BalancedActiveForce {
         self.force
     }
 
+    /// Which normal prices the protein part of a move.
+    pub fn normal_timing(&self) -> NormalTiming {
+        self.timing
+    }
+
     /// The tracked `S` (NaN before the first sync).
     pub fn normal_sum_z(&self) -> f64 {
         self.sum_z
@@ -196,6 +201,7 @@ mod tests {
             .unwrap()
             .with_normal(NormalTiming::PreMove);
         assert_eq!(t.requirements(), Requirements::NONE);
+        assert_eq!(t.normal_timing(), NormalTiming::PreMove);
     }
 
     #[test]

@@ -261,6 +261,16 @@ impl Substrate {
         &self.shape
     }
 
+    /// The adhesion energy `E_ad` per adhered vertex.
+    pub fn strength(&self) -> f64 {
+        self.strength
+    }
+
+    /// The range `cutoff` of the adhesion above the surface.
+    pub fn cutoff(&self) -> f64 {
+        self.cutoff
+    }
+
     /// Whether a vertex at `p` is adhered.
     #[inline]
     pub fn is_adhered(&self, p: &Vec3) -> bool {
@@ -340,7 +350,8 @@ mod tests {
             width: w,
         };
         assert!(Substrate::new(stripes(3.0), 1.0, 1.0).is_err());
-        assert!(Substrate::new(stripes(1.0), 1.0, 1.0).is_ok());
+        let s = Substrate::new(stripes(1.0), 2.5, 0.75).unwrap();
+        assert_eq!((s.strength(), s.cutoff()), (2.5, 0.75));
     }
 
     #[test]

@@ -2,7 +2,8 @@
 //! `minicell` binary and asserting success.
 #![allow(dead_code)] // each test crate uses its own subset
 
-use std::path::Path;
+use std::fs;
+use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 /// A command for the built `minicell` binary.
@@ -57,4 +58,37 @@ pub fn files_of(dir: &Path) -> Vec<(String, Vec<u8>)> {
 /// The stderr of a finished command as text.
 pub fn stderr_of(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// Writes `text` to `dir/name` and returns the path.
+pub fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    fs::write(&p, text).unwrap();
+    p
+}
+
+/// Runs `minicell run` on `scene_text` into an existing directory holding a
+/// sentinel file (with --force, so only the input error can stop it) and
+/// checks the error line and that the directory is untouched.
+pub fn bad_scene(scene_text: &str, must_contain: &[&str]) {
+    let t = tempfile::tempdir().unwrap();
+    let sc = write(t.path(), "bad.toml", scene_text);
+    let out = t.path().join("out");
+    fs::create_dir(&out).unwrap();
+    write(&out, "keep.txt", "precious");
+    let o = run(&["run", s(&sc), "-o", s(&out), "-q", "--force"]);
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "not one line: {err}");
+    assert!(err.contains("bad.toml"), "no file name: {err}");
+    for m in must_contain {
+        assert!(err.contains(m), "missing `{m}` in: {err}");
+    }
+    let left: Vec<_> = fs::read_dir(&out).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert_eq!(left, ["keep.txt"], "the output directory was touched");
+    assert_eq!(fs::read_to_string(out.join("keep.txt")).unwrap(), "precious");
+    // check reports the same error
+    let c = run(&["check", s(&sc)]);
+    assert_eq!(c.status.code(), Some(2));
+    assert_eq!(String::from_utf8_lossy(&c.stderr), err);
 }
