@@ -418,9 +418,11 @@ pub unsafe extern "C" fn minicell_params_default(out: *mut Params) -> Status {
     })
 }
 
-/// Applies the keys of a key=value `scene` on top of `*params` (initialise
-/// it with `minicell_params_default` first). On error (`MINICELL_STATUS_SCENE`,
-/// the message names the line and key) `*params` is unchanged.
+/// Lays the keys of a TOML `scene` (the `minicell` runner's format) over
+/// `*params` (initialise it with `minicell_params_default` first): the
+/// scene's keys replace the fields they name, the others stay. On error
+/// (`MINICELL_STATUS_SCENE`, the runner's message naming the line or key)
+/// `*params` is unchanged.
 ///
 /// # Safety
 /// `params` is NULL or a valid, initialised `MinicellParams`; `scene` is
@@ -463,8 +465,10 @@ pub unsafe extern "C" fn minicell_create(params: *const Params, out: *mut *mut S
     unsafe { create("minicell_create", out, f) }
 }
 
-/// Creates a simulation from a key=value scene string (the defaults of
-/// `minicell_params_default` for every key it does not set).
+/// Creates a simulation from a TOML scene string in the `minicell` runner's
+/// format, read by the runner's parser: a key it leaves out has the runner's
+/// default (an absent strength: the term is not built). `seed` and
+/// `mesh.nshell` are required, `run.sweeps` is not (the host steps).
 ///
 /// # Safety
 /// `scene` is NULL or a NUL-terminated string; `out` is NULL or valid for

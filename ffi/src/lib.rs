@@ -5,7 +5,8 @@
 //! behind it, which Rust hosts may use too.
 //!
 //! * [`Params`] (`MinicellParams`): every model and move parameter as a
-//!   plain struct; or a key=value scene string ([`scene`]).
+//!   plain struct; or a TOML scene string in the `minicell` runner's format,
+//!   read by the runner's own parser ([`scene`]).
 //! * [`Simulation`]: build, step, read positions / protein flags /
 //!   triangles / per-vertex fields / [`Observables`], set positions and
 //!   protein flags, move the substrate, change the shear, active force,
@@ -20,7 +21,8 @@
 //! ```
 //! use minicell_ffi::{Params, Simulation};
 //!
-//! let mut sim = Simulation::from_scene("nshell = 4\nn_proteins = 4\nshear_rate = 0.01").unwrap();
+//! let scene = "seed = 1\n[mesh]\nnshell = 4\n[proteins]\ncount = 4\n[physics]\nshear_rate = 0.01\n";
+//! let mut sim = Simulation::from_scene(scene).unwrap();
 //! sim.step(10);
 //! sim.set_substrate(sim.params().substrate_height - 0.5).unwrap(); // lower the substrate
 //! sim.step(10);

@@ -1,354 +1,351 @@
-//! The key=value scene format of the C ABI (`minicell_create_from_scene`).
-//!
-//! One `key = value` per line (or separated by `;`), `#` starts a comment,
-//! blank lines are ignored, keys are case-insensitive, every key at most
-//! once, unspecified keys keep the defaults of [`Params::default`]:
-//!
-//! ```text
-//! # the paper's polar scene on a small vesicle, shear along +y
-//! nshell = 10
-//! density = 0.0345        # or: n_proteins = 17
-//! kappa = 20; w = 1; F = 2
-//! E_ad = 3; adhesion_cutoff = 1
-//! shear_rate = 0.01
-//! shear_direction = +y    # or "0, 1", "[0, 1]"
-//! seed = 7
-//! ```
-//!
-//! Key names follow the `minicell` runner's TOML scenes (`bending_rigidity`,
-//! `adhesion_strength`, …) and accept the symbols of MODEL.md as aliases
-//! (`kappa`, `w`, `F`, `E_ad`, `a`, `b`, `dmax`, …); [`KEYS`] lists them.
+//! Scene text for the C ABI (`minicell_create_from_scene`,
+//! `minicell_params_apply_scene`): the TOML scenes of the `minicell`
+//! runner, read by the runner's own parser (the `minicell-scene` crate), so
+//! a scene means the same here and there and a bad one gets the same
+//! one-line error, naming `scene`, the line or key, the value and the
+//! allowed range. The format is documented in `std-runner/README.md`.
 //!
 //! ```
-//! let p = minicell_ffi::scene::parse("nshell = 6\nkappa = 10; F = 0").unwrap();
+//! let p = minicell_ffi::scene::parse(
+//!     "seed = 7\n[mesh]\nnshell = 6\n[physics]\nbending_rigidity = 10.0\n",
+//! )
+//! .unwrap();
 //! assert_eq!((p.nshell, p.bending_rigidity, p.active_force), (6, 10.0, 0.0));
 //!
-//! let e = minicell_ffi::scene::parse("nshell = 6\nkapa = 10").unwrap_err();
-//! assert_eq!(e.message, "scene line 2: unknown key `kapa` (did you mean `kappa`?)");
+//! let e = minicell_ffi::scene::parse("seed = 7\n[mesh]\nnshell = 6\nkapa = 10\n").unwrap_err();
+//! assert!(e.message.starts_with("scene:4:1: key `mesh.kapa` = 10: unknown field `kapa`"));
 //! ```
+//!
+//! A host steps the simulation itself, so `run.sweeps` may be left out.
+//! What [`Params`] cannot express is refused with [`Status::Scene`] and a
+//! message naming the key: more than one stage or a stage-start rotation,
+//! a flow direction relative to the polarity, `mesh.input` (use
+//! `minicell_create_with_mesh`), seeded protein placements, shaped
+//! substrates and the terms beyond the paper's model. `run.fix_com_xy`
+//! becomes `recenter_xy_every = run.frame_sweeps`; the other `[run]` keys
+//! and `description` have no effect here.
+
+use std::path::Path;
+
+use minicell_scene::placement::Placement;
+use minicell_scene::scene::{self, MeshSource, NormalChoice, Orient, ProteinSource, Scene, ShearDirection};
+use toml::{Table, Value};
 
 use crate::error::{Error, Status};
 use crate::params::*;
 
-/// A scene key: canonical name, aliases and what its value means.
-#[derive(Clone, Copy, Debug)]
-pub struct Key {
-    /// Canonical name (a [`Params`] field, except `density` and `shear_direction`).
-    pub name: &'static str,
-    /// Accepted aliases.
-    pub aliases: &'static [&'static str],
-    /// The expected value, in words.
-    pub value: &'static str,
+/// The name scene text goes by in messages.
+pub const SOURCE: &str = "scene";
+
+fn scene_error(e: minicell_scene::Error) -> Error {
+    Error::new(Status::Scene, e.message)
 }
 
-macro_rules! keys {
-    ($($name:literal [$($alias:literal),*] $value:literal;)*) => {
-        /// Every key of the scene format.
-        pub const KEYS: &[Key] = &[$(Key { name: $name, aliases: &[$($alias),*], value: $value }),*];
-    };
+fn refused(key: &str, why: &str) -> Error {
+    Error::new(
+        Status::Scene,
+        format!("{SOURCE}: {key}: {why} (the C ABI runs the paper's five terms on the dipyramid, with one set of parameters that the host changes between steps)"),
+    )
 }
 
-keys! {
-    "nshell" [] "a whole number 1 ..= 1000";
-    "n_proteins" ["protein_count", "proteins", "N_c"] "a whole number";
-    "density" ["protein_density", "rho"] "a fraction 0 ..= 1 of the vertices (0.0345 = 3.45 %)";
-    "spontaneous_curvature" ["c0"] "a number";
-    "bending_rigidity" ["kappa"] "a number >= 0";
-    "binding_energy" ["w"] "a number";
-    "active_force" ["F"] "a number >= 0";
-    "adhesion_strength" ["E_ad"] "a number >= 0";
-    "adhesion_cutoff" ["delta_z", "dz"] "a number > 0";
-    "substrate_height" ["z_ad", "z_adhesion"] "a number, or `auto` for the lowest vertex";
-    "wall" [] "true or false";
-    "shear_rate" ["a"] "a number >= 0";
-    "shear_offset" ["b"] "a number >= 0";
-    "shear_direction" ["flow_direction"] "`x, y`, `[x, y]` or one of +x, -x, +y, -y";
-    "shear_direction_x" ["nx"] "a number";
-    "shear_direction_y" ["ny"] "a number";
-    "work_normal" ["normal"] "post-move or pre-move";
-    "step_size" ["stepsize", "s"] "a number > 0";
-    "max_bond_length" ["dmax", "l_max"] "a number below sqrt(3)";
-    "flips_per_vertex" [] "a number >= 0";
-    "protein_exchanges_per_vertex" ["exchanges_per_vertex"] "a number >= 0";
-    "vertex_order" [] "sequential or random";
-    "displacement" [] "reference or uniform-ball";
-    "seed" [] "a whole number";
-    "recenter_xy_every" ["fix_com_xy_every"] "a whole number of sweeps (0 = never)";
-}
-
-fn lookup(key: &str) -> Option<&'static Key> {
-    KEYS.iter()
-        .find(|k| k.name.eq_ignore_ascii_case(key) || k.aliases.iter().any(|a| a.eq_ignore_ascii_case(key)))
-}
-
-/// Levenshtein distance of two short ASCII-lowercased strings.
-fn distance(a: &str, b: &str) -> usize {
-    let a: Vec<u8> = a.bytes().map(|c| c.to_ascii_lowercase()).collect();
-    let b: Vec<u8> = b.bytes().map(|c| c.to_ascii_lowercase()).collect();
-    let mut prev: Vec<usize> = (0..=b.len()).collect();
-    for (i, &ca) in a.iter().enumerate() {
-        let mut cur = vec![i + 1; b.len() + 1];
-        for (j, &cb) in b.iter().enumerate() {
-            cur[j + 1] = (prev[j] + usize::from(ca != cb)).min(prev[j + 1] + 1).min(cur[j] + 1);
-        }
-        prev = cur;
-    }
-    prev[b.len()]
-}
-
-/// The closest known key name or alias, if close enough to be a typo.
-fn suggest(key: &str) -> Option<&'static str> {
-    let mut best: Option<(usize, &'static str)> = None;
-    for k in KEYS {
-        for &n in core::iter::once(&k.name).chain(k.aliases.iter()) {
-            let d = distance(key, n);
-            if best.is_none_or(|(bd, _)| d < bd) {
-                best = Some((d, n));
-            }
-        }
-    }
-    let limit = (key.len() / 3).clamp(1, 3);
-    best.filter(|&(d, _)| d <= limit).map(|(_, n)| n)
-}
-
-fn number(v: &str) -> Option<f64> {
-    v.parse::<f64>().ok().filter(|x| x.is_finite())
-}
-
-fn whole(v: &str) -> Option<u64> {
-    v.replace('_', "").parse::<u64>().ok()
-}
-
-fn boolean(v: &str) -> Option<bool> {
-    match v.to_ascii_lowercase().as_str() {
-        "true" | "yes" | "on" | "1" => Some(true),
-        "false" | "no" | "off" | "0" => Some(false),
-        _ => None,
-    }
-}
-
-fn direction(v: &str) -> Option<[f64; 2]> {
-    match v.to_ascii_lowercase().as_str() {
-        "+x" | "x" => return Some([1.0, 0.0]),
-        "-x" => return Some([-1.0, 0.0]),
-        "+y" | "y" => return Some([0.0, 1.0]),
-        "-y" => return Some([0.0, -1.0]),
-        _ => {}
-    }
-    let inner = v
-        .trim()
-        .strip_prefix('[')
-        .and_then(|s| s.strip_suffix(']'))
-        .unwrap_or(v);
-    let parts: Vec<&str> = inner.split(',').map(str::trim).collect();
-    match parts.as_slice() {
-        [x, y] => Some([number(x)?, number(y)?]),
-        [x, y, z] if number(z) == Some(0.0) => Some([number(x)?, number(y)?]),
-        _ => None,
-    }
-}
-
-/// Removes one pair of matching quotes around a value.
-fn unquote(v: &str) -> &str {
-    for q in ['"', '\''] {
-        if let Some(s) = v.strip_prefix(q).and_then(|s| s.strip_suffix(q)) {
-            return s;
-        }
-    }
-    v
-}
-
-/// Parses a scene into parameters (starting from [`Params::default`]).
+/// Parses a complete scene into parameters: every key the scene leaves out
+/// takes the runner's default (an absent strength: the term is not built).
 ///
-/// Errors have [`Status::Scene`] and a message naming the line and key.
-pub fn parse(scene: &str) -> Result<Params, Error> {
-    parse_onto(scene, Params::default())
+/// Errors have [`Status::Scene`] and the runner's message.
+pub fn parse(text: &str) -> Result<Params, Error> {
+    let s = scene::parse_for_host(Path::new(SOURCE), text, &Table::new()).map_err(scene_error)?;
+    params_of(&s)
 }
 
-/// Parses a scene onto `base`: keys present override `base`'s values.
-pub fn parse_onto(scene: &str, base: Params) -> Result<Params, Error> {
-    let mut p = base;
-    let mut seen: Vec<(&'static str, usize)> = Vec::new();
-    let mut density: Option<(f64, usize)> = None;
-    for (ln, raw_line) in scene.lines().enumerate() {
-        let line_no = ln + 1;
-        let err = |msg: String| Error::new(Status::Scene, format!("scene line {line_no}: {msg}"));
-        let line = raw_line.split('#').next().unwrap_or("");
-        for stmt in line.split(';') {
-            let stmt = stmt.trim();
-            if stmt.is_empty() {
-                continue;
-            }
-            let Some((k, v)) = stmt.split_once('=') else {
-                return Err(err(format!("expected `key = value`, got `{stmt}`")));
-            };
-            let (k, v) = (k.trim(), unquote(v.trim()));
-            if k.is_empty() {
-                return Err(err(format!("missing key before `=` in `{stmt}`")));
-            }
-            let Some(key) = lookup(k) else {
-                return Err(err(match suggest(k) {
-                    Some(s) => format!("unknown key `{k}` (did you mean `{s}`?)"),
-                    None => {
-                        format!("unknown key `{k}` (known keys: see minicell_ffi::scene::KEYS or docs/EMBEDDING.md)")
-                    }
-                }));
-            };
-            if let Some(&(_, first)) = seen.iter().find(|(n, _)| *n == key.name) {
-                return Err(err(format!("`{}` is given twice (first on line {first})", key.name)));
-            }
-            seen.push((key.name, line_no));
-            if v.is_empty() {
-                return Err(err(format!("`{k}` has no value (expected {})", key.value)));
-            }
-            let bad = || err(format!("`{k}` expects {}, got `{v}`", key.value));
-            let num = || number(v).ok_or_else(bad);
-            let u32v = || whole(v).and_then(|x| u32::try_from(x).ok()).ok_or_else(bad);
-            match key.name {
-                "nshell" => p.nshell = u32v()?,
-                "n_proteins" => p.n_proteins = u32v()?,
-                "density" => {
-                    let d = num()?;
-                    if !(0.0..=1.0).contains(&d) {
-                        return Err(bad());
-                    }
-                    density = Some((d, line_no));
-                }
-                "spontaneous_curvature" => p.spontaneous_curvature = num()?,
-                "bending_rigidity" => p.bending_rigidity = num()?,
-                "binding_energy" => p.binding_energy = num()?,
-                "active_force" => p.active_force = num()?,
-                "adhesion_strength" => p.adhesion_strength = num()?,
-                "adhesion_cutoff" => p.adhesion_cutoff = num()?,
-                "substrate_height" => {
-                    p.substrate_height = if v.eq_ignore_ascii_case("auto") {
-                        f64::NAN
-                    } else {
-                        num()?
-                    }
-                }
-                "wall" => p.wall = u32::from(boolean(v).ok_or_else(bad)?),
-                "shear_rate" => p.shear_rate = num()?,
-                "shear_offset" => p.shear_offset = num()?,
-                "shear_direction" => {
-                    let [x, y] = direction(v).ok_or_else(bad)?;
-                    p.shear_direction_x = x;
-                    p.shear_direction_y = y;
-                }
-                "shear_direction_x" => p.shear_direction_x = num()?,
-                "shear_direction_y" => p.shear_direction_y = num()?,
-                "work_normal" => {
-                    p.work_normal = match v.to_ascii_lowercase().replace('_', "-").as_str() {
-                        "post-move" | "post" => MINICELL_NORMAL_POST_MOVE,
-                        "pre-move" | "pre" => MINICELL_NORMAL_PRE_MOVE,
-                        _ => return Err(bad()),
-                    }
-                }
-                "step_size" => p.step_size = num()?,
-                "max_bond_length" => p.max_bond_length = num()?,
-                "flips_per_vertex" => p.flips_per_vertex = num()?,
-                "protein_exchanges_per_vertex" => p.protein_exchanges_per_vertex = num()?,
-                "vertex_order" => {
-                    p.vertex_order = match v.to_ascii_lowercase().as_str() {
-                        "sequential" => MINICELL_VERTEX_ORDER_SEQUENTIAL,
-                        "random" => MINICELL_VERTEX_ORDER_RANDOM,
-                        _ => return Err(bad()),
-                    }
-                }
-                "displacement" => {
-                    p.displacement = match v.to_ascii_lowercase().replace('_', "-").as_str() {
-                        "reference" => MINICELL_DISPLACEMENT_REFERENCE,
-                        "uniform-ball" => MINICELL_DISPLACEMENT_UNIFORM_BALL,
-                        _ => return Err(bad()),
-                    }
-                }
-                "seed" => p.seed = whole(v).ok_or_else(bad)?,
-                "recenter_xy_every" => p.recenter_xy_every = whole(v).ok_or_else(bad)?,
-                other => unreachable!("key table and parser disagree on `{other}`"),
-            }
-        }
-    }
-    if let Some((d, line)) = density {
-        if let Some(&(_, l)) = seen.iter().find(|(n, _)| *n == "n_proteins") {
-            return Err(Error::new(
-                Status::Scene,
-                format!("scene: `density` (line {line}) and `n_proteins` (line {l}) are mutually exclusive"),
-            ));
-        }
-        let n = minicell::builder::dipyramid_vertex_count(p.nshell as usize) as f64;
-        p.n_proteins = (d * n).round() as u32;
+/// Parses a scene laid over `base`: the scene's keys replace those of
+/// `base` (given as [`scene_table`]), the others keep `base`'s values.
+pub fn parse_onto(text: &str, base: Params) -> Result<Params, Error> {
+    let s = scene::parse_for_host(Path::new(SOURCE), text, &scene_table(&base)).map_err(scene_error)?;
+    let mut p = params_of(&s)?;
+    // a scene's integers are i64: a larger host seed survives when the text
+    // does not set its own
+    let own: Table = toml::from_str(text).unwrap_or_default();
+    if !own.contains_key("seed") {
+        p.seed = base.seed;
     }
     Ok(p)
+}
+
+fn table(entries: Vec<(&str, Value)>) -> Value {
+    Value::Table(entries.into_iter().map(|(k, v)| (k.to_string(), v)).collect())
+}
+
+/// The scene of `p` as a TOML table (the keys of `std-runner/README.md`).
+pub fn scene_table(p: &Params) -> Table {
+    let f = Value::Float;
+    let mut substrate = vec![("wall", Value::Boolean(p.wall != 0))];
+    if !p.substrate_height.is_nan() {
+        substrate.push(("height", f(p.substrate_height)));
+    }
+    let normal = if p.work_normal == MINICELL_NORMAL_PRE_MOVE {
+        "pre-move"
+    } else {
+        "post-move"
+    };
+    let mut run = vec![("fix_com_xy", Value::Boolean(p.recenter_xy_every > 0))];
+    if p.recenter_xy_every > 0 {
+        run.push((
+            "frame_sweeps",
+            Value::Integer(p.recenter_xy_every.min(i64::MAX as u64) as i64),
+        ));
+    }
+    let mut t = Table::new();
+    t.insert("seed".into(), Value::Integer((p.seed & i64::MAX as u64) as i64));
+    for (k, v) in [
+        ("mesh", table(vec![("nshell", Value::Integer(p.nshell.into()))])),
+        (
+            "proteins",
+            table(vec![
+                ("count", Value::Integer(p.n_proteins.into())),
+                ("spontaneous_curvature", f(p.spontaneous_curvature)),
+            ]),
+        ),
+        ("substrate", table(substrate)),
+        (
+            "physics",
+            table(vec![
+                ("bending_rigidity", f(p.bending_rigidity)),
+                ("binding_energy", f(p.binding_energy)),
+                ("active_force", f(p.active_force)),
+                ("active_force_normal", Value::String(normal.into())),
+                ("adhesion_strength", f(p.adhesion_strength)),
+                ("adhesion_cutoff", f(p.adhesion_cutoff)),
+                ("shear_rate", f(p.shear_rate)),
+                ("shear_offset", f(p.shear_offset)),
+                (
+                    "shear_direction",
+                    Value::Array(vec![f(p.shear_direction_x), f(p.shear_direction_y)]),
+                ),
+            ]),
+        ),
+        (
+            "moves",
+            table(vec![
+                ("step_size", f(p.step_size)),
+                ("max_bond_length", f(p.max_bond_length)),
+                ("flips_per_vertex", f(p.flips_per_vertex)),
+                ("protein_exchanges_per_vertex", f(p.protein_exchanges_per_vertex)),
+                (
+                    "vertex_order",
+                    Value::String(if p.vertex_order == MINICELL_VERTEX_ORDER_RANDOM {
+                        "random".into()
+                    } else {
+                        "sequential".into()
+                    }),
+                ),
+                (
+                    "displacement",
+                    Value::String(if p.displacement == MINICELL_DISPLACEMENT_UNIFORM_BALL {
+                        "uniform-ball".into()
+                    } else {
+                        "reference".into()
+                    }),
+                ),
+            ]),
+        ),
+        ("run", table(run)),
+    ] {
+        t.insert(k.into(), v);
+    }
+    t
+}
+
+/// The parameters of a parsed scene, or the key that [`Params`] cannot hold.
+pub fn params_of(s: &Scene) -> Result<Params, Error> {
+    let [stage] = s.stages.as_slice() else {
+        return Err(refused(
+            "[[stage]]",
+            &format!("{} stages; the C ABI runs one", s.stages.len()),
+        ));
+    };
+    let key = |k: &str| format!("{}.{k}", minicell_scene::terms::physics_prefix(s, 0));
+    if stage.orient != Orient::None {
+        return Err(refused(
+            "stage[0].orient",
+            "a stage-start rotation needs the runner's stages",
+        ));
+    }
+    let nshell = match &s.mesh {
+        MeshSource::Dipyramid { nshell } => *nshell as u32,
+        MeshSource::Vtu { .. } => {
+            return Err(refused(
+                "mesh.input",
+                "give the host's mesh with minicell_create_with_mesh instead",
+            ))
+        }
+    };
+    let (n_proteins, c0) = match s.proteins {
+        ProteinSource::Random { count, c0 } => (count as u32, c0),
+        ProteinSource::FromInput => return Err(refused("mesh.input", "proteins come from the host's mesh here")),
+    };
+    if s.placement != Placement::Random {
+        return Err(refused("proteins.placement", "proteins are placed at random here"));
+    }
+    if !s.substrate_shape.is_plane() {
+        return Err(refused("substrate.shape", "the substrate is the plane z = z_ad here"));
+    }
+    let ph = &stage.physics;
+    for (set, k) in [
+        (ph.force_balance_z, "force_balance_z"),
+        (ph.area.is_some(), "area_stiffness"),
+        (ph.stretching.is_some(), "stretching_modulus"),
+        (ph.pressure_difference.is_some(), "pressure_difference"),
+        (ph.volume.is_some(), "volume_stiffness"),
+        (ph.plates.is_some(), "plate_bottom"),
+    ] {
+        if set {
+            return Err(refused(
+                &key(k),
+                "a term beyond the paper's model, which MinicellParams has no field for",
+            ));
+        }
+    }
+    let [dx, dy] = match ph.shear_direction {
+        ShearDirection::Absolute(v) => [v[0], v[1]],
+        _ => {
+            return Err(refused(
+                &key("shear_direction"),
+                "a direction relative to the polarity needs the runner's stage start; give [x, y]",
+            ))
+        }
+    };
+    let m = &s.moves;
+    Ok(Params {
+        nshell,
+        n_proteins,
+        spontaneous_curvature: c0,
+        bending_rigidity: ph.bending_rigidity,
+        binding_energy: ph.binding_energy,
+        active_force: ph.active_force,
+        adhesion_strength: ph.adhesion_strength,
+        adhesion_cutoff: ph.adhesion_cutoff,
+        substrate_height: s.substrate_height.unwrap_or(f64::NAN),
+        wall: u32::from(s.wall),
+        shear_rate: ph.shear_rate,
+        shear_offset: ph.shear_offset,
+        shear_direction_x: dx,
+        shear_direction_y: dy,
+        work_normal: match ph.active_force_normal {
+            NormalChoice::PostMove => MINICELL_NORMAL_POST_MOVE,
+            NormalChoice::PreMove => MINICELL_NORMAL_PRE_MOVE,
+        },
+        step_size: m.step_size,
+        max_bond_length: m.max_bond_length,
+        flips_per_vertex: m.flips_per_vertex,
+        protein_exchanges_per_vertex: m.protein_exchanges_per_vertex,
+        vertex_order: if m.random_order {
+            MINICELL_VERTEX_ORDER_RANDOM
+        } else {
+            MINICELL_VERTEX_ORDER_SEQUENTIAL
+        },
+        displacement: if m.uniform_ball {
+            MINICELL_DISPLACEMENT_UNIFORM_BALL
+        } else {
+            MINICELL_DISPLACEMENT_REFERENCE
+        },
+        seed: s.seed,
+        recenter_xy_every: if stage.fix_com_xy { s.frame_sweeps } else { 0 },
+    })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
+    const MIN: &str = "seed = 3\n[mesh]\nnshell = 5\n";
+
     #[test]
-    fn defaults_and_overrides() {
-        assert_eq!(format!("{:?}", parse("").unwrap()), format!("{:?}", Params::default()));
-        let p = parse("nshell=4 ; KAPPA = 15 # comment\n\n  E_ad=0.5\nshear_direction = [0, -2]\nwall = off").unwrap();
-        assert_eq!(p.nshell, 4);
-        assert_eq!(p.bending_rigidity, 15.0);
-        assert_eq!(p.adhesion_strength, 0.5);
-        assert_eq!((p.shear_direction_x, p.shear_direction_y), (0.0, -2.0));
-        assert_eq!(p.wall, 0);
-        let p = parse("shear_direction = \"-x\"\nvertex_order = random\ndisplacement = uniform_ball").unwrap();
-        assert_eq!(p.shear_direction_x, -1.0);
+    fn a_scene_means_what_it_means_to_the_runner() {
+        let p = parse(MIN).unwrap();
+        // absent strengths are not built, as in the runner
+        assert_eq!(
+            (p.bending_rigidity, p.active_force, p.adhesion_strength),
+            (0.0, 0.0, 0.0)
+        );
+        assert_eq!((p.nshell, p.seed, p.n_proteins), (5, 3, 0));
+        assert_eq!(p.wall, 0, "the runner's default: no substrate term, no wall");
+        assert!(p.substrate_height.is_nan());
+        let p = parse(&format!(
+            "{MIN}[proteins]\ndensity = 0.0345\n[physics]\nkappa = 20.0\nadhesion_strength = 3.0\n\
+             shear_rate = 0.01\nshear_direction = [0, -2]\nactive_force_normal = \"pre-move\"\n\
+             [moves]\nvertex_order = \"random\"\ndisplacement = \"uniform-ball\"\n[run]\nfix_com_xy = true\nframe_sweeps = 50\n"
+        ))
+        .unwrap();
+        assert_eq!(p.n_proteins, 4); // round(0.0345 · 127)
+        assert_eq!(p.bending_rigidity, 20.0);
+        assert_eq!(p.wall, 1, "adhesion switches the wall on by default");
+        assert_eq!((p.shear_direction_x, p.shear_direction_y), (0.0, -1.0));
+        assert_eq!(p.work_normal, MINICELL_NORMAL_PRE_MOVE);
         assert_eq!(p.vertex_order, MINICELL_VERTEX_ORDER_RANDOM);
         assert_eq!(p.displacement, MINICELL_DISPLACEMENT_UNIFORM_BALL);
+        assert_eq!(p.recenter_xy_every, 50);
     }
 
     #[test]
-    fn density_matches_the_runner() {
-        // nshell = 10: N = 502, 3.45 % -> 17 proteins (scenes/demo.toml).
-        let p = parse("nshell = 10\ndensity = 0.0345").unwrap();
-        assert_eq!(p.n_proteins, 17);
-        let e = parse("density = 0.1\nn_proteins = 3").unwrap_err();
-        assert!(e.message.contains("mutually exclusive"), "{}", e.message);
-    }
-
-    #[test]
-    fn error_messages_name_line_and_key() {
-        let msg = |s: &str| parse(s).unwrap_err().message;
-        assert_eq!(msg("kappa 20"), "scene line 1: expected `key = value`, got `kappa 20`");
+    fn a_scene_laid_over_parameters_changes_only_its_keys() {
+        assert!(parse_onto("", Params::default()).unwrap().substrate_height.is_nan());
+        let base = Params {
+            seed: u64::MAX,
+            recenter_xy_every: 7,
+            substrate_height: -2.5,
+            ..Params::default()
+        };
+        assert_eq!(parse_onto("", base).unwrap(), base);
+        let p = parse_onto("[mesh]\nnshell = 5\n[physics]\nactive_force = 1.5\n", base).unwrap();
         assert_eq!(
-            msg("\nnshell = ten"),
-            "scene line 2: `nshell` expects a whole number 1 ..= 1000, got `ten`"
-        );
-        assert_eq!(
-            msg("kappa = 1\nkappa = 2"),
-            "scene line 2: `bending_rigidity` is given twice (first on line 1)"
-        );
-        assert_eq!(
-            msg("bending_rigidty = 1"),
-            "scene line 1: unknown key `bending_rigidty` (did you mean `bending_rigidity`?)"
-        );
-        assert!(msg("zzz = 1").starts_with("scene line 1: unknown key `zzz` (known keys"));
-        assert_eq!(msg("F ="), "scene line 1: `F` has no value (expected a number >= 0)");
-        assert_eq!(msg("F = inf"), "scene line 1: `F` expects a number >= 0, got `inf`");
-        assert_eq!(msg("= 3"), "scene line 1: missing key before `=` in `= 3`");
-        assert!(msg("shear_direction = up").contains("one of +x, -x, +y, -y"));
-        assert_eq!(parse("nshell = -1").unwrap_err().status, Status::Scene);
-    }
-
-    #[test]
-    fn every_key_is_parsed() {
-        for k in KEYS {
-            let v = match k.name {
-                "wall" => "true",
-                "shear_direction" => "1, 0",
-                "work_normal" => "pre-move",
-                "vertex_order" => "random",
-                "displacement" => "reference",
-                "density" => "0.01",
-                _ => "1",
-            };
-            parse(&format!("{} = {v}", k.name)).unwrap_or_else(|e| panic!("{}: {e}", k.name));
-            for a in k.aliases {
-                parse(&format!("{a} = {v}")).unwrap_or_else(|e| panic!("{a}: {e}"));
+            p,
+            Params {
+                nshell: 5,
+                active_force: 1.5,
+                ..base
             }
+        );
+        assert_eq!(parse_onto("seed = 4\n", base).unwrap().seed, 4);
+    }
+
+    #[test]
+    fn errors_are_the_runners() {
+        let msg = |t: &str| parse(t).unwrap_err().message;
+        assert_eq!(
+            msg(&format!("{MIN}[physics]\nbending_rigidity = -1.0\n")),
+            "scene: physics.bending_rigidity = -1 is out of range (allowed: a finite number ≥ 0 (k_BT))"
+        );
+        assert!(msg("seed = 1\n[mesh]\nnshell = \"four\"\n").starts_with("scene:3:10: key `mesh.nshell` = \"four\":"));
+        assert!(msg("[mesh]\nnshell = 4\n").starts_with("scene: seed is missing"));
+        assert!(msg("seed = 1\nkappa 3\n").starts_with("scene:2:"));
+        let e = parse_onto("[physics]\nactive_force = -2.0\n", Params::default()).unwrap_err();
+        assert_eq!(e.status, Status::Scene);
+        assert!(
+            e.message.contains("physics.active_force = -2 is out of range"),
+            "{}",
+            e.message
+        );
+    }
+
+    #[test]
+    fn what_params_cannot_hold_is_refused_by_key() {
+        for (t, key) in [
+            ("[physics]\narea_stiffness = 1.0\n", "physics.area_stiffness"),
+            (
+                "[physics]\nactive_force = 1.0\nforce_balance_z = true\n",
+                "physics.force_balance_z",
+            ),
+            ("[substrate]\nshape = \"sphere\"\nradius = 3.0\n", "substrate.shape"),
+            ("[proteins]\ncount = 5\nplacement = \"patches\"\n", "proteins.placement"),
+            (
+                "[proteins]\ncount = 5\n[physics]\nactive_force = 1.0\nshear_rate = 0.1\nshear_direction = \"along\"\n",
+                "physics.shear_direction",
+            ),
+            ("[[stage]]\nsweeps = 1\n[[stage]]\nsweeps = 1\n", "[[stage]]"),
+        ] {
+            let e = parse(&format!("{MIN}{t}")).unwrap_err();
+            assert_eq!(e.status, Status::Scene);
+            assert!(e.message.starts_with(&format!("scene: {key}: ")), "{t}: {}", e.message);
         }
     }
 }

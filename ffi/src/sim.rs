@@ -145,7 +145,8 @@ impl Simulation {
         Simulation::with_mesh(params, mesh)
     }
 
-    /// Parses a key=value scene (see [`crate::scene`]) and builds it.
+    /// Parses a TOML scene (the `minicell` runner's format, see
+    /// [`crate::scene`]) and builds it.
     pub fn from_scene(scene: &str) -> Result<Simulation, Error> {
         Simulation::new(&crate::scene::parse(scene)?)
     }

@@ -1,5 +1,5 @@
 //! Keeps docs/EMBEDDING.md honest: its excerpts are verbatim copies of the
-//! example sources, its scene-key table lists every key and alias, and its
+//! example sources, its scene examples parse, and its
 //! API table lists every function of the header. (Its Rust blocks run as
 //! doc tests of this crate, its C and C++ blocks in `tests/c_abi.rs`.)
 
@@ -73,16 +73,21 @@ fn excerpts_are_verbatim() {
 }
 
 #[test]
-fn scene_table_lists_every_key_and_alias() {
+fn scene_examples_parse() {
+    // the guide's TOML scenes are scenes the C ABI accepts
     let doc = guide();
-    for k in minicell_ffi::scene::KEYS {
-        for name in core::iter::once(&k.name).chain(k.aliases) {
-            assert!(
-                doc.contains(&format!("`{name}`")),
-                "scene key `{name}` missing from docs/EMBEDDING.md"
-            );
+    let mut lines = doc.lines();
+    let mut n = 0;
+    while lines.by_ref().any(|l| l.trim() == "```toml") {
+        let block: Vec<&str> = lines.by_ref().take_while(|l| !l.starts_with("```")).collect();
+        let text = block.join("\n");
+        if !text.contains("[mesh]") {
+            continue; // a Cargo manifest, not a scene
         }
+        minicell_ffi::scene::parse(&text).unwrap_or_else(|e| panic!("{e}\n{text}"));
+        n += 1;
     }
+    assert!(n >= 1, "no TOML scene in docs/EMBEDDING.md");
 }
 
 #[test]

@@ -12,17 +12,17 @@ pub mod analyze;
 pub mod check;
 pub mod checkpoint;
 pub mod collect;
-pub mod error;
 pub mod observables;
-pub mod placement;
 pub mod plot;
 pub mod reproduce;
 pub mod run;
 pub mod rundir;
-pub mod scene;
 pub mod sweep;
-pub mod terms;
 pub mod vtu;
+
+// The scene format, its errors and the terms it builds live in minicell-scene,
+// shared with the C ABI; re-exported so that they keep their paths here.
+pub use minicell_scene::{error, placement, scene, terms};
 
 pub use error::{Error, ErrorKind, Result};
 

@@ -85,13 +85,15 @@ int main(void) {
     printf("error reporting:\n");
     CHECK_ERR(minicell_create_from_scene(NULL, &sim), MINICELL_STATUS_NULL_POINTER, "scene");
     CHECK(sim == NULL);
-    CHECK_ERR(minicell_create_from_scene("nshell = 4\nkapa = 3", &sim), MINICELL_STATUS_SCENE,
-              "line 2: unknown key `kapa` (did you mean `kappa`?)");
+    CHECK_ERR(minicell_create_from_scene("seed = 1\n[mesh]\nnshell = 4\nkapa = 3", &sim),
+              MINICELL_STATUS_SCENE, "scene:4:1: key `mesh.kapa` = 3: unknown field `kapa`");
     CHECK(sim == NULL);
-    CHECK_ERR(minicell_create_from_scene("nshell = four", &sim), MINICELL_STATUS_SCENE,
-              "`nshell` expects a whole number");
-    CHECK_ERR(minicell_create_from_scene("nshell 4", &sim), MINICELL_STATUS_SCENE,
-              "expected `key = value`");
+    CHECK_ERR(minicell_create_from_scene("seed = 1\n[mesh]\nnshell = \"four\"", &sim),
+              MINICELL_STATUS_SCENE, "key `mesh.nshell`");
+    CHECK_ERR(minicell_create_from_scene("seed = 1\n[mesh]\nnshell = 4\n[physics]\nkappa = -1.0",
+                                         &sim),
+              MINICELL_STATUS_SCENE, "physics.bending_rigidity = -1 is out of range (allowed:");
+    CHECK_ERR(minicell_create_from_scene("nshell 4", &sim), MINICELL_STATUS_SCENE, "scene:1:");
     CHECK_OK(minicell_params_default(&p));
     p.bending_rigidity = -1.0;
     CHECK_ERR(minicell_create(&p, &sim), MINICELL_STATUS_INVALID_ARGUMENT, "bending_rigidity");
@@ -125,10 +127,13 @@ int main(void) {
     /* ---- parameters layered with a scene ---- */
     CHECK_OK(minicell_params_default(&p));
     CHECK(p.nshell == 17 && p.bending_rigidity == 20.0 && isnan(p.substrate_height));
-    CHECK_OK(minicell_params_apply_scene(&p, "nshell = 5; n_proteins = 6\n# comment\nseed = 3\n"
-                                             "F = 1.5; E_ad = 2"));
+    CHECK_OK(minicell_params_apply_scene(&p, "seed = 3  # comment\n[mesh]\nnshell = 5\n"
+                                             "[proteins]\ncount = 6\n"
+                                             "[physics]\nactive_force = 1.5\nadhesion_strength = 2.0"));
     CHECK(p.nshell == 5 && p.n_proteins == 6 && p.seed == 3 && p.active_force == 1.5);
-    CHECK_ERR(minicell_params_apply_scene(&p, "F = -"), MINICELL_STATUS_SCENE, "`F` expects");
+    CHECK(p.bending_rigidity == 20.0); /* not named by the scene: kept */
+    CHECK_ERR(minicell_params_apply_scene(&p, "[physics]\nactive_force = -1.0"), MINICELL_STATUS_SCENE,
+              "physics.active_force = -1 is out of range");
     CHECK(p.active_force == 1.5); /* unchanged by the failed call */
 
     /* ---- a short simulation ---- */

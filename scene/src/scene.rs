@@ -3,8 +3,9 @@
 //! A scene is parsed into [`SceneFile`] (serde, `deny_unknown_fields`),
 //! checked key by key, and resolved into a [`Scene`]: every default filled
 //! in, every stage's physics complete. The resolved scene is what the run
-//! loop, the checkpoint and `summary.json` carry. See the crate README for
-//! the format with an example.
+//! loop, the checkpoint and `summary.json` carry. `std-runner/README.md`
+//! documents the format with an example. [`parse_for_host`] reads the same
+//! format for a host that steps the simulation itself (the C ABI).
 
 use std::path::{Path, PathBuf};
 
@@ -31,9 +32,12 @@ pub const MAX_BOND_LIMIT: f64 = 1.732_050_807_568_877_2;
 pub struct SceneFile {
     /// Free text for the reader.
     pub description: Option<String>,
-    /// Seed of the single Xoshiro256++ stream (protein placement, moves).
-    pub seed: u64,
-    /// The initial mesh.
+    /// Seed of the single Xoshiro256++ stream (protein placement, moves);
+    /// required (optional here so that a partial scene, laid over a host's
+    /// parameters, still deserialises).
+    pub seed: Option<u64>,
+    /// The initial mesh (required, see `seed`).
+    #[serde(default)]
     pub mesh: MeshSpec,
     /// Protein placement.
     #[serde(default)]
@@ -626,11 +630,42 @@ pub fn load(path: &Path) -> Result<Scene> {
 /// relative paths.
 pub fn parse(path: &Path, text: &str) -> Result<Scene> {
     let file: SceneFile = toml::from_str(text).map_err(|e| toml_error(path, text, &e))?;
-    resolve(path, file)
+    resolve(path, file, false)
+}
+
+/// Parses and validates scene text for a host that steps the simulation
+/// itself: the format, keys, checks and messages of [`parse`], except that
+/// the run length may be left out (`run.sweeps`; a stage without it then
+/// has `sweeps = 0`). The keys of `text` are laid over `base` (a table of
+/// the same format, e.g. the host's current parameters): a key of `text`
+/// replaces that of `base`, a table merges key by key. Syntax, unknown keys
+/// and wrong types are reported against `text`'s own lines.
+pub fn parse_for_host(path: &Path, text: &str, base: &toml::Table) -> Result<Scene> {
+    // deserialised alone first, so that a bad key is reported at its line
+    let _: SceneFile = toml::from_str(text).map_err(|e| toml_error(path, text, &e))?;
+    let own: toml::Table = toml::from_str(text).map_err(|e| toml_error(path, text, &e))?;
+    let mut merged = base.clone();
+    lay_over(&mut merged, own);
+    let file: SceneFile = toml::Value::Table(merged)
+        .try_into()
+        .map_err(|e: toml::de::Error| Error::input(format!("{}: {}", path.display(), e.message().trim())))?;
+    resolve(path, file, true)
+}
+
+/// `top`'s keys replace `bottom`'s; tables (not arrays of tables) merge.
+fn lay_over(bottom: &mut toml::Table, top: toml::Table) {
+    for (k, v) in top {
+        match (bottom.get_mut(&k), v) {
+            (Some(toml::Value::Table(b)), toml::Value::Table(t)) => lay_over(b, t),
+            (_, v) => {
+                bottom.insert(k, v);
+            }
+        }
+    }
 }
 
 /// Turns a TOML/serde error into one line: `FILE:LINE:COL: key `K`: MESSAGE`.
-pub(crate) fn toml_error(path: &Path, text: &str, e: &toml::de::Error) -> Error {
+pub fn toml_error(path: &Path, text: &str, e: &toml::de::Error) -> Error {
     let msg = e.message().trim().to_string();
     let Some(span) = e.span() else {
         return Error::input(format!("{}: {msg}", path.display()));
@@ -714,8 +749,14 @@ impl Ctx<'_> {
     }
 }
 
-fn resolve(path: &Path, f: SceneFile) -> Result<Scene> {
+fn resolve(path: &Path, f: SceneFile, host: bool) -> Result<Scene> {
     let cx = Ctx { file: path };
+    let seed = f.seed.ok_or_else(|| {
+        Error::input(format!(
+            "{}: seed is missing (a whole number: the seed of the scene's random stream)",
+            path.display()
+        ))
+    })?;
     let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
 
     let mesh = match (f.mesh.nshell, &f.mesh.input) {
@@ -852,13 +893,16 @@ fn resolve(path: &Path, f: SceneFile) -> Result<Scene> {
 
     let mut stages = Vec::new();
     if f.stages.is_empty() {
-        let sweeps = r.sweeps.ok_or_else(|| {
-            Error::input(format!(
-                "{}: run.sweeps is missing (or give [[stage]] tables with their own sweeps)",
-                path.display()
-            ))
-        })?;
-        if sweeps == 0 {
+        let sweeps = match r.sweeps {
+            None if host => 0,
+            s => s.ok_or_else(|| {
+                Error::input(format!(
+                    "{}: run.sweeps is missing (or give [[stage]] tables with their own sweeps)",
+                    path.display()
+                ))
+            })?,
+        };
+        if sweeps == 0 && !host {
             return Err(cx.range("run.sweeps", 0, "≥ 1"));
         }
         stages.push(Stage {
@@ -919,7 +963,7 @@ fn resolve(path: &Path, f: SceneFile) -> Result<Scene> {
     let mut scene = Scene {
         source: path.to_string_lossy().into_owned(),
         description: f.description.unwrap_or_default(),
-        seed: f.seed,
+        seed,
         mesh,
         proteins,
         placement,
@@ -1646,5 +1690,31 @@ mod tests {
             "{}",
             e.message
         );
+    }
+
+    #[test]
+    fn a_host_scene_may_leave_out_the_run_and_lays_over_a_base() {
+        assert!(p("seed = 1\n[mesh]\nnshell = 5\n")
+            .unwrap_err()
+            .message
+            .contains("run.sweeps is missing"));
+        let none = toml::Table::new();
+        let s = parse_for_host(Path::new("h"), "seed = 1\n[mesh]\nnshell = 5\n", &none).unwrap();
+        assert_eq!(s.total_sweeps(), 0);
+        let base: toml::Table =
+            toml::from_str("seed = 4\n[mesh]\nnshell = 6\n[physics]\nactive_force = 2.0\n").unwrap();
+        let s = parse_for_host(Path::new("h"), "[physics]\nbending_rigidity = 3.0\n", &base).unwrap();
+        assert_eq!((s.seed, s.mesh.clone()), (4, MeshSource::Dipyramid { nshell: 6 }));
+        let ph = s.stages[0].physics;
+        assert_eq!(
+            (ph.active_force, ph.bending_rigidity),
+            (2.0, 3.0),
+            "tables merge key by key"
+        );
+        // a bad key is reported at its own line, not in the merged table
+        let e = parse_for_host(Path::new("h"), "\n[physics]\nkapa = 3.0\n", &base).unwrap_err();
+        assert!(e.message.starts_with("h:3:1: key `physics.kapa`"), "{}", e.message);
+        let e = parse_for_host(Path::new("h"), "[mesh]\nnshell = 5\n", &none).unwrap_err();
+        assert!(e.message.starts_with("h: seed is missing"), "{}", e.message);
     }
 }
