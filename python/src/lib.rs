@@ -550,7 +550,9 @@ impl Simulation {
     }
 
     /// Energy of every conservative term of the current stage, in `k_BT`
-    /// (`{"bending": ..., "binding": ..., "adhesion": ...}`; the active force
+    /// (`{"bending": ..., "binding": ..., "adhesion": ...}`, and
+    /// `area_constraint`, `stretching`, `pressure`, `volume_constraint`,
+    /// `plates` or `substrate` where the scene builds them; the active force
     /// and the shear do work instead and have no energy).
     fn energies<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let s = &self.state.get().inner;

@@ -1,4 +1,4 @@
-//! Wiring a stage's [`Physics`] into the engine's static term set.
+//! Wiring a stage's [`Physics`](crate::scene::Physics) into the engine's static term set.
 //!
 //! The runner always uses one concrete type, [`Terms`]: one `Option` per
 //! term the scene format knows. A term that the scene leaves out or gives
