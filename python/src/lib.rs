@@ -97,13 +97,7 @@ struct Loaded {
 /// builds a started stage's terms with (its `stage_terms` is private).
 fn current_terms(st: &RunState) -> Result<Terms, Error> {
     let k = st.stage.min(st.scene.stages.len() - 1);
-    terms::build(
-        Path::new(&st.scene.source),
-        &format!("stage[{k}].physics"),
-        &st.scene.stages[k].physics,
-        st.scene.substrate_height.unwrap_or(0.0),
-        st.flow,
-    )
+    terms::build(&st.scene, k, st.flow)
 }
 
 fn load(path: &Path) -> Result<Loaded, Error> {
@@ -556,7 +550,9 @@ impl Simulation {
     }
 
     /// Energy of every conservative term of the current stage, in `k_BT`
-    /// (`{"bending": ..., "binding": ..., "adhesion": ...}`; the active force
+    /// (`{"bending": ..., "binding": ..., "adhesion": ...}`, and
+    /// `area_constraint`, `stretching`, `pressure`, `volume_constraint`,
+    /// `plates` or `substrate` where the scene builds them; the active force
     /// and the shear do work instead and have no energy).
     fn energies<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let s = &self.state.get().inner;
