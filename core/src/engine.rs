@@ -494,7 +494,7 @@ pub struct Engine<T> {
     /// Accepted vertex moves since the vertex sums were last re-summed
     /// ([`Engine::refresh_caches`]): they bound the round-off the
     /// incremental neighbour updates can collect.
-    drifting: usize,
+    unrefreshed_moves: u64,
 }
 
 impl<T: EnergyTerm> Engine<T> {
@@ -521,7 +521,7 @@ impl<T: EnergyTerm> Engine<T> {
             work_sum: 0.0,
             scratch: Scratch::new(),
             flip: FlipTrial::new(),
-            drifting: 0,
+            unrefreshed_moves: 0,
         };
         e.check_invariants()?;
         Ok(e)
@@ -529,17 +529,16 @@ impl<T: EnergyTerm> Engine<T> {
 
     /// Restores an engine from a saved state (the terms are supplied anew).
     pub fn from_state(state: EngineState, terms: T) -> Result<Self, EngineError> {
-        let mesh = crate::mesh::Mesh::from_data(state.mesh).map_err(InvariantError::Topology)?;
+        let mut mesh = crate::mesh::Mesh::from_data(state.mesh).map_err(InvariantError::Topology)?;
+        if let Some(sums) = &state.vertex_sums {
+            mesh.set_vertex_sums(sums).map_err(InvariantError::Topology)?;
+        }
         let mut e = Engine::new(mesh, terms, state.config)?;
         e.stats = state.stats;
         e.sweeps = state.sweeps;
         e.energy_sum = state.energy_sum;
         e.work_sum = state.work_sum;
-        if let Some(sums) = &state.vertex_sums {
-            e.mesh.set_vertex_sums(sums).map_err(InvariantError::Topology)?;
-            e.terms.sync(&e.mesh);
-        }
-        e.drifting = state.unrefreshed_moves as usize;
+        e.unrefreshed_moves = state.unrefreshed_moves;
         Ok(e)
     }
 
@@ -552,8 +551,8 @@ impl<T: EnergyTerm> Engine<T> {
             sweeps: self.sweeps,
             energy_sum: self.energy_sum,
             work_sum: self.work_sum,
-            vertex_sums: (self.drifting > 0).then(|| self.mesh.vertex_sums()),
-            unrefreshed_moves: self.drifting as u64,
+            vertex_sums: (self.unrefreshed_moves > 0).then(|| self.mesh.vertex_sums()),
+            unrefreshed_moves: self.unrefreshed_moves,
         }
     }
 
@@ -594,7 +593,7 @@ impl<T: EnergyTerm> Engine<T> {
             work_sum: self.work_sum,
             scratch: self.scratch,
             flip: self.flip,
-            drifting: self.drifting,
+            unrefreshed_moves: self.unrefreshed_moves,
         }
     }
 
@@ -817,13 +816,13 @@ impl<T: EnergyTerm> Engine<T> {
         self.mesh = self.mesh.renumbered(&order);
         self.cells = CellList::new(self.mesh.positions(), self.config.constraints.min_distance);
         self.terms.sync(&self.mesh);
-        self.drifting = 0;
+        self.unrefreshed_moves = 0;
     }
 
     /// Accepted vertex moves after which single trials re-sum the caches.
     #[inline]
-    fn refresh_after(&self) -> usize {
-        REFRESH_SWEEPS as usize * self.mesh.n_vertices()
+    fn refresh_after(&self) -> u64 {
+        REFRESH_SWEEPS * self.mesh.n_vertices() as u64
     }
 
     /// Re-sums every vertex's cached geometry over its ring (see
@@ -838,7 +837,7 @@ impl<T: EnergyTerm> Engine<T> {
     pub fn refresh_caches(&mut self) {
         self.mesh.refresh_vertex_sums();
         self.terms.sync(&self.mesh);
-        self.drifting = 0;
+        self.unrefreshed_moves = 0;
     }
 
     /// Draws a displacement from the configured proposal (3 uniforms).
@@ -972,8 +971,8 @@ impl<T: EnergyTerm> Engine<T> {
     /// only triangles `s` and `s − 1` with the moved vertex, so its trial sums
     /// are its cached sums with those two shares swapped: no load of its own
     /// ring or of the other triangles around it. That differs from a re-sum
-    /// by round-off, which [`Mesh::refresh_vertex_sums`] removes at the end
-    /// of the sweep.
+    /// by round-off, which [`Engine::refresh_caches`] removes every
+    /// [`REFRESH_SWEEPS`] sweeps.
     #[inline]
     fn vertex_move_patch(mesh: &Mesh, i: usize, sc: &mut Scratch, upto_ring: bool) {
         let ring_i = &mesh.rings[i];
@@ -1076,11 +1075,14 @@ impl<T: EnergyTerm> Engine<T> {
             m.vsum[pv.index as usize] = *acc;
         }
         self.cells.relocate(i, &new);
-        self.drifting += 1;
+        self.unrefreshed_moves += 1;
         self.energy_sum += delta.energy;
         self.work_sum += delta.work;
         if cfg!(debug_assertions) || self.config.check_invariants {
             self.assert_local_vertex(i);
+        }
+        if self.unrefreshed_moves >= self.refresh_after() {
+            self.refresh_caches();
         }
     }
 
@@ -1089,9 +1091,6 @@ impl<T: EnergyTerm> Engine<T> {
     pub fn try_vertex_move<R: Rng + ?Sized>(&mut self, i: usize, d: Vec3, rng: &mut R) -> Outcome {
         let o = self.vertex_decide(i, &d, rng);
         self.stats.vertex.record(o);
-        if self.drifting >= self.refresh_after() {
-            self.refresh_caches();
-        }
         o
     }
 
@@ -1145,9 +1144,6 @@ impl<T: EnergyTerm> Engine<T> {
         match priced {
             Ok(delta) => {
                 self.vertex_apply(i, new, delta);
-                if self.drifting >= self.mesh.n_vertices() {
-                    self.refresh_caches();
-                }
                 true
             }
             Err(_) => false,

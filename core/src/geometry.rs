@@ -212,8 +212,8 @@ impl VertexAccumulator {
     /// Swaps the contribution of `old` to its corner `q` for that of `new`
     /// (the same triangle before and after a move of another corner). The
     /// result differs from a re-sum over the ring by round-off only; the
-    /// engine re-sums every vertex once per sweep, so the caches are exact
-    /// again at every sweep boundary.
+    /// engine re-sums every vertex every [`crate::REFRESH_SWEEPS`] sweeps,
+    /// which makes the caches exact again.
     #[inline(always)]
     pub(crate) fn replace(&mut self, old: &TriGeom, new: &TriGeom, q: usize) {
         let (o, n) = (&old.corner[q], &new.corner[q]);

@@ -159,8 +159,8 @@ pub struct Mesh {
     pub(crate) tri_geom: Vec<TriGeom>,
     pub(crate) vgeom: Vec<VertexGeom>,
     /// Derived: the raw sums behind `vgeom` (its `h`, area and normal sum),
-    /// which vertex moves update by the changed triangles only. Between sweep
-    /// boundaries they may differ from a re-sum by round-off
+    /// which vertex moves update by the changed triangles only. Between two
+    /// re-sums they may differ from a fresh sum by round-off
     /// ([`Mesh::refresh_vertex_sums`]).
     pub(crate) vsum: Vec<VertexAccumulator>,
     /// Derived: `tri_bonds[t][e]` is the bond of edge `(t[e], t[e+1])`.
@@ -783,9 +783,10 @@ impl Mesh {
 
     /// Re-sums every vertex over its ring from the cached triangle geometry,
     /// in ring order: afterwards the vertex caches are bit for bit what a
-    /// from-scratch recomputation gives. The engine calls this at the end of
-    /// every sweep (vertex moves update neighbours incrementally in between),
-    /// so a state saved at a sweep boundary continues exactly. No allocation.
+    /// from-scratch recomputation gives. The engine calls this through
+    /// [`crate::Engine::refresh_caches`] every [`crate::REFRESH_SWEEPS`]
+    /// sweeps (vertex moves update neighbours incrementally in between). No
+    /// allocation.
     pub fn refresh_vertex_sums(&mut self) {
         for ((ring, sum), g) in self.rings.iter().zip(self.vsum.iter_mut()).zip(self.vgeom.iter_mut()) {
             let acc = vertex_sum_with(ring, |_, t| &self.tri_geom[t as usize]);
