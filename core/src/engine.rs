@@ -2,7 +2,8 @@
 //!
 //! The path of one vertex-move trial:
 //!
-//! 1. **propose** a displacement (MODEL.md §4.1);
+//! 1. **propose** a displacement (MODEL.md §4.1) and, only if a term asks
+//!    for one ([`Requirements::noise`]), draw the trial's noise uniform;
 //! 2. **constraints**: bond window of the moved vertex's bonds, the
 //!    substrate wall, self-avoidance through the [`CellList`] — an invalid
 //!    trial is rejected before any energy is touched;
@@ -389,6 +390,10 @@ struct Scratch {
     sums: [VertexAccumulator; MAX_DEGREE + 1],
     patch_len: usize,
 }
+
+/// The [`VertexMove::noise`] of a trial that drew none (no term asked, or
+/// no stream): the median of the uniform draw.
+const NO_NOISE: f64 = 0.5;
 
 const EMPTY_PATCH_VERTEX: PatchVertex = PatchVertex {
     index: 0,
@@ -1024,6 +1029,7 @@ impl<T: EnergyTerm> Engine<T> {
         new: &Vec3,
         sc: &mut Scratch,
         avoid_first: bool,
+        noise: f64,
     ) -> Result<Delta, (Outcome, Delta)> {
         if !Self::vertex_move_local_valid(mesh, c, i, new, &mut sc.nbpos) {
             return Err((Outcome::Invalid, Delta::ZERO));
@@ -1043,6 +1049,7 @@ impl<T: EnergyTerm> Engine<T> {
             old_position: mesh.pos[i],
             new_position: *new,
             patch: sc.patch(),
+            noise,
         };
         let delta = terms.vertex_move(mesh, &mv);
         if !delta.total().is_finite() {
@@ -1055,7 +1062,7 @@ impl<T: EnergyTerm> Engine<T> {
     /// completes the patch, lets the terms commit, updates mesh, caches,
     /// cell list and energy sums.
     #[inline]
-    fn vertex_apply(&mut self, i: usize, new: Vec3, delta: Delta) {
+    fn vertex_apply(&mut self, i: usize, new: Vec3, delta: Delta, noise: f64) {
         let sc = &mut self.scratch;
         Self::vertex_move_patch(&self.mesh, i, sc, true);
         let mv = VertexMove {
@@ -1063,6 +1070,7 @@ impl<T: EnergyTerm> Engine<T> {
             old_position: self.mesh.pos[i],
             new_position: new,
             patch: sc.patch(),
+            noise,
         };
         self.terms.commit(&self.mesh, &Change::VertexMove(mv));
         let m = &mut self.mesh;
@@ -1097,6 +1105,9 @@ impl<T: EnergyTerm> Engine<T> {
     #[inline]
     fn vertex_decide<R: Rng + ?Sized>(&mut self, i: usize, d: &Vec3, rng: &mut R) -> Outcome {
         let new = self.mesh.pos[i] + d;
+        // Drawn before any test, so that the stream does not depend on
+        // whether the move is valid.
+        let noise = if self.req.noise { uniform(rng) } else { NO_NOISE };
         let c = &self.config.constraints;
         let priced = Self::vertex_price(
             &self.mesh,
@@ -1108,6 +1119,7 @@ impl<T: EnergyTerm> Engine<T> {
             &new,
             &mut self.scratch,
             false,
+            noise,
         );
         let delta = match priced {
             Ok(delta) => delta,
@@ -1119,7 +1131,7 @@ impl<T: EnergyTerm> Engine<T> {
         if !Self::vertex_move_avoids(&self.mesh, &self.cells, c, i, &new) {
             return Outcome::Invalid;
         }
-        self.vertex_apply(i, new, delta);
+        self.vertex_apply(i, new, delta, noise);
         Outcome::Accepted
     }
 
@@ -1140,10 +1152,11 @@ impl<T: EnergyTerm> Engine<T> {
             &new,
             &mut self.scratch,
             true,
+            NO_NOISE,
         );
         match priced {
             Ok(delta) => {
-                self.vertex_apply(i, new, delta);
+                self.vertex_apply(i, new, delta, NO_NOISE);
                 true
             }
             Err(_) => false,
@@ -1152,7 +1165,16 @@ impl<T: EnergyTerm> Engine<T> {
 
     /// Prices moving vertex `i` by `d` without applying it or touching any
     /// counter (its trial buffers live on the stack, so `&self` suffices).
+    /// A term with a random price sees the median draw
+    /// ([`VertexMove::noise`] = 0.5).
     pub fn evaluate_vertex_move(&self, i: usize, d: Vec3) -> Proposal {
+        self.evaluate_vertex_move_with_noise(i, d, NO_NOISE)
+    }
+
+    /// [`Self::evaluate_vertex_move`] with the variate `noise` (in `[0, 1)`)
+    /// that a trial would have drawn, for checking terms with a random
+    /// price.
+    pub fn evaluate_vertex_move_with_noise(&self, i: usize, d: Vec3, noise: f64) -> Proposal {
         let mut sc = Scratch::new();
         let priced = Self::vertex_price(
             &self.mesh,
@@ -1164,6 +1186,7 @@ impl<T: EnergyTerm> Engine<T> {
             &(self.mesh.pos[i] + d),
             &mut sc,
             true,
+            noise,
         );
         Self::proposal(priced)
     }

@@ -90,6 +90,12 @@ pub struct Requirements {
     pub vertex_move: GeometryLevel,
     /// Geometry level for bond flips.
     pub flip: GeometryLevel,
+    /// Whether the term's price of a vertex move depends on a random
+    /// variate ([`VertexMove::noise`]). When any term asks, the engine draws
+    /// one uniform per vertex trial from its stream (so runs stay
+    /// deterministic by seed); otherwise it draws none and the stream is
+    /// that of a scene without such a term.
+    pub noise: bool,
 }
 
 impl Requirements {
@@ -97,6 +103,7 @@ impl Requirements {
     pub const NONE: Requirements = Requirements {
         vertex_move: GeometryLevel::None,
         flip: GeometryLevel::None,
+        noise: false,
     };
 
     /// The larger requirement of both, per move type.
@@ -105,6 +112,7 @@ impl Requirements {
         Requirements {
             vertex_move: self.vertex_move.max(other.vertex_move),
             flip: self.flip.max(other.flip),
+            noise: self.noise || other.noise,
         }
     }
 }
@@ -194,6 +202,14 @@ pub struct VertexMove<'a> {
     /// [`GeometryLevel::MovedVertex`], and the moved vertex followed by its
     /// 1-ring (in ring order) at [`GeometryLevel::Patch`].
     pub patch: &'a [PatchVertex],
+    /// A uniform variate in `[0, 1)` for terms whose price is random (an
+    /// active force with noise). The engine draws it from its stream for
+    /// every vertex trial when a term sets [`Requirements::noise`], and
+    /// passes the same value to [`EnergyTerm::commit`] if the move is
+    /// accepted. Without a stream (`Engine::force_vertex_move`,
+    /// `Engine::evaluate_vertex_move`) and when no term asks, it is `0.5`,
+    /// the median draw.
+    pub noise: f64,
 }
 
 impl VertexMove<'_> {
@@ -686,7 +702,7 @@ where
     fn requirements(&self) -> Requirements {
         Requirements {
             vertex_move: self.level,
-            flip: GeometryLevel::None,
+            ..Requirements::NONE
         }
     }
     #[inline]

@@ -128,6 +128,9 @@ pub struct PhysicsSpec {
     pub active_force: Option<f64>,
     /// Normal used for the active work: "post-move" (reference) or "pre-move".
     pub active_force_normal: Option<String>,
+    /// σ_F, standard deviation of the Gaussian noise on F per protein
+    /// trial, truncated so that F + X ≥ 0 (k_BT / l_min, default 0: none).
+    pub force_noise_sd: Option<f64>,
     /// E_ad, adhesion energy per adhered vertex (k_BT).
     pub adhesion_strength: Option<f64>,
     /// δz, range of the step adhesion potential (l_min, default 1).
@@ -405,6 +408,10 @@ pub struct InitialGeometry {
     pub vertices: usize,
 }
 
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
+}
+
 fn is_false(b: &bool) -> bool {
     !*b
 }
@@ -424,6 +431,9 @@ pub struct Physics {
     pub active_force: f64,
     /// Normal timing of the active work.
     pub active_force_normal: NormalChoice,
+    /// σ_F (0: no force noise).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub force_noise_sd: f64,
     /// E_ad.
     pub adhesion_strength: f64,
     /// δz.
@@ -1212,6 +1222,24 @@ fn physics_from(cx: &Ctx<'_>, prefix: &str, p: &PhysicsSpec, base: Option<&Physi
     let force_balance_z = pick(&p.force_balance_z, base.map(|b| &b.force_balance_z))
         .0
         .unwrap_or(false);
+    let force_noise_sd = nonneg(
+        &p.force_noise_sd,
+        base.map(|b| &b.force_noise_sd),
+        "force_noise_sd",
+        "k_BT/l_min",
+    )?;
+    if force_noise_sd > 0.0 && force_balance_z {
+        // The z-balanced variant prices every vertex with the same F; a
+        // per-trial F would break its counter-force's balance.
+        return Err(cx.range(
+            &key(
+                pick(&p.force_noise_sd, base.map(|b| &b.force_noise_sd)).1,
+                "force_noise_sd",
+            ),
+            force_noise_sd,
+            "0 when physics.force_balance_z = true (the balanced force has no noise)",
+        ));
+    }
     // An optional positive quantity (a target, an area): validated if given.
     let positive = |own: &Option<f64>, b: Option<&Option<f64>>, name: &str, unit: &str| -> Result<Option<f64>> {
         match pick(own, b) {
@@ -1338,6 +1366,7 @@ fn physics_from(cx: &Ctx<'_>, prefix: &str, p: &PhysicsSpec, base: Option<&Physi
         binding_energy,
         active_force,
         active_force_normal,
+        force_noise_sd,
         adhesion_strength,
         adhesion_cutoff,
         shear_rate,
@@ -1585,6 +1614,7 @@ mod tests {
         let json = serde_json::to_string(&s).unwrap();
         for k in [
             "force_balance_z",
+            "force_noise_sd",
             "area",
             "stretching",
             "pressure",
@@ -1700,6 +1730,14 @@ mod tests {
             ),
             ("plate_top = 1.0\n", "physics.plate_top is given without plate_bottom"),
             ("force_balance_z = 1\n", "physics.force_balance_z"),
+            (
+                "force_noise_sd = -0.5\n",
+                "physics.force_noise_sd = -0.5 is out of range (allowed: a finite number ≥ 0 (k_BT/l_min))",
+            ),
+            (
+                "active_force = 1.0\nforce_balance_z = true\nforce_noise_sd = 0.5\n",
+                "physics.force_noise_sd = 0.5 is out of range (allowed: 0 when physics.force_balance_z = true",
+            ),
         ] {
             let e = p(&format!("{MIN}[physics]\n{patch}")).unwrap_err();
             assert!(e.message.contains(want), "{patch}: {}", e.message);

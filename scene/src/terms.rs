@@ -414,7 +414,11 @@ pub fn build(scene: &Scene, k: usize, shear_direction: Option<[f64; 3]>) -> Resu
                     .with_normal(timing),
             );
         } else {
-            t.active_force = Some(ActiveForce::new(p.active_force).map_err(err)?.with_normal(timing));
+            t.active_force = Some(
+                ActiveForce::new(p.active_force)
+                    .and_then(|f| f.with_normal(timing).with_noise(p.force_noise_sd))
+                    .map_err(err)?,
+            );
         }
     }
     match substrate_shape(&scene.substrate_shape, z_ad) {
@@ -560,7 +564,16 @@ pub fn describe(t: &Terms, shear_note: Option<&str>) -> String {
     let active = match (&t.active_force, &x.balanced_force) {
         (Some(a), _) => Some((
             "active_force",
-            format!("F = {}, normal = {}", a.force(), timing_words(a.normal_timing())),
+            if a.noise_sd() > 0.0 {
+                format!(
+                    "F = {}, normal = {}, Gaussian noise on F per protein trial, s.d. {} truncated at F + X = 0 (force_noise_sd)",
+                    a.force(),
+                    timing_words(a.normal_timing()),
+                    a.noise_sd()
+                )
+            } else {
+                format!("F = {}, normal = {}", a.force(), timing_words(a.normal_timing()))
+            },
         )),
         (None, Some(b)) => Some((
             "balanced_active_force",
@@ -754,6 +767,19 @@ mod tests {
             ..Terms::default()
         };
         assert_eq!(only_adhesion.requirements(), t.adhesion.requirements());
+    }
+
+    #[test]
+    fn force_noise_is_built_into_the_active_force_and_asks_for_a_draw() {
+        let sc = scene_with("active_force = 2.0\nforce_noise_sd = 0.4\n", "");
+        let t = build(&sc, 0, None).unwrap();
+        let a = t.active_force.unwrap();
+        assert_eq!((a.force(), a.noise_sd()), (2.0, 0.4));
+        assert!(t.requirements().noise);
+        assert!(describe(&t, None).contains("s.d. 0.4"));
+        let plain = build(&scene_with("active_force = 2.0\n", ""), 0, None).unwrap();
+        assert!(!plain.requirements().noise);
+        assert_eq!(plain.active_force.unwrap().noise_sd(), 0.0);
     }
 
     #[test]

@@ -151,7 +151,12 @@ pub fn describe_requirements(r: &Requirements) -> String {
             "curvature, normal and area of the four vertices of the flipped pair of triangles"
         }
     };
-    format!("recomputed per trial: vertex moves: {vertex}; bond flips: {flip}")
+    let noise = if r.noise {
+        "; one extra random draw per vertex trial (force noise)"
+    } else {
+        ""
+    };
+    format!("recomputed per trial: vertex moves: {vertex}; bond flips: {flip}{noise}")
 }
 
 #[cfg(test)]
@@ -163,6 +168,7 @@ mod tests {
         let s = describe_requirements(&Requirements {
             vertex_move: GeometryLevel::Patch,
             flip: GeometryLevel::None,
+            noise: false,
         });
         assert!(!s.contains("Patch") && !s.contains('{'), "{s}");
         assert!(s.contains("moved vertex and its neighbours"), "{s}");
@@ -170,7 +176,9 @@ mod tests {
         let m = describe_requirements(&Requirements {
             vertex_move: GeometryLevel::MovedVertex,
             flip: GeometryLevel::Patch,
+            noise: true,
         });
+        assert!(m.contains("one extra random draw"), "{m}");
         assert!(
             m.contains("the moved vertex's curvature") && m.contains("four vertices"),
             "{m}"

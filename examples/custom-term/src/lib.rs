@@ -137,6 +137,7 @@ impl EnergyTerm for SurfaceTension {
         Requirements {
             vertex_move: GeometryLevel::Patch,
             flip: GeometryLevel::Patch,
+            noise: false,
         }
     }
 

@@ -28,6 +28,27 @@
 //!   decides: after an exchange the force acts on the new protein vertex.
 //! * Units: `F` in `k_BT / l_min` (paper: 0.5 – 3); work in `k_BT`.
 //!
+//! ## Force noise (optional, off by default; the paper uses none)
+//!
+//! [`ActiveForce::with_noise`] gives each trial move of a protein vertex the
+//! force `F + X` instead of `F`, with `X` Gaussian of standard deviation `σ`
+//! conditioned on `X ≥ −F`, so that the force never points inward (the
+//! paper's code offers this as an option). The draw is made from the
+//! engine's random stream: the term asks for it through
+//! [`Requirements::noise`] and turns the trial's uniform `u`
+//! ([`VertexMove::noise`]) into `X` by inverting the conditional
+//! distribution function,
+//!
+//! ```text
+//! Φ(X/σ) = Φ(a) + u (1 − Φ(a)),   a = −F/σ,
+//! ```
+//!
+//! so one uniform gives one exact draw and a run stays deterministic by
+//! seed. The inversion works on whichever tail is the smaller, so it keeps
+//! full relative precision down to the truncation point (see
+//! [`truncated_normal`]). The observables ([`ActiveForce::force_on`],
+//! [`ActiveForce::total_force`]) report the force without noise, `F n̂`.
+//!
 //! ## Validation (tests in `tests/`)
 //!
 //! Against an independent evaluation of `−F n̂ · δr` with the normal
@@ -65,6 +86,8 @@ use minicell_core::{Delta, EnergyTerm, GeometryLevel, Mesh, ParamError, Requirem
 pub struct ActiveForce {
     force: f64,
     timing: NormalTiming,
+    /// Standard deviation of the force noise; 0 = none.
+    noise_sd: f64,
 }
 
 impl ActiveForce {
@@ -81,7 +104,39 @@ impl ActiveForce {
         Ok(ActiveForce {
             force,
             timing: NormalTiming::PostMove,
+            noise_sd: 0.0,
         })
+    }
+
+    /// Adds Gaussian noise of standard deviation `sd` (`k_BT/l_min`, finite,
+    /// ≥ 0; 0 = none) to the force of every protein-vertex trial, truncated
+    /// so that the force stays ≥ 0 (module docs).
+    pub fn with_noise(mut self, sd: f64) -> Result<Self, ParamError> {
+        if !(sd >= 0.0 && sd.is_finite()) {
+            return Err(ParamError {
+                name: "force_noise_sd",
+                value: sd,
+                allowed: "a finite number >= 0",
+            });
+        }
+        self.noise_sd = sd;
+        Ok(self)
+    }
+
+    /// The standard deviation of the force noise (0 when there is none).
+    pub fn noise_sd(&self) -> f64 {
+        self.noise_sd
+    }
+
+    /// The force of a protein-vertex trial whose uniform draw is `u`:
+    /// `F` without noise, `F + X` with it (module docs).
+    #[inline]
+    pub fn force_for_draw(&self, u: f64) -> f64 {
+        if self.noise_sd > 0.0 {
+            self.force + self.noise_sd * truncated_normal(-self.force / self.noise_sd, u)
+        } else {
+            self.force
+        }
     }
 
     /// Chooses which normal prices a move.
@@ -92,7 +147,9 @@ impl ActiveForce {
 
     /// Changes the force magnitude (validated as in [`ActiveForce::new`]).
     pub fn set_force(&mut self, force: f64) -> Result<(), ParamError> {
-        *self = ActiveForce::new(force)?.with_normal(self.timing);
+        *self = ActiveForce::new(force)?
+            .with_normal(self.timing)
+            .with_noise(self.noise_sd)?;
         Ok(())
     }
 
@@ -137,6 +194,7 @@ impl EnergyTerm for ActiveForce {
         Requirements {
             vertex_move: self.timing.level(),
             flip: GeometryLevel::None,
+            noise: self.noise_sd > 0.0,
         }
     }
 
@@ -146,8 +204,61 @@ impl EnergyTerm for ActiveForce {
             return Delta::ZERO;
         }
         let n = self.timing.normal(mesh, mv);
-        Delta::work(-self.force * n.dot(&mv.displacement()))
+        Delta::work(-self.force_for_draw(mv.noise) * n.dot(&mv.displacement()))
     }
+}
+
+/// `1/√2`.
+const FRAC_1_SQRT_2: f64 = core::f64::consts::FRAC_1_SQRT_2;
+
+/// The standard normal distribution function `Φ(z)`, from `erfc` so that
+/// the lower tail keeps its relative precision.
+#[inline]
+pub fn normal_cdf(z: f64) -> f64 {
+    0.5 * libm::erfc(-z * FRAC_1_SQRT_2)
+}
+
+/// The `z ≥ 0` with upper tail `Q(z) = 1 − Φ(z) = t`, for `0 ≤ t ≤ 1/2`
+/// (`+∞` for `t = 0`).
+///
+/// A rational start (Abramowitz & Stegun 26.2.23, absolute error
+/// < 4.5 · 10⁻⁴) refined by Newton steps on `ln Q(z) − ln t`, whose
+/// convergence is quadratic from there: three steps reach the round-off of
+/// `erfc`. Below `t = 10⁻³⁰⁰` `Q` itself is denormal and the start is
+/// returned as it is (such a `t` needs `u` within 10⁻³⁰⁰ of a bound).
+pub fn upper_tail_quantile(t: f64) -> f64 {
+    if t <= 0.0 {
+        return f64::INFINITY;
+    }
+    let s = libm::sqrt(-2.0 * libm::log(t));
+    let mut z = s - (2.515517 + s * (0.802853 + s * 0.010328)) / (1.0 + s * (1.432788 + s * (0.189269 + s * 0.001308)));
+    if t < 1e-300 {
+        return z;
+    }
+    let ln_t = libm::log(t);
+    for _ in 0..3 {
+        let q = 0.5 * libm::erfc(z * FRAC_1_SQRT_2);
+        let density = 0.398_942_280_401_432_7 * libm::exp(-0.5 * z * z);
+        z += (libm::log(q) - ln_t) * q / density;
+    }
+    z
+}
+
+/// A standard normal variate conditioned on `Z ≥ a`, from one uniform
+/// `u ∈ [0, 1)` by inversion: the `z` with
+/// `Φ(z) = Φ(a) + u (1 − Φ(a))`, computed from the smaller of its two tails
+/// (`Φ(z)` below the median, `1 − Φ(z) = (1 − u)(1 − Φ(a))` above it) so
+/// that neither loses precision to cancellation. Increasing in `u`; never
+/// below `a`.
+pub fn truncated_normal(a: f64, u: f64) -> f64 {
+    let lower_a = normal_cdf(a);
+    let lower = u + (1.0 - u) * lower_a;
+    let z = if lower < 0.5 {
+        -upper_tail_quantile(lower)
+    } else {
+        upper_tail_quantile((1.0 - u) * (1.0 - lower_a))
+    };
+    z.max(a)
 }
 
 #[cfg(test)]
@@ -156,6 +267,8 @@ mod tests {
 
     #[test]
     fn parameters_are_validated() {
+        assert!(ActiveForce::new(1.0).unwrap().with_noise(-0.1).is_err());
+        assert!(ActiveForce::new(1.0).unwrap().with_noise(f64::NAN).is_err());
         assert!(ActiveForce::new(-1.0).is_err());
         assert!(ActiveForce::new(f64::NAN).is_err());
         assert!(ActiveForce::new(f64::INFINITY).is_err());

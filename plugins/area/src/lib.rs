@@ -58,6 +58,7 @@ pub fn vertex_area_sum(mesh: &Mesh) -> f64 {
 const PATCH: Requirements = Requirements {
     vertex_move: GeometryLevel::Patch,
     flip: GeometryLevel::Patch,
+    noise: false,
 };
 
 fn check(name: &'static str, value: f64, ok: bool, allowed: &'static str) -> Result<(), ParamError> {

@@ -146,6 +146,7 @@ impl EnergyTerm for BalancedActiveForce {
         Requirements {
             vertex_move: self.timing.level(),
             flip: GeometryLevel::None,
+            noise: false,
         }
     }
 

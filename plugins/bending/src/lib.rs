@@ -173,6 +173,7 @@ impl EnergyTerm for Bending {
         Requirements {
             vertex_move: GeometryLevel::Patch,
             flip: GeometryLevel::Patch,
+            noise: false,
         }
     }
 

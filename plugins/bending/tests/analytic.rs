@@ -204,6 +204,7 @@ fn unevaluable_curvature_is_forbidden() {
             old_position: mesh.position(0),
             new_position: mesh.position(0),
             patch: &patch,
+            noise: 0.5,
         };
         let d = kappa20().vertex_move(&mesh, &mv);
         assert_eq!(d, Delta::FORBIDDEN, "{bad:?}");

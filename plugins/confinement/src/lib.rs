@@ -306,6 +306,7 @@ impl EnergyTerm for Substrate {
         Requirements {
             vertex_move: GeometryLevel::None,
             flip: GeometryLevel::None,
+            noise: false,
         }
     }
 

@@ -204,6 +204,7 @@ impl EnergyTerm for Shear {
         Requirements {
             vertex_move: self.timing.level(),
             flip: GeometryLevel::None,
+            noise: false,
         }
     }
 
