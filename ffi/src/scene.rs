@@ -192,6 +192,7 @@ pub fn params_of(s: &Scene) -> Result<Params, Error> {
     let ph = &stage.physics;
     for (set, k) in [
         (ph.force_balance_z, "force_balance_z"),
+        (ph.force_noise_sd > 0.0, "force_noise_sd"),
         (ph.area.is_some(), "area_stiffness"),
         (ph.stretching.is_some(), "stretching_modulus"),
         (ph.pressure_difference.is_some(), "pressure_difference"),
@@ -334,6 +335,10 @@ mod tests {
             (
                 "[physics]\nactive_force = 1.0\nforce_balance_z = true\n",
                 "physics.force_balance_z",
+            ),
+            (
+                "[physics]\nactive_force = 1.0\nforce_noise_sd = 0.3\n",
+                "physics.force_noise_sd",
             ),
             ("[substrate]\nshape = \"sphere\"\nradius = 3.0\n", "substrate.shape"),
             ("[proteins]\ncount = 5\nplacement = \"patches\"\n", "proteins.placement"),
