@@ -683,12 +683,12 @@ fn no_single_trial_can_move_a_vertex_through_a_face() {
     for k in 1..=100 {
         let mut t = e.clone();
         let dz = -lo * (k as f64 / 100.0) * (1.0 - 1e-9);
-        if t.force_vertex_move(6, vec3(0.0, 0.0, dz)) {
+        if t.apply_vertex_move(6, vec3(0.0, 0.0, dz)) {
             assert_eq!(self_intersections(t.mesh()), 0, "jump of {dz} pierced the face");
         }
     }
     // the detector itself: a jump of 0.46 (> the bound) is valid and pierces
-    assert!(e.force_vertex_move(6, vec3(0.0, 0.0, -0.46)));
+    assert!(e.apply_vertex_move(6, vec3(0.0, 0.0, -0.46)));
     e.check_invariants().unwrap();
     assert!(
         self_intersections(e.mesh()) > 0,

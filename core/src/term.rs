@@ -206,7 +206,7 @@ pub struct VertexMove<'a> {
     /// active force with noise). The engine draws it from its stream for
     /// every vertex trial when a term sets [`Requirements::noise`], and
     /// passes the same value to [`EnergyTerm::commit`] if the move is
-    /// accepted. Without a stream (`Engine::force_vertex_move`,
+    /// accepted. Without a stream (`Engine::apply_vertex_move`,
     /// `Engine::evaluate_vertex_move`) and when no term asks, it is `0.5`,
     /// the median draw.
     pub noise: f64,

@@ -80,13 +80,13 @@ fn flip_applied_twice_restores_the_mesh_exactly() {
         let b = uniform_index(&mut rng, engine.mesh().n_bonds());
         let before = engine.mesh().clone();
         let old = before.bond(b);
-        if !engine.force_flip(b) {
+        if !engine.apply_flip(b) {
             continue;
         }
         let new = engine.mesh().bond(b);
         assert_ne!(old, new);
         assert!(!engine.mesh().are_bonded(old[0] as usize, old[1] as usize));
-        assert!(engine.force_flip(b), "the reverse flip is always valid");
+        assert!(engine.apply_flip(b), "the reverse flip is always valid");
         assert!(
             engine.mesh().same_state(&before),
             "double flip of bond {b} changed the state"
@@ -424,6 +424,6 @@ fn host_edits_are_validated_and_leave_the_state_consistent() {
     // a forced vertex move obeys the constraints but not the energy
     let i = 7;
     let p = e.mesh().position(i);
-    assert!(!e.force_vertex_move(i, vec3(0.0, 0.0, -50.0)));
+    assert!(!e.apply_vertex_move(i, vec3(0.0, 0.0, -50.0)));
     assert_eq!(e.mesh().position(i), p);
 }

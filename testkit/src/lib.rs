@@ -113,10 +113,10 @@ pub fn first_valid_exchange<T: minicell_core::EnergyTerm>(
     })
 }
 
-/// The mesh after flipping bond `b` (through a scratch engine's `force_flip`).
+/// The mesh after flipping bond `b` (through a scratch engine's `apply_flip`).
 pub fn flipped(mesh: &Mesh, b: usize) -> Mesh {
     let mut e = Engine::new(mesh.clone(), (), EngineConfig::default()).unwrap();
-    assert!(e.force_flip(b), "flip of bond {b} was valid when priced");
+    assert!(e.apply_flip(b), "flip of bond {b} was valid when priced");
     e.mesh().clone()
 }
 

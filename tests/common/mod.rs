@@ -519,7 +519,7 @@ where
                     continue;
                 }
                 let mut e = engine.clone();
-                assert!(e.force_vertex_move(i, d), "a valid finite vertex move must apply");
+                assert!(e.apply_vertex_move(i, d), "a valid finite vertex move must apply");
                 (p, global_energy(e.terms(), e.mesh()))
             }
             MoveKind::Flip => {
@@ -533,7 +533,7 @@ where
                     continue;
                 }
                 let mut e = engine.clone();
-                assert!(e.force_flip(b), "a valid flip must apply");
+                assert!(e.apply_flip(b), "a valid flip must apply");
                 (p, global_energy(e.terms(), e.mesh()))
             }
             MoveKind::Exchange => {

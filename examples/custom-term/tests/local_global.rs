@@ -66,7 +66,7 @@ fn check_term<T: EnergyTerm + Copy>(term: T) {
                 continue;
             }
             let mut copy = e.clone();
-            assert!(copy.force_flip(b));
+            assert!(copy.apply_flip(b));
             assert_close(p.delta.energy, term.total(copy.mesh()).unwrap() - before, "flip");
             flips += 1;
         }

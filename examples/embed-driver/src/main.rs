@@ -366,7 +366,7 @@ mod tests {
         let mut engine = host.engine;
         let g = Gravity { g: 0.3 };
         let before = g.total(engine.mesh()).unwrap();
-        let moved = engine.force_vertex_move(0, vec3(0.0, 0.0, 0.1));
+        let moved = engine.apply_vertex_move(0, vec3(0.0, 0.0, 0.1));
         assert!(moved);
         let after = g.total(engine.mesh()).unwrap();
         assert!((after - before - 0.3 * 0.1).abs() < 1e-9);

@@ -1,0 +1,306 @@
+//! Bond flips: the trial quadrilateral, pricing and the update of
+//! topology and caches.
+
+use super::*;
+
+/// The trial state of a flip, computed before the decision. It lives in
+/// the engine and is filled in place: it holds four rings (~700 bytes),
+/// which a by-value return would copy twice per trial.
+#[derive(Clone)]
+pub(super) struct FlipTrial {
+    i: u32,
+    k: u32,
+    m: u32,
+    p: u32,
+    t1: u32,
+    t2: u32,
+    tri_a: [u32; 3],
+    tri_b: [u32; 3],
+    geom_a: TriGeom,
+    geom_b: TriGeom,
+    rings: [Ring; 4],
+}
+
+impl FlipTrial {
+    pub(super) fn new() -> Self {
+        FlipTrial {
+            i: 0,
+            k: 0,
+            m: 0,
+            p: 0,
+            t1: 0,
+            t2: 0,
+            tri_a: [0; 3],
+            tri_b: [0; 3],
+            geom_a: TriGeom::ZERO,
+            geom_b: TriGeom::ZERO,
+            rings: Default::default(),
+        }
+    }
+}
+
+impl<T: EnergyTerm> Engine<T> {
+    /// Topological validity and trial state of flipping bond `b` (into
+    /// `ft`): `Err(true)` when the flip fails only on the degree cap,
+    /// `Err(false)` for any other reason.
+    fn flip_build(mesh: &Mesh, c: &Constraints, b: usize, ft: &mut FlipTrial) -> Result<(), bool> {
+        let [i, k] = mesh.bonds[b];
+        // Most flips fail on the new bond's length: test it first, from the
+        // opposite-vertex table (no 1-ring is loaded for them).
+        let [m, p] = mesh.opp[b];
+        let d2 = dist2(&mesh.pos[m as usize], &mesh.pos[p as usize]);
+        if !(d2 <= c.max_bond * c.max_bond && d2 >= c.min_bond * c.min_bond) {
+            return Err(false);
+        }
+        let ri = &mesh.rings[i as usize];
+        let di = ri.len();
+        let a = ri.position(k).ok_or(false)?;
+        let ap = if a == 0 { di - 1 } else { a - 1 };
+        debug_assert!(ri.nb[if a + 1 == di { 0 } else { a + 1 }] == m && ri.nb[ap] == p);
+        let (t1, t2) = (ri.tri[a], ri.tri[ap]);
+        if m == p || mesh.rings[m as usize].position(p).is_some() {
+            return Err(false);
+        }
+        if di <= MIN_DEGREE || mesh.rings[k as usize].len() <= MIN_DEGREE {
+            return Err(false);
+        }
+        if mesh.rings[m as usize].len() >= MAX_DEGREE || mesh.rings[p as usize].len() >= MAX_DEGREE {
+            return Err(true);
+        }
+        let tri_a = canonical_triangle([p, k, m]);
+        let tri_b = canonical_triangle([m, i, p]);
+        let tg = |t: [u32; 3]| {
+            TriGeom::new(
+                &mesh.pos[t[0] as usize],
+                &mesh.pos[t[1] as usize],
+                &mesh.pos[t[2] as usize],
+            )
+        };
+        ft.geom_a = tg(tri_a);
+        ft.geom_b = tg(tri_b);
+        if ft.geom_a.is_degenerate() || ft.geom_b.is_degenerate() {
+            return Err(false);
+        }
+        // New rings (see BondFlip for the labelling). Corner indices move
+        // with their slots; only the slots of the two rewritten triangles
+        // get new ones (t1 becomes tri_a, t2 becomes tri_b).
+        let [r_i, r_k, r_m, r_p] = &mut ft.rings;
+        r_i.clone_from(ri);
+        r_i.nb.remove(a);
+        r_i.tri.remove(a);
+        r_i.corner.remove(a);
+        r_i.corner[if ap < a { ap } else { ap - 1 }] = corner_of(&tri_b, i) as u8;
+        r_k.clone_from(&mesh.rings[k as usize]);
+        let dk = r_k.len();
+        let bk = r_k.position(i).ok_or(false)?;
+        let bkm = if bk == 0 { dk - 1 } else { bk - 1 };
+        r_k.nb.remove(bk);
+        r_k.tri.remove(bk);
+        r_k.corner.remove(bk);
+        r_k.corner[if bkm < bk { bkm } else { bkm - 1 }] = corner_of(&tri_a, k) as u8;
+        r_m.clone_from(&mesh.rings[m as usize]);
+        let cm = r_m.position(i).ok_or(false)?;
+        r_m.tri[cm] = t2;
+        r_m.corner[cm] = corner_of(&tri_b, m) as u8;
+        r_m.nb.insert(cm + 1, p).map_err(|_| false)?;
+        r_m.tri.insert(cm + 1, t1).map_err(|_| false)?;
+        r_m.corner
+            .insert(cm + 1, corner_of(&tri_a, m) as u8)
+            .map_err(|_| false)?;
+        r_p.clone_from(&mesh.rings[p as usize]);
+        let ep = r_p.position(k).ok_or(false)?;
+        r_p.tri[ep] = t1;
+        r_p.corner[ep] = corner_of(&tri_a, p) as u8;
+        r_p.nb.insert(ep + 1, m).map_err(|_| false)?;
+        r_p.tri.insert(ep + 1, t2).map_err(|_| false)?;
+        r_p.corner
+            .insert(ep + 1, corner_of(&tri_b, p) as u8)
+            .map_err(|_| false)?;
+        r_i.rotate_canonical();
+        r_k.rotate_canonical();
+        r_m.rotate_canonical();
+        r_p.rotate_canonical();
+        (ft.i, ft.k, ft.m, ft.p) = (i, k, m, p);
+        (ft.t1, ft.t2) = (t1, t2);
+        (ft.tri_a, ft.tri_b) = (tri_a, tri_b);
+        Ok(())
+    }
+
+    /// Trial geometry of the four quadrilateral vertices.
+    fn flip_patch(mesh: &Mesh, ft: &FlipTrial, sc: &mut Scratch) {
+        sc.patch_len = 0;
+        for (n, &v) in [ft.i, ft.k, ft.m, ft.p].iter().enumerate() {
+            let acc = vertex_sum_with(&ft.rings[n], |_, t| {
+                if t == ft.t1 {
+                    &ft.geom_a
+                } else if t == ft.t2 {
+                    &ft.geom_b
+                } else {
+                    &mesh.tri_geom[t as usize]
+                }
+            });
+            sc.push(v, mesh.vgeom[v as usize], acc);
+        }
+    }
+
+    /// Prices flipping bond `b`: the trial state goes into `ft` and `sc`
+    /// (the patch only if the terms need it); `Err` with the outcome if the
+    /// flip is invalid (`capped`: set when only the degree cap stops it) or
+    /// forbidden. Always inlined, like [`Self::vertex_price`].
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn flip_price(
+        mesh: &Mesh,
+        c: &Constraints,
+        terms: &T,
+        level: GeometryLevel,
+        b: usize,
+        ft: &mut FlipTrial,
+        sc: &mut Scratch,
+        capped: &mut bool,
+    ) -> Result<Delta, (Outcome, Delta)> {
+        if let Err(cap) = Self::flip_build(mesh, c, b, ft) {
+            *capped = cap;
+            return Err((Outcome::Invalid, Delta::ZERO));
+        }
+        sc.patch_len = 0;
+        if level >= GeometryLevel::MovedVertex {
+            Self::flip_patch(mesh, ft, sc);
+        }
+        let flip = BondFlip {
+            bond: b,
+            old: [ft.i, ft.k],
+            new: [ft.m, ft.p],
+            patch: sc.patch(),
+        };
+        let delta = terms.bond_flip(mesh, &flip);
+        if !delta.total().is_finite() {
+            return Err((Outcome::Forbidden, delta));
+        }
+        Ok(delta)
+    }
+
+    /// Prices flipping bond `b` with the engine's own trial buffers.
+    #[inline]
+    fn flip_price_here(&mut self, b: usize, capped: &mut bool) -> Result<Delta, (Outcome, Delta)> {
+        Self::flip_price(
+            &self.mesh,
+            &self.config.constraints,
+            &self.terms,
+            self.req.flip,
+            b,
+            &mut self.flip,
+            &mut self.scratch,
+            capped,
+        )
+    }
+
+    /// One flip trial of bond `b` (index into [`Mesh::bonds`]).
+    pub fn try_flip<R: Rng + ?Sized>(&mut self, b: usize, rng: &mut R) -> Outcome {
+        let mut capped = false;
+        let o = match self.flip_price_here(b, &mut capped) {
+            Err((o, _)) => o,
+            Ok(delta) if Self::metropolis(delta.total(), rng) => {
+                self.commit_flip(b, delta);
+                Outcome::Accepted
+            }
+            Ok(_) => Outcome::Rejected,
+        };
+        self.stats.flip_degree_cap += capped as u64;
+        self.stats.flip.record(o);
+        o
+    }
+
+    /// Prices flipping bond `b` without applying it or touching a counter
+    /// (its trial buffers live on the stack, so `&self` suffices).
+    pub fn evaluate_flip(&self, b: usize) -> Proposal {
+        let (mut ft, mut sc) = (FlipTrial::new(), Scratch::new());
+        let c = &self.config.constraints;
+        Self::proposal(Self::flip_price(
+            &self.mesh,
+            c,
+            &self.terms,
+            self.req.flip,
+            b,
+            &mut ft,
+            &mut sc,
+            &mut false,
+        ))
+    }
+
+    /// Flips bond `b` if the flip is topologically and geometrically valid
+    /// and no term forbids it, whatever the Metropolis test would say (for
+    /// tests and hosts); returns whether it did. The same contract as
+    /// [`Self::apply_vertex_move`]: priced, committed to the terms, added to
+    /// the energy sums; counters untouched.
+    pub fn apply_flip(&mut self, b: usize) -> bool {
+        match self.flip_price_here(b, &mut false) {
+            Ok(delta) => {
+                self.commit_flip(b, delta);
+                true
+            }
+            Err(_) => false,
+        }
+    }
+
+    /// Applies a priced flip (trial state in `self.flip`): completes the
+    /// patch, lets the terms commit, rewrites rings, triangles, bonds and
+    /// caches, adds the price to the energy sums.
+    fn commit_flip(&mut self, b: usize, delta: Delta) {
+        if self.scratch.patch_len == 0 {
+            Self::flip_patch(&self.mesh, &self.flip, &mut self.scratch);
+        }
+        let ft = &self.flip;
+        let flip = BondFlip {
+            bond: b,
+            old: [ft.i, ft.k],
+            new: [ft.m, ft.p],
+            patch: self.scratch.patch(),
+        };
+        self.terms.commit(&self.mesh, &Change::BondFlip(flip));
+        self.energy_sum += delta.energy;
+        self.work_sum += delta.work;
+        let m = &mut self.mesh;
+        let sc = &self.scratch;
+        let ft = &self.flip;
+        let quad = [ft.i, ft.k, ft.m, ft.p];
+        for (&v, r) in quad.iter().zip(&ft.rings) {
+            m.rings[v as usize].clone_from(r);
+        }
+        // The two old triangles hold all five edges of the quadrilateral
+        // but the new one, so their edge ids name every bond the flip
+        // touches; their opposite vertices are re-read from the new rings.
+        let (t1, t2) = (ft.t1 as usize, ft.t2 as usize);
+        let old_edges = [(m.tris[t1], m.tri_bonds[t1]), (m.tris[t2], m.tri_bonds[t2])];
+        let bond_of = |x: u32, y: u32| -> u32 {
+            for (c, ids) in &old_edges {
+                for e in 0..3 {
+                    let (u, v) = (c[e], c[(e + 1) % 3]);
+                    if (u == x && v == y) || (u == y && v == x) {
+                        return ids[e];
+                    }
+                }
+            }
+            b as u32 // the new edge m–p
+        };
+        let ids = |t: [u32; 3]| [bond_of(t[0], t[1]), bond_of(t[1], t[2]), bond_of(t[2], t[0])];
+        let (ids_a, ids_b) = (ids(ft.tri_a), ids(ft.tri_b));
+        m.tri_bonds[t1] = ids_a;
+        m.tri_bonds[t2] = ids_b;
+        m.tris[t1] = ft.tri_a;
+        m.tris[t2] = ft.tri_b;
+        m.tri_geom[ft.t1 as usize] = ft.geom_a;
+        m.tri_geom[ft.t2 as usize] = ft.geom_b;
+        m.bonds[b] = [ft.m.min(ft.p), ft.m.max(ft.p)];
+        for id in ids_a.into_iter().chain(ids_b) {
+            m.opp[id as usize] = m.opposite_from_rings(id as usize);
+        }
+        for (pv, acc) in sc.patch().iter().zip(&sc.sums) {
+            m.vgeom[pv.index as usize] = pv.new;
+            m.vsum[pv.index as usize] = *acc;
+        }
+        if cfg!(debug_assertions) || self.config.check_invariants {
+            self.assert_local_flip(quad);
+        }
+    }
+}

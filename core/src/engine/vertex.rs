@@ -1,0 +1,293 @@
+//! Vertex moves: constraints, trial triangles and patch, pricing,
+//! the decision and the update of mesh, caches and cell list.
+
+use super::*;
+
+impl<T: EnergyTerm> Engine<T> {
+    /// The local hard constraints for moving vertex `i` to `new`: bond
+    /// window and wall (MODEL.md §3.1, §3.3). The neighbour positions it
+    /// loads are kept in `nbpos` (ring order) for the trial triangles.
+    #[inline]
+    fn vertex_move_local_valid(
+        mesh: &Mesh,
+        c: &Constraints,
+        i: usize,
+        new: &Vec3,
+        nbpos: &mut [Vec3; MAX_DEGREE],
+    ) -> bool {
+        if let Some(w) = c.wall {
+            if !(new.z >= w) {
+                return false;
+            }
+        }
+        let (lo2, hi2) = (c.min_bond * c.min_bond, c.max_bond * c.max_bond);
+        for (slot, &j) in nbpos.iter_mut().zip(mesh.rings[i].nb.iter()) {
+            let p = mesh.pos[j as usize];
+            let d2 = dist2(new, &p);
+            if !(d2 >= lo2 && d2 <= hi2) {
+                return false;
+            }
+            *slot = p;
+        }
+        true
+    }
+
+    /// Self-avoidance (MODEL.md §3.2) of vertex `i` at `new`.
+    #[inline]
+    fn vertex_move_avoids(mesh: &Mesh, cells: &CellList, c: &Constraints, i: usize, new: &Vec3) -> bool {
+        let r = c.min_distance;
+        !cells.any_within(new, r * r, i as u32, mesh.positions())
+    }
+
+    /// Trial triangles around `i` (into `sc.new_tri`); false if one is
+    /// degenerate.
+    ///
+    /// Triangle `s` of the ring is `(i, nb[s], nb[s+1])`; its stored
+    /// (canonical) corner order is that cycle rotated so that `i` sits at
+    /// corner `q = corner[s]`. Building it from the gathered neighbour
+    /// positions in that rotation passes [`TriGeom::new`] exactly the
+    /// arguments a from-scratch evaluation passes, without reloading the
+    /// triangle's corner list.
+    #[inline]
+    fn vertex_move_triangles(mesh: &Mesh, i: usize, new: &Vec3, sc: &mut Scratch) -> bool {
+        let ring = &mesh.rings[i];
+        let d = ring.len();
+        let nbpos = &sc.nbpos[..d];
+        for (s, (slot, &q)) in sc.new_tri[..d].iter_mut().zip(ring.corner.iter()).enumerate() {
+            let a = &nbpos[s];
+            let b = &nbpos[if s + 1 == d { 0 } else { s + 1 }];
+            *slot = match q {
+                0 => TriGeom::new(new, a, b),
+                1 => TriGeom::new(b, new, a),
+                _ => TriGeom::new(a, b, new),
+            };
+            if slot.is_degenerate() {
+                return false;
+            }
+        }
+        true
+    }
+
+    /// Trial geometry of the moved vertex (`upto_ring == false`) or of the
+    /// whole patch, appended to the scratch patch from its current length on.
+    ///
+    /// The moved vertex is summed over its new triangles in ring order, as
+    /// [`Mesh::refresh_vertex_sums`] does. A neighbour `j = nb[s]` shares
+    /// only triangles `s` and `s − 1` with the moved vertex, so its trial sums
+    /// are its cached sums with those two shares swapped: no load of its own
+    /// ring or of the other triangles around it. That differs from a re-sum
+    /// by round-off, which [`Engine::refresh_caches`] removes every
+    /// [`REFRESH_SWEEPS`] sweeps.
+    #[inline]
+    fn vertex_move_patch(mesh: &Mesh, i: usize, sc: &mut Scratch, upto_ring: bool) {
+        let ring_i = &mesh.rings[i];
+        let d = ring_i.len();
+        if sc.patch_len == 0 {
+            let mut acc = VertexAccumulator::new();
+            for (g, &q) in sc.new_tri[..d].iter().zip(ring_i.corner.iter()) {
+                acc.add(g, q as usize);
+            }
+            sc.push(i as u32, mesh.vgeom[i], acc);
+        }
+        if !upto_ring || sc.patch_len > 1 {
+            return;
+        }
+        let (tri, corner) = (&ring_i.tri[..d], &ring_i.corner[..d]);
+        for s in 0..d {
+            let j = ring_i.nb[s] as usize;
+            let sp = if s == 0 { d - 1 } else { s - 1 };
+            // Triangle s is the cycle (i, nb[s], nb[s+1]) with i at corner
+            // q: nb[s] sits at corner q + 1 there and at corner q' + 2 of
+            // triangle s − 1 = (i, nb[s−1], nb[s]).
+            let (q, qp) = (corner[s] as usize, corner[sp] as usize);
+            let next = if q == 2 { 0 } else { q + 1 };
+            let prev = if qp == 0 { 2 } else { qp - 1 };
+            let mut acc = mesh.vsum[j];
+            acc.replace(&mesh.tri_geom[tri[s] as usize], &sc.new_tri[s], next);
+            acc.replace(&mesh.tri_geom[tri[sp] as usize], &sc.new_tri[sp], prev);
+            sc.push(j as u32, mesh.vgeom[j], acc);
+        }
+    }
+
+    /// Prices moving vertex `i` to `new` into `sc`: `Err` with the outcome
+    /// if a hard constraint or a term refuses it. The self-avoidance test
+    /// runs here only with `avoid_first` (pricing and forced moves); a
+    /// Metropolis trial runs it after an accepting decision (module docs).
+    ///
+    /// Always inlined: as one shared function its callees (the triangle
+    /// constructors) stop being inlined and each trial copies its trial
+    /// triangles through `memcpy` (+7 % instructions per vertex trial).
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn vertex_price(
+        mesh: &Mesh,
+        cells: &CellList,
+        c: &Constraints,
+        terms: &T,
+        level: GeometryLevel,
+        i: usize,
+        new: &Vec3,
+        sc: &mut Scratch,
+        avoid_first: bool,
+        noise: f64,
+    ) -> Result<Delta, (Outcome, Delta)> {
+        if !Self::vertex_move_local_valid(mesh, c, i, new, &mut sc.nbpos) {
+            return Err((Outcome::Invalid, Delta::ZERO));
+        }
+        if avoid_first && !Self::vertex_move_avoids(mesh, cells, c, i, new) {
+            return Err((Outcome::Invalid, Delta::ZERO));
+        }
+        sc.patch_len = 0;
+        if !Self::vertex_move_triangles(mesh, i, new, sc) {
+            return Err((Outcome::Invalid, Delta::ZERO));
+        }
+        if level >= GeometryLevel::MovedVertex {
+            Self::vertex_move_patch(mesh, i, sc, level == GeometryLevel::Patch);
+        }
+        let mv = VertexMove {
+            vertex: i,
+            old_position: mesh.pos[i],
+            new_position: *new,
+            patch: sc.patch(),
+            noise,
+        };
+        let delta = terms.vertex_move(mesh, &mv);
+        if !delta.total().is_finite() {
+            return Err((Outcome::Forbidden, delta));
+        }
+        Ok(delta)
+    }
+
+    /// Applies a priced vertex move (its trial state in `self.scratch`):
+    /// completes the patch, lets the terms commit, updates mesh, caches,
+    /// cell list and energy sums.
+    #[inline]
+    fn vertex_apply(&mut self, i: usize, new: Vec3, delta: Delta, noise: f64) {
+        let sc = &mut self.scratch;
+        Self::vertex_move_patch(&self.mesh, i, sc, true);
+        let mv = VertexMove {
+            vertex: i,
+            old_position: self.mesh.pos[i],
+            new_position: new,
+            patch: sc.patch(),
+            noise,
+        };
+        self.terms.commit(&self.mesh, &Change::VertexMove(mv));
+        let m = &mut self.mesh;
+        m.pos[i] = new;
+        for (g, &t) in sc.new_tri.iter().zip(m.rings[i].tri.iter()) {
+            m.tri_geom[t as usize].copy_from(g);
+        }
+        for (pv, acc) in sc.patch().iter().zip(&sc.sums) {
+            m.vgeom[pv.index as usize] = pv.new;
+            m.vsum[pv.index as usize] = *acc;
+        }
+        self.cells.relocate(i, &new);
+        self.unrefreshed_moves += 1;
+        self.energy_sum += delta.energy;
+        self.work_sum += delta.work;
+        if cfg!(debug_assertions) || self.config.check_invariants {
+            self.assert_local_vertex(i);
+        }
+        if self.unrefreshed_moves >= self.refresh_after() {
+            self.refresh_caches();
+        }
+    }
+
+    /// One vertex-move trial of vertex `i` by displacement `d`, with the
+    /// Metropolis decision drawn from `rng` (at most one uniform).
+    pub fn try_vertex_move<R: Rng + ?Sized>(&mut self, i: usize, d: Vec3, rng: &mut R) -> Outcome {
+        let o = self.vertex_decide(i, &d, rng);
+        self.stats.vertex.record(o);
+        o
+    }
+
+    #[inline]
+    fn vertex_decide<R: Rng + ?Sized>(&mut self, i: usize, d: &Vec3, rng: &mut R) -> Outcome {
+        let new = self.mesh.pos[i] + d;
+        // Drawn before any test, so that the stream does not depend on
+        // whether the move is valid.
+        let noise = if self.req.noise { uniform(rng) } else { NO_NOISE };
+        let c = &self.config.constraints;
+        let priced = Self::vertex_price(
+            &self.mesh,
+            &self.cells,
+            c,
+            &self.terms,
+            self.req.vertex_move,
+            i,
+            &new,
+            &mut self.scratch,
+            false,
+            noise,
+        );
+        let delta = match priced {
+            Ok(delta) => delta,
+            Err((o, _)) => return o,
+        };
+        if !Self::metropolis(delta.total(), rng) {
+            return Outcome::Rejected;
+        }
+        if !Self::vertex_move_avoids(&self.mesh, &self.cells, c, i, &new) {
+            return Outcome::Invalid;
+        }
+        self.vertex_apply(i, new, delta, noise);
+        Outcome::Accepted
+    }
+
+    /// Applies moving vertex `i` by `d` if the move satisfies every hard
+    /// constraint and no term forbids it (non-finite price), whatever the
+    /// Metropolis test would say (for tests and hosts); returns whether it
+    /// did. Like an accepted trial, the move is priced, committed to the
+    /// terms and added to the energy sums; counters are untouched.
+    pub fn apply_vertex_move(&mut self, i: usize, d: Vec3) -> bool {
+        let new = self.mesh.pos[i] + d;
+        let priced = Self::vertex_price(
+            &self.mesh,
+            &self.cells,
+            &self.config.constraints,
+            &self.terms,
+            self.req.vertex_move,
+            i,
+            &new,
+            &mut self.scratch,
+            true,
+            NO_NOISE,
+        );
+        match priced {
+            Ok(delta) => {
+                self.vertex_apply(i, new, delta, NO_NOISE);
+                true
+            }
+            Err(_) => false,
+        }
+    }
+
+    /// Prices moving vertex `i` by `d` without applying it or touching any
+    /// counter (its trial buffers live on the stack, so `&self` suffices).
+    /// A term with a random price sees the median draw
+    /// ([`VertexMove::noise`] = 0.5).
+    pub fn evaluate_vertex_move(&self, i: usize, d: Vec3) -> Proposal {
+        self.evaluate_vertex_move_with_noise(i, d, NO_NOISE)
+    }
+
+    /// [`Self::evaluate_vertex_move`] with the variate `noise` (in `[0, 1)`)
+    /// that a trial would have drawn, for checking terms with a random
+    /// price.
+    pub fn evaluate_vertex_move_with_noise(&self, i: usize, d: Vec3, noise: f64) -> Proposal {
+        let mut sc = Scratch::new();
+        let priced = Self::vertex_price(
+            &self.mesh,
+            &self.cells,
+            &self.config.constraints,
+            &self.terms,
+            self.req.vertex_move,
+            i,
+            &(self.mesh.pos[i] + d),
+            &mut sc,
+            true,
+            noise,
+        );
+        Self::proposal(priced)
+    }
+}
