@@ -122,6 +122,10 @@ class Simulation:
     def protein(self) -> npt.NDArray[np.bool_]:
         """Protein flags ``(N,)``; a read-only view."""
     @property
+    def vertex_ids(self) -> npt.NDArray[np.uint32]:
+        """Original id of every vertex ``(N,)``: the identity unless the scene
+        renumbers vertices (``moves.renumber_every``); a read-only view."""
+    @property
     def spontaneous_curvature(self) -> npt.NDArray[np.float64]:
         """Spontaneous curvature ``c_i`` per vertex ``(N,)`` (a copy)."""
     @property

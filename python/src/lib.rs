@@ -161,6 +161,15 @@ impl State {
         let a = unsafe { PyArray1::borrow_from_array(&view, this.clone().into_any()) };
         readonly(a)
     }
+
+    fn vertex_ids<'py>(this: &Bound<'py, Self>) -> PyResult<Bound<'py, PyArray1<u32>>> {
+        let ids = this.get().inner.engine.mesh().vertex_ids();
+        let view = ArrayView1::from(ids);
+        // SAFETY: as for `positions`.
+        #[allow(unsafe_code)]
+        let a = unsafe { PyArray1::borrow_from_array(&view, this.clone().into_any()) };
+        readonly(a)
+    }
 }
 
 /// `&[Vec3]` as the `3 N` coordinates it is made of.
@@ -508,6 +517,17 @@ impl Simulation {
     #[getter]
     fn protein<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<bool>>> {
         State::protein(self.state.bind(py))
+    }
+
+    /// The original id of every vertex, `(N,)` uint32; a read-only view.
+    /// Row `k` of every per-vertex array belongs to vertex `vertex_ids[k]`
+    /// of the mesh as built or loaded: the identity unless the scene
+    /// renumbers vertices in space (`moves.renumber_every`), in which case
+    /// rows move between renumberings and these ids (also the snapshots'
+    /// `vertex_index`) are what names a vertex for a whole run.
+    #[getter]
+    fn vertex_ids<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<u32>>> {
+        State::vertex_ids(self.state.bind(py))
     }
 
     /// Spontaneous curvature `c_i` per vertex, `(N,)` float64 (a copy).

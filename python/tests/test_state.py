@@ -36,7 +36,7 @@ def test_shapes_and_dtypes(sim: minicell.Simulation) -> None:
 
 
 def test_views_are_read_only_and_not_copies(sim: minicell.Simulation) -> None:
-    for name in ("positions", "triangles", "protein"):
+    for name in ("positions", "triangles", "protein", "vertex_ids"):
         a, b = getattr(sim, name), getattr(sim, name)
         assert not a.flags.writeable
         assert not a.flags.owndata
@@ -166,3 +166,19 @@ def test_text_scene_runs(tmp_path: Path) -> None:
     sim.run(progress=False)
     assert sim.finished and Path(sim.directory) == tmp_path / "r"
     assert (tmp_path / "r" / "scene.toml").read_text() == small_scene(s1=40, s2=40)
+
+
+def test_vertex_ids_follow_a_spatial_renumbering(tmp_path: Path) -> None:
+    plain = minicell.Simulation.from_scene(small_scene(s1=40, s2=40), out=tmp_path / "plain")
+    plain.run(progress=False)
+    n = plain.positions.shape[0]
+    assert plain.vertex_ids.dtype == np.uint32
+    assert np.array_equal(plain.vertex_ids, np.arange(n))
+    text = small_scene(s1=40, s2=40).replace("[moves]\n", "[moves]\nrenumber_every = 20\n")
+    sim = minicell.Simulation.from_scene(text, out=tmp_path / "renumbered")
+    sim.run(progress=False)
+    ids = sim.vertex_ids
+    assert sorted(ids.tolist()) == list(range(n)) and not np.array_equal(ids, np.arange(n))
+    # a reopened run names its vertices the same way
+    again = minicell.Simulation.open(tmp_path / "renumbered")
+    assert np.array_equal(again.vertex_ids, ids)
