@@ -1,18 +1,24 @@
 //! Runs sweeps of a chosen scene for profiling:
-//! `cargo run --release --example profile_sweeps -- polar 200`.
+//! `cargo run --release --example profile_sweeps -- polar 200 [NSHELL] [coherent]`.
+//!
+//! With `coherent` the mesh is renumbered along a Hilbert curve first and
+//! every 100 sweeps, and flips visit bonds in storage order (the
+//! cache-friendly schedule, `moves.flip_order = "sequential"`,
+//! `moves.renumber_every = 100`).
 use minicell::active_force::ActiveForce;
 use minicell::adhesion::Adhesion;
 use minicell::bending::Bending;
 use minicell::binding::Binding;
 use minicell::rand_core::SeedableRng;
 use minicell::rand_xoshiro::Xoshiro256PlusPlus;
-use minicell::{builder, Constraints, Engine, EngineConfig};
+use minicell::{builder, Constraints, Engine, EngineConfig, FlipOrder, MoveParams};
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let scene = args.get(1).map(String::as_str).unwrap_or("polar");
     let sweeps: u64 = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(200);
     let nshell: usize = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(17);
+    let coherent = args.get(4).map(String::as_str) == Some("coherent");
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(1);
     let mut mesh = builder::dipyramid(nshell).unwrap();
     let z_ad = builder::dipyramid_bottom(nshell);
@@ -31,9 +37,17 @@ fn main() {
             wall: Some(z_ad),
             ..Constraints::default()
         },
+        moves: MoveParams {
+            flip_order: if coherent { FlipOrder::Sequential } else { FlipOrder::Random },
+            ..MoveParams::default()
+        },
+        renumber_every: if coherent { 100 } else { 0 },
         ..EngineConfig::default()
     };
     let mut e = Engine::new(mesh, terms, config).unwrap();
+    if coherent {
+        e.renumber_spatially();
+    }
     let t = std::time::Instant::now();
     e.run(sweeps, &mut rng);
     let dt = t.elapsed().as_secs_f64();
