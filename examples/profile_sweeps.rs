@@ -38,7 +38,11 @@ fn main() {
             ..Constraints::default()
         },
         moves: MoveParams {
-            flip_order: if coherent { FlipOrder::Sequential } else { FlipOrder::Random },
+            flip_order: if coherent {
+                FlipOrder::Sequential
+            } else {
+                FlipOrder::Random
+            },
             ..MoveParams::default()
         },
         renumber_every: if coherent { 100 } else { 0 },

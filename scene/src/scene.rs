@@ -572,6 +572,10 @@ pub struct MovesResolved {
     /// Flip trials visit bonds in storage order instead of drawing them.
     #[serde(default)]
     pub sequential_flips: bool,
+    /// Flip trials in storage order, interleaved with the vertex trials
+    /// (`moves.flip_order = "interleaved"`; `sequential_flips` is then false).
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub interleaved_flips: bool,
     /// Sweeps between spatial renumberings (0: never).
     #[serde(default)]
     pub renumber_every: u64,
@@ -594,7 +598,9 @@ impl MovesResolved {
             },
             flips_per_vertex: self.flips_per_vertex,
             exchanges_per_vertex: self.protein_exchanges_per_vertex,
-            flip_order: if self.sequential_flips {
+            flip_order: if self.interleaved_flips {
+                FlipOrder::Interleaved
+            } else if self.sequential_flips {
                 FlipOrder::Sequential
             } else {
                 FlipOrder::Random
@@ -858,6 +864,10 @@ fn resolve(path: &Path, f: SceneFile, host: bool) -> Result<Scene> {
     let base_physics = physics_from(&cx, "physics", &f.physics, None)?;
 
     let m = &f.moves;
+    let flip_order = match m.flip_order.as_deref() {
+        Some(s) => cx.choice("moves.flip_order", s, &["random", "sequential", "interleaved"])?,
+        None => "random",
+    };
     let moves = MovesResolved {
         step_size: match m.step_size {
             Some(s) => cx.finite("moves.step_size", s, s > 0.0 && s <= 1.0, "0 < step_size ≤ 1")?,
@@ -893,10 +903,8 @@ fn resolve(path: &Path, f: SceneFile, host: bool) -> Result<Scene> {
             Some(s) => cx.choice("moves.displacement", s, &["reference", "uniform-ball"])? == "uniform-ball",
             None => false,
         },
-        sequential_flips: match m.flip_order.as_deref() {
-            Some(s) => cx.choice("moves.flip_order", s, &["random", "sequential"])? == "sequential",
-            None => false,
-        },
+        sequential_flips: flip_order == "sequential",
+        interleaved_flips: flip_order == "interleaved",
         renumber_every: m.renumber_every.unwrap_or(0),
     };
 

@@ -41,6 +41,15 @@ pub enum FlipOrder {
     /// ([`EngineConfig::renumber_every`]) consecutive trials touch
     /// neighbouring memory, which keeps large meshes in cache.
     Sequential,
+    /// Bonds in storage order from bond 0 in every sweep, interleaved with
+    /// the vertex trials: after vertex trial `t` of `N`, the flip trials up
+    /// to the `⌊(t + 1) F / N⌋`-th of the sweep's `F` are made. Still a
+    /// fixed sequence of trials that each satisfy detailed balance. With
+    /// sequential vertices on a spatially ordered mesh, the vertex trials
+    /// and the flips work on the same region of memory at the same time, so
+    /// a mesh larger than the caches is loaded once per sweep rather than
+    /// once for the vertex moves and again for the flips.
+    Interleaved,
 }
 
 /// Move-set parameters.

@@ -476,15 +476,28 @@ impl<T: EnergyTerm> Engine<T> {
     /// incremental state ([`EnergyTerm::sync`]).
     pub fn sweep<R: Rng + ?Sized>(&mut self, rng: &mut R) {
         let n = self.mesh.n_vertices();
-        for t in 0..n {
-            let i = match self.config.moves.vertex_order {
-                VertexOrder::Sequential => t,
-                VertexOrder::Random => uniform_index(rng, n),
-            };
-            let d = self.propose_displacement(rng);
-            self.try_vertex_move(i, d, rng);
-        }
         let nb = self.mesh.n_bonds();
+        if self.config.moves.flip_order == FlipOrder::Interleaved {
+            // Bond k of the sweep after vertex trial t, for k up to
+            // ⌊(t + 1)·F/N⌋: the flips follow the vertex trials through
+            // memory, so a large mesh streams through the caches once per
+            // sweep instead of twice.
+            let per = self.flips_per_sweep();
+            let (mut done, mut b) = (0usize, 0usize);
+            for t in 0..n {
+                self.vertex_trial_at(t, n, rng);
+                let upto = (t + 1) * per / n;
+                while done < upto {
+                    self.try_flip(b, rng);
+                    b = if b + 1 == nb { 0 } else { b + 1 };
+                    done += 1;
+                }
+            }
+        } else {
+            for t in 0..n {
+                self.vertex_trial_at(t, n, rng);
+            }
+        }
         match self.config.moves.flip_order {
             FlipOrder::Random => {
                 for _ in 0..self.flips_per_sweep() {
@@ -502,6 +515,7 @@ impl<T: EnergyTerm> Engine<T> {
                     b = if b + 1 == nb { 0 } else { b + 1 };
                 }
             }
+            FlipOrder::Interleaved => {}
         }
         for _ in 0..self.exchanges_per_sweep() {
             let b = uniform_index(rng, nb);
@@ -521,6 +535,17 @@ impl<T: EnergyTerm> Engine<T> {
         if every > 0 && self.sweeps % every == 0 {
             self.renumber_spatially();
         }
+    }
+
+    /// The `t`-th of the sweep's `n` vertex trials.
+    #[inline(always)]
+    fn vertex_trial_at<R: Rng + ?Sized>(&mut self, t: usize, n: usize, rng: &mut R) {
+        let i = match self.config.moves.vertex_order {
+            VertexOrder::Sequential => t,
+            VertexOrder::Random => uniform_index(rng, n),
+        };
+        let d = self.propose_displacement(rng);
+        self.try_vertex_move(i, d, rng);
     }
 
     /// Renumbers vertices along a Hilbert curve through the vesicle's
