@@ -124,6 +124,218 @@ fn degree_cap_and_minimum_degree_are_respected() {
     engine.check_invariants().unwrap();
 }
 
+/// A closed "pancake" whose two apexes have degree exactly
+/// [`minicell_core::MAX_DEGREE`] and sit in a wavy (saddle) 1-ring: a
+/// vertex whose 16 neighbours keep the bond window [1, 1.7] and the minimal
+/// distance 1 needs a total angle of more than 16 · 33.6° at it, so it
+/// cannot be flat or convex. Each sheet is an 18-vertex zigzag ring about
+/// its apex (radius 1.65, latitudes ±19°), a flat ring of 18 and a shared
+/// rim of 18; in each sheet two apex bonds are flipped away beforehand, so
+/// the apex has 16 neighbours while the two vertices it lost still lie at
+/// 1.65 from it, across a ring bond. Flipping that ring bond back would
+/// give the apex a 17th neighbour, and nothing but the cap forbids it.
+/// Returns the mesh, the apexes and, per apex, the two ring bonds (as
+/// vertex pairs) whose flip the cap must refuse.
+fn degree_cap_pancake() -> (minicell_core::Mesh, [usize; 2], Vec<[u32; 2]>) {
+    let n = 18;
+    let (r1, lat, h, r2, r3) = (1.65_f64, 19f64.to_radians(), 1.1_f64, 3.03_f64, 3.2_f64);
+    let step = std::f64::consts::TAU / n as f64;
+    let ring = |r: f64, shift: f64, z: &dyn Fn(usize) -> f64| -> Vec<minicell_core::Vec3> {
+        (0..n)
+            .map(|j| {
+                let phi = (j as f64 + shift) * step;
+                vec3(r * phi.cos(), r * phi.sin(), z(j))
+            })
+            .collect()
+    };
+    let wave = |j: usize| if j % 2 == 0 { 1.0 } else { -1.0 } * r1 * lat.sin();
+    let top1 = ring(r1 * lat.cos(), 0.0, &|j| h + wave(j));
+    let top2 = ring(r2, 0.5, &|_| h);
+    let rim = ring(r3, 0.0, &|_| 0.0);
+    let mirror = |v: &[minicell_core::Vec3]| v.iter().map(|p| vec3(p.x, p.y, -p.z)).collect::<Vec<_>>();
+    let mut pos = vec![vec3(0.0, 0.0, h)];
+    for part in [top1.clone(), top2.clone(), rim, mirror(&top2), mirror(&top1)] {
+        pos.extend(part);
+    }
+    pos.push(vec3(0.0, 0.0, -h));
+    let (top_apex, bottom_apex) = (0u32, (pos.len() - 1) as u32);
+    let idx = |block: usize, j: usize| (1 + block * n + j % n) as u32;
+    let mut tris = Vec::new();
+    let mut capped = Vec::new();
+    for (apex, b1, b2) in [(top_apex, 0, 1), (bottom_apex, 4, 3)] {
+        let mut sheet = Vec::new();
+        for j in 0..n {
+            sheet.push([apex, idx(b1, j), idx(b1, j + 1)]);
+            sheet.push([idx(b1, j), idx(b2, j), idx(b1, j + 1)]);
+            sheet.push([idx(b1, j + 1), idx(b2, j), idx(b2, j + 1)]);
+            sheet.push([idx(b2, j), idx(2, j + 1), idx(b2, j + 1)]);
+            sheet.push([idx(b2, j), idx(2, j), idx(2, j + 1)]);
+        }
+        for j in [1, 10] {
+            let (p, q, s) = (idx(b1, j - 1), idx(b1, j), idx(b1, j + 1));
+            sheet.retain(|t| *t != [apex, p, q] && *t != [apex, q, s]);
+            sheet.push([apex, p, s]);
+            sheet.push([p, q, s]);
+            capped.push([p, s]);
+        }
+        tris.extend(sheet);
+    }
+    // One orientation for all: counter-clockwise seen from outside, which
+    // for every triangle here means from above on the top sheet and from
+    // below on the bottom one.
+    for t in &mut tris {
+        let [a, b, c] = t.map(|v| pos[v as usize]);
+        let up = (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x) > 0.0;
+        let top = a.z + b.z + c.z > 0.0;
+        if up != top {
+            t.swap(1, 2);
+        }
+    }
+    let mesh = minicell_core::Mesh::from_triangles(&pos, &tris).unwrap();
+    (mesh, [top_apex as usize, bottom_apex as usize], capped)
+}
+
+fn bond_index(mesh: &minicell_core::Mesh, [a, b]: [u32; 2]) -> usize {
+    mesh.bonds()
+        .iter()
+        .position(|&[x, y]| (x, y) == (a, b) || (x, y) == (b, a))
+        .unwrap_or_else(|| panic!("{a}–{b} is not a bond"))
+}
+
+/// Whether the engine must count a flip of bond `b` as refused by the
+/// degree cap alone: it passes every earlier test of the flip (new bond
+/// inside the window, not already a bond, both old ends above the minimal
+/// degree) and one of the two vertices that would gain a neighbour already
+/// has [`minicell_core::MAX_DEGREE`].
+fn flip_hits_degree_cap(mesh: &minicell_core::Mesh, c: &Constraints, b: usize) -> bool {
+    let [i, k] = mesh.bond(b).map(|v| v as usize);
+    let ring = mesh.neighbours(i);
+    let a = ring.iter().position(|&v| v as usize == k).unwrap();
+    let (m, p) = (
+        ring[(a + 1) % ring.len()] as usize,
+        ring[(a + ring.len() - 1) % ring.len()] as usize,
+    );
+    let d = mesh.position(m) - mesh.position(p);
+    let d2 = d.dot(&d);
+    let in_window = d2 <= c.max_bond * c.max_bond && d2 >= c.min_bond * c.min_bond;
+    let min = minicell_core::MIN_DEGREE;
+    in_window
+        && m != p
+        && !mesh.are_bonded(m, p)
+        && mesh.degree(i) > min
+        && mesh.degree(k) > min
+        && mesh.degree(m).max(mesh.degree(p)) >= minicell_core::MAX_DEGREE
+}
+
+/// A flip energy of −`pull` per neighbour gained by one of `hubs`: it keeps
+/// the hubs' degrees pressed against the cap while the surface moves
+/// (without it, flips away from a hub outnumber the others and the degree
+/// drifts down within a few hundred trials).
+struct HubPull {
+    hubs: [u32; 2],
+    pull: f64,
+}
+
+impl minicell_core::EnergyTerm for HubPull {
+    fn requirements(&self) -> minicell_core::Requirements {
+        minicell_core::Requirements::NONE
+    }
+
+    fn vertex_move(&self, _: &minicell_core::Mesh, _: &minicell_core::VertexMove<'_>) -> Delta {
+        Delta::ZERO
+    }
+
+    fn bond_flip(&self, _: &minicell_core::Mesh, flip: &minicell_core::BondFlip<'_>) -> Delta {
+        let count = |ends: [u32; 2]| ends.iter().filter(|v| self.hubs.contains(v)).count() as f64;
+        Delta::energy(self.pull * (count(flip.old) - count(flip.new)))
+    }
+}
+
+#[test]
+fn degree_cap_refuses_a_seventeenth_neighbour_and_counts_it() {
+    use minicell_core::MAX_DEGREE;
+    let (mesh, apexes, capped) = degree_cap_pancake();
+    for &a in &apexes {
+        assert_eq!(mesh.degree(a), MAX_DEGREE);
+    }
+    let hubs = HubPull {
+        hubs: apexes.map(|a| a as u32),
+        pull: 3.0,
+    };
+    let mut engine = Engine::new(mesh, hubs, EngineConfig::default()).unwrap();
+    let c = engine.config().constraints;
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(16);
+    let capped: Vec<usize> = capped.iter().map(|&p| bond_index(engine.mesh(), p)).collect();
+
+    // each flip that would make a degree of 17 is refused, changes nothing
+    // and adds exactly one to the cap counter
+    for (n, &b) in capped.iter().enumerate() {
+        assert!(flip_hits_degree_cap(engine.mesh(), &c, b));
+        let before = engine.mesh().clone();
+        assert_eq!(engine.try_flip(b, &mut rng), Outcome::Invalid);
+        assert!(!engine.force_flip(b));
+        assert!(engine.mesh().same_state(&before));
+        assert_eq!(engine.stats().flip_degree_cap, n as u64 + 1);
+    }
+    assert_eq!(engine.stats().flip.invalid, capped.len() as u64);
+    // a flip refused for another reason does not touch the cap counter:
+    // vertices 19 and 20 are neighbours on the flat ring of the top sheet,
+    // and their flip would join ring 1 to the rim over more than 1.7
+    let far = bond_index(engine.mesh(), [19, 20]);
+    assert!(!flip_hits_degree_cap(engine.mesh(), &c, far));
+    assert_eq!(engine.try_flip(far, &mut rng), Outcome::Invalid);
+    assert_eq!(engine.stats().flip_degree_cap, capped.len() as u64);
+
+    // once the top apex has given one bond away (16 → 15, to ring vertex
+    // 4), the first refused flip is allowed and brings it back to exactly
+    // 16: a cap that refused at 15 would fail here
+    let apex = apexes[0];
+    let away = bond_index(engine.mesh(), [apex as u32, 4]);
+    assert!(engine.force_flip(away));
+    assert_eq!(engine.mesh().degree(apex), MAX_DEGREE - 1);
+    assert!(!flip_hits_degree_cap(engine.mesh(), &c, capped[0]));
+    assert_eq!(engine.try_flip(capped[0], &mut rng), Outcome::Accepted);
+    assert_eq!(engine.mesh().degree(apex), MAX_DEGREE);
+    // ... and now its other refused flip is still refused
+    let cap_before = engine.stats().flip_degree_cap;
+    assert_eq!(engine.try_flip(capped[1], &mut rng), Outcome::Invalid);
+    assert_eq!(engine.stats().flip_degree_cap, cap_before + 1);
+    engine.check_invariants().unwrap();
+
+    // a run of random vertex moves and flips: no vertex ever exceeds the
+    // cap, and the counter grows by exactly the number of trials that only
+    // the cap stopped
+    engine.reset_stats();
+    let (mut expected, mut accepted) = (0u64, 0u64);
+    for n in 0..20_000 {
+        let i = uniform_index(&mut rng, engine.mesh().n_vertices());
+        let d = engine.propose_displacement(&mut rng);
+        engine.try_vertex_move(i, d, &mut rng);
+        // every other trial is a bond of an apex's neighbour, so that the
+        // apexes' degrees are pushed against the cap
+        let m = engine.mesh();
+        let b = if n % 2 == 0 {
+            uniform_index(&mut rng, m.n_bonds())
+        } else {
+            let ring = m.neighbours(apexes[n % 4 / 2]);
+            let v = ring[uniform_index(&mut rng, ring.len())];
+            let vring = m.neighbours(v as usize);
+            bond_index(m, [v, vring[uniform_index(&mut rng, vring.len())]])
+        };
+        expected += flip_hits_degree_cap(m, &c, b) as u64;
+        accepted += (engine.try_flip(b, &mut rng) == Outcome::Accepted) as u64;
+        let m = engine.mesh();
+        let top = (0..m.n_vertices()).map(|v| m.degree(v)).max().unwrap();
+        assert!(top <= MAX_DEGREE, "degree {top} above the cap");
+    }
+    let s = engine.stats();
+    assert_eq!(s.flip_degree_cap, expected);
+    assert!(expected > 20, "the cap must act often in this run: {expected}");
+    assert!(accepted > 100, "flips must happen: {accepted}");
+    assert!(s.flip_degree_cap <= s.flip.invalid);
+    engine.check_invariants().unwrap();
+}
+
 fn chi2_uniform(counts: &[u64]) -> f64 {
     let n: u64 = counts.iter().sum();
     let e = n as f64 / counts.len() as f64;
