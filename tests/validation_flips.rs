@@ -166,26 +166,3 @@ fn degree_distribution_is_stationary_and_independent_of_the_start() {
     println!("L1 distance between the starts {dist:.3}, summed error bar of the stationary fractions {resolution:.4}");
     assert!(dist > 50.0 * resolution);
 }
-
-#[test]
-#[ignore = "an exploration that prints the relaxation of the degree histogram and asserts nothing; run with --ignored --nocapture"]
-fn explore_relaxation() {
-    for (name, m) in [("A", start_a()), ("B", start_b())] {
-        let mut e = Engine::new(m, (), EngineConfig::default()).unwrap();
-        let mut rng = Xoshiro256PlusPlus::seed_from_u64(5);
-        let t = std::time::Instant::now();
-        let mut line = String::new();
-        for s in 0..40 {
-            e.run(500, &mut rng);
-            let h = degree_histogram(e.mesh());
-            line += &format!(
-                " {}:{:.0}/{:.0}/{:.2}",
-                (s + 1) * 500,
-                h[3],
-                h[9] + h[10] + h[11] + h[12],
-                e.mesh().volume() / e.mesh().total_area().powf(1.5)
-            );
-        }
-        println!("{name}: {:.3} ms/sweep {line}", t.elapsed().as_secs_f64() / 20.0);
-    }
-}

@@ -20,8 +20,9 @@
 //! [`DETECTED`] standard errors, far past the 4 σ that a passing case may
 //! reach, so that a different draw order (a changed seed, a new move in the
 //! sweep) cannot turn a detection into a miss. A drift in the displacement
-//! proposal is *not* visible here (see `drifting`); the exact single-vertex
-//! test in `validation_exact.rs` catches it. Nor is the active force: its
+//! proposal is *not* visible here (measured with the `explore_identity`
+//! example, `IDV=drift`); the exact single-vertex test in
+//! `validation_exact.rs` catches it. Nor is the active force: its
 //! violation is second order in the non-conservative part of its work,
 //! which is small on this vesicle (with the wide probe of the shear control,
 //! max |z| = 1.8, 2.9 and 1.4 at F = 6, 15 and 30), so the active force is checked against an independent
@@ -159,82 +160,33 @@ fn wide(e: &Engine<Terms>, _i: usize, rng: &mut Xoshiro256PlusPlus) -> Vec3 {
     e.propose_displacement(rng) * 2.0
 }
 
-/// A biased proposal for the exploration only (`explore`, `IDV=drift`):
-/// the symmetric one plus a drift of `IDB` times the step size, in the
-/// direction `IDDRIFT` = `out` | `in` (radial from the centroid), `down`
-/// (−z) or `swirl` (azimuthal about z). The identity turned out to be
-/// insensitive to such drifts (docs/VALIDATION.md); the drift is detected by
-/// the exact single-vertex test in `validation_exact.rs` instead.
-fn drifting(e: &Engine<Terms>, i: usize, rng: &mut Xoshiro256PlusPlus) -> Vec3 {
-    let bias = env("IDB", 0.05);
-    let m = e.mesh();
-    let r = m.position(i) - m.center_of_mass();
-    let dir = match std::env::var("IDDRIFT").as_deref() {
-        Ok("in") => -r.normalize(),
-        Ok("down") => vec3(0.0, 0.0, -1.0),
-        Ok("swirl") => vec3(-r.y, r.x, 0.0).normalize(),
-        _ => r.normalize(),
-    };
-    e.propose_displacement(rng) + dir * (bias * e.config().moves.step_size)
-}
-
-/// One sweep with a caller-supplied displacement proposal (same composition
-/// as `Engine::sweep`: N sequential vertex trials, 3N flips, N exchanges).
-fn sweep_with<P>(e: &mut Engine<Terms>, rng: &mut Xoshiro256PlusPlus, propose: &mut P)
-where
-    P: FnMut(&Engine<Terms>, usize, &mut Xoshiro256PlusPlus) -> Vec3,
-{
-    let n = e.mesh().n_vertices();
-    for i in 0..n {
-        let d = propose(e, i, rng);
-        e.try_vertex_move(i, d, rng);
-    }
-    let nb = e.mesh().n_bonds();
-    for _ in 0..e.flips_per_sweep() {
-        let b = minicell::math::uniform_index(rng, nb);
-        e.try_flip(b, rng);
-    }
-    for _ in 0..e.exchanges_per_sweep() {
-        let b = minicell::math::uniform_index(rng, nb);
-        e.try_exchange(b, rng);
-    }
-}
-
 /// Runs `equil` sweeps, then `snapshots` snapshots `gap` sweeps apart, and
-/// prices `k` proposals of each kind per snapshot. With `engine_sweep`, the
-/// chain uses `Engine::sweep` itself (the production path); otherwise
-/// `sweep_with(propose)`.
-#[allow(clippy::too_many_arguments)]
-fn measure<P, Q>(
+/// prices `k` proposals of each kind per snapshot, displaced by
+/// `measure_with` (the chain itself uses `Engine::sweep`, the production
+/// path).
+fn measure<Q>(
     e: &mut Engine<Terms>,
     rng: &mut Xoshiro256PlusPlus,
     equil: u64,
     snapshots: usize,
     gap: u64,
     k: [usize; 3],
-    engine_sweep: bool,
-    mut propose: P,
     mut measure_with: Q,
 ) -> [IdentityResult; 3]
 where
-    P: FnMut(&Engine<Terms>, usize, &mut Xoshiro256PlusPlus) -> Vec3,
     Q: FnMut(&Engine<Terms>, usize, &mut Xoshiro256PlusPlus) -> Vec3,
 {
-    let step = |e: &mut Engine<Terms>, rng: &mut Xoshiro256PlusPlus, n: u64, p: &mut P| {
+    let step = |e: &mut Engine<Terms>, rng: &mut Xoshiro256PlusPlus, n: u64| {
         for _ in 0..n {
-            if engine_sweep {
-                e.sweep(rng);
-            } else {
-                sweep_with(e, rng, p);
-            }
+            e.sweep(rng);
         }
     };
-    step(e, rng, equil, &mut propose);
+    step(e, rng, equil);
     // proposals use their own stream so the chain is the same with or without measuring
     let mut prng = Xoshiro256PlusPlus::seed_from_u64(rng.next_u64());
     let mut series: [Vec<IdentitySums>; 3] = Default::default();
     for _ in 0..snapshots {
-        step(e, rng, gap, &mut propose);
+        step(e, rng, gap);
         for (j, kind) in [MoveKind::Vertex, MoveKind::Flip, MoveKind::Exchange]
             .into_iter()
             .enumerate()
@@ -336,9 +288,9 @@ const ALL_BONDS: usize = 240; // dipyramid(4): 3·82 − 6
 #[test]
 fn identity_holds_for_vertex_moves() {
     let (mut e, mut rng) = build(&DEFAULT, bending(), binding(), 11);
-    let [v, _, _] = measure(&mut e, &mut rng, 5000, 2048, 2, [64, 0, 0], true, symmetric, symmetric);
+    let [v, _, _] = measure(&mut e, &mut rng, 5000, 2048, 2, [64, 0, 0], symmetric);
     assert_holds("vertex", &v);
-    let [v, _, _] = measure(&mut e, &mut rng, 0, 2048, 2, [64, 0, 0], true, symmetric, wide);
+    let [v, _, _] = measure(&mut e, &mut rng, 0, 2048, 2, [64, 0, 0], wide);
     assert_holds("vertex, wide probe", &v);
 }
 
@@ -346,17 +298,7 @@ fn identity_holds_for_vertex_moves() {
 fn identity_holds_for_bond_flips() {
     let (mut e, mut rng) = build(&DEFAULT, bending(), binding(), 12);
     assert_eq!(e.mesh().n_bonds(), ALL_BONDS);
-    let [_, f, _] = measure(
-        &mut e,
-        &mut rng,
-        5000,
-        16384,
-        1,
-        [0, ALL_BONDS, 0],
-        true,
-        symmetric,
-        symmetric,
-    );
+    let [_, f, _] = measure(&mut e, &mut rng, 5000, 16384, 1, [0, ALL_BONDS, 0], symmetric);
     assert_holds("flip", &f);
 }
 
@@ -371,17 +313,7 @@ fn identity_holds_under_the_coherent_schedule() {
     config.renumber_every = 10;
     let mut e = Engine::new(e.mesh().clone(), e.terms().clone(), config).unwrap();
     e.renumber_spatially();
-    let [v, f, _] = measure(
-        &mut e,
-        &mut rng,
-        5000,
-        8192,
-        1,
-        [32, ALL_BONDS, 0],
-        true,
-        symmetric,
-        symmetric,
-    );
+    let [v, f, _] = measure(&mut e, &mut rng, 5000, 8192, 1, [32, ALL_BONDS, 0], symmetric);
     assert_holds("vertex, coherent schedule", &v);
     assert_holds("flip, coherent schedule", &f);
     assert!(e.mesh().is_renumbered());
@@ -390,17 +322,7 @@ fn identity_holds_under_the_coherent_schedule() {
 #[test]
 fn identity_holds_for_protein_exchanges() {
     let (mut e, mut rng) = build(&DEFAULT, bending(), binding(), 13);
-    let [_, _, x] = measure(
-        &mut e,
-        &mut rng,
-        5000,
-        2048,
-        2,
-        [0, 0, ALL_BONDS],
-        true,
-        symmetric,
-        symmetric,
-    );
+    let [_, _, x] = measure(&mut e, &mut rng, 5000, 2048, 2, [0, 0, ALL_BONDS], symmetric);
     assert_holds("exchange", &x);
 }
 
@@ -415,7 +337,7 @@ fn identity_detects_a_local_vertex_delta_off_by_half() {
         ..bending()
     };
     let (mut e, mut rng) = build(&DEFAULT, b, binding(), 11);
-    let [v, _, _] = measure(&mut e, &mut rng, 5000, 2048, 2, [64, 0, 0], true, symmetric, wide);
+    let [v, _, _] = measure(&mut e, &mut rng, 5000, 2048, 2, [64, 0, 0], wide);
     assert_violated("vertex, bending x1.5", &v);
 }
 
@@ -432,17 +354,7 @@ fn identity_detects_a_flip_delta_with_the_binding_sign_flipped() {
     };
     let (mut e, mut rng) = build(&DEFAULT, bending(), w, 12);
     // twice the snapshots of the passing flip test: |z| ≈ 11.5 with 32 768
-    let [_, f, _] = measure(
-        &mut e,
-        &mut rng,
-        5000,
-        65536,
-        1,
-        [0, ALL_BONDS, 0],
-        true,
-        symmetric,
-        symmetric,
-    );
+    let [_, f, _] = measure(&mut e, &mut rng, 5000, 65536, 1, [0, ALL_BONDS, 0], symmetric);
     assert_violated("flip, binding sign flipped", &f);
 }
 
@@ -455,17 +367,7 @@ fn identity_detects_an_exchange_delta_off_by_a_quarter() {
         ..bending()
     };
     let (mut e, mut rng) = build(&DEFAULT, b, binding(), 13);
-    let [_, _, x] = measure(
-        &mut e,
-        &mut rng,
-        5000,
-        2048,
-        2,
-        [0, 0, ALL_BONDS],
-        true,
-        symmetric,
-        symmetric,
-    );
+    let [_, _, x] = measure(&mut e, &mut rng, 5000, 2048, 2, [0, 0, ALL_BONDS], symmetric);
     assert_violated("exchange, bending x1.25", &x);
 }
 
@@ -475,7 +377,7 @@ fn identity_detects_an_exchange_delta_off_by_a_quarter() {
 /// short run.
 fn work_term_run(s: &Setup, seed: u64) -> IdentityResult {
     let (mut e, mut rng) = build(s, bending(), binding(), seed);
-    let [v, _, _] = measure(&mut e, &mut rng, 5000, 2048, 2, [64, 0, 0], true, symmetric, wide);
+    let [v, _, _] = measure(&mut e, &mut rng, 5000, 2048, 2, [64, 0, 0], wide);
     v
 }
 
@@ -488,51 +390,4 @@ fn identity_fails_with_shear() {
 
 fn env(name: &str, default: f64) -> f64 {
     std::env::var(name).ok().and_then(|v| v.parse().ok()).unwrap_or(default)
-}
-
-/// Parameter exploration (not a check): `IDK=20 IDS=0.2 cargo test --test validation_identity explore -- --ignored --nocapture`.
-#[test]
-#[ignore = "an exploration that prints and asserts nothing; run with --ignored --nocapture and the ID* variables"]
-fn explore() {
-    let s = Setup {
-        nshell: env("IDN", 4.0) as usize,
-        kappa: env("IDK", 20.0),
-        proteins: env("IDP", 24.0) as usize,
-        step: env("IDS", 0.15),
-        active_force: env("IDF", 0.0),
-        shear: env("IDA", 0.0),
-        c0: env("IDC", 0.3),
-    };
-    let snaps = env("IDSNAP", 256.0) as usize;
-    let k = [
-        env("IDKV", 64.0) as usize,
-        env("IDKF", 2000.0) as usize,
-        env("IDKX", 64.0) as usize,
-    ];
-    let variant = std::env::var("IDV").unwrap_or_default();
-    let gap = env("IDGAP", 4.0) as u64;
-    let mut b = exact(Bending::new(s.kappa).unwrap());
-    let mut w = exact(Binding::new(1.0).unwrap());
-    let fac = env("IDFAC", 1.1);
-    match variant.as_str() {
-        "v" => b.vertex = fac,
-        "f" => b.flip = fac,
-        "x" => b.exchange = fac,
-        "wf" => w.flip = fac,
-        "wx" => w.exchange = fac,
-        _ => {}
-    }
-    let (mut e, mut rng) = build(&s, b, w, 11);
-    let t = std::time::Instant::now();
-    let r = match variant.as_str() {
-        "drift" => measure(&mut e, &mut rng, 5000, snaps, gap, k, false, drifting, drifting),
-        "drift_sym" => measure(&mut e, &mut rng, 5000, snaps, gap, k, false, drifting, symmetric),
-        _ => measure(&mut e, &mut rng, 5000, snaps, gap, k, true, symmetric, symmetric),
-    };
-    for (tag, r) in ["vertex", "flip", "exchange"].iter().zip(&r) {
-        if r.n_valid > 0.0 {
-            report(tag, r);
-        }
-    }
-    println!("{:.2} s", t.elapsed().as_secs_f64());
 }
