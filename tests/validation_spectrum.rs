@@ -1,8 +1,8 @@
 //! Helfrich fluctuation spectrum (issue 6.3, MODEL.md §10.6): the
 //! estimator is tested here on synthetic surfaces with imposed modes of
-//! known amplitude (fast); the long runs that measure κ_fit are the ignored
-//! test at the end and `examples/validation_report.rs` (numbers in
-//! docs/VALIDATION.md).
+//! known amplitude (fast), and κ_fit on one short run against a measured
+//! window; the long runs that measure κ_fit are the ignored test at the end
+//! and `examples/validation_report.rs` (numbers in docs/VALIDATION.md).
 mod common;
 
 use common::{fit_kappa, gauss_legendre, lm_index, milner_safran, mode_power, radial_modes, real_ylm, Quadrature};
@@ -198,6 +198,56 @@ fn milner_safran_fit_inverts_the_formula() {
     }
 }
 
+/// `⟨|u_l|²⟩_m`, l = 0..=LMAX, of a protein-free vesicle with bending
+/// rigidity `kappa` started from `start`: `equil` sweeps, then the mean over
+/// `samples` snapshots `every` sweeps apart.
+fn measured_spectrum(start: Mesh, kappa: f64, seed: u64, equil: u64, samples: u64, every: u64) -> Vec<f64> {
+    let mut e = Engine::new(start, Bending::new(kappa).unwrap(), EngineConfig::default()).unwrap();
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+    e.run(equil, &mut rng);
+    let mut acc = vec![0.0; LMAX + 1];
+    for _ in 0..samples {
+        e.run(every, &mut rng);
+        let m = e.mesh();
+        let p = mode_power(
+            &radial_modes(m.positions(), m.triangles(), LMAX, Quadrature::SolidAngle),
+            LMAX,
+        );
+        for (a, b) in acc.iter_mut().zip(&p) {
+            *a += b / samples as f64;
+        }
+    }
+    acc
+}
+
+/// κ from the spectrum, short enough for every `cargo test` (N = 642,
+/// κ = 20, one run of 2000 + 10 000 sweeps, a snapshot every 20; 16 s wall,
+/// 15 s CPU in the test profile on the shared 2-core development machine):
+/// κ_fit over l ∈ [4, 10] must lie in [0.44, 0.65] κ. These modes relax
+/// within the run; ranges that start at l = 2 or 3 scattered by 9–23 %
+/// between seeds at this length, [4, 10] by 4 %.
+///
+/// The window is measured, not assumed: 10 seeds gave κ_fit/κ = 0.545 with
+/// a standard deviation of 0.024 between seeds (0.504 … 0.575; seed 1, the
+/// one used here, 0.525), and the window is that mean ± 4.4 s.d. It lies
+/// below 1 for the same reason as the long runs' (docs/VALIDATION.md §3),
+/// more so at this small N. A bending rigidity fed in wrong by a factor 2
+/// falls far outside: this test with the run made at 2κ (fitted as if at κ)
+/// fails with 1.063, with the run at κ/2 with 0.229 (seed 2: 1.183 and
+/// 0.269); so would any fault that scales the bending price or the spectrum
+/// by 2.
+#[test]
+fn kappa_from_a_short_spectrum_run_is_in_the_measured_window() {
+    let kappa = 20.0;
+    let p = measured_spectrum(icosphere_start(8), kappa, 1, 2000, 500, 20);
+    let ratio = fit_kappa(&p, 4, 10).0 / kappa;
+    println!("N = 642, kappa = {kappa}: kappa_fit/kappa over l in [4, 10] = {ratio:.3}");
+    assert!(
+        (0.44..=0.65).contains(&ratio),
+        "kappa_fit/kappa = {ratio:.3}, outside the measured window [0.44, 0.65]"
+    );
+}
+
 /// The long measurement (≈ 6 min of CPU in the test profile): N = 1442,
 /// κ = 20 and κ = 10, 2 runs each of 10 000 + 30 000 sweeps. Checks that
 /// κ_fit (l ∈ [3, 9]) lies between 0.6 κ and 1.05 κ and that κ_fit/κ agrees
@@ -208,31 +258,16 @@ fn milner_safran_fit_inverts_the_formula() {
 fn kappa_fit_is_proportional_to_kappa() {
     let mut ratios = Vec::new();
     for kappa in [20.0, 10.0] {
-        let mut fits = Vec::new();
-        for run in 0..2u64 {
-            let mut e = Engine::new(
-                icosphere_start(12),
-                Bending::new(kappa).unwrap(),
-                EngineConfig::default(),
-            )
-            .unwrap();
-            let mut rng = Xoshiro256PlusPlus::seed_from_u64(77 + run);
-            e.run(10_000, &mut rng);
-            let mut acc = vec![0.0; LMAX + 1];
-            let samples = 300;
-            for _ in 0..samples {
-                e.run(100, &mut rng);
-                let m = e.mesh();
-                let p = mode_power(
-                    &radial_modes(m.positions(), m.triangles(), LMAX, Quadrature::SolidAngle),
-                    LMAX,
-                );
-                for (a, b) in acc.iter_mut().zip(&p) {
-                    *a += b / samples as f64;
-                }
-            }
-            fits.push(fit_kappa(&acc, 3, 9).0);
-        }
+        let fits: Vec<f64> = (0..2u64)
+            .map(|run| {
+                fit_kappa(
+                    &measured_spectrum(icosphere_start(12), kappa, 77 + run, 10_000, 300, 100),
+                    3,
+                    9,
+                )
+                .0
+            })
+            .collect();
         let r: Vec<f64> = fits.iter().map(|k| k / kappa).collect();
         let (m, se) = (common::mean(&r), common::std_err(&r));
         println!("kappa = {kappa}: kappa_fit/kappa = {m:.3} +- {se:.3} (runs {r:?})");
