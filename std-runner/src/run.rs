@@ -127,8 +127,10 @@ pub enum RunEnd {
 
 /// The initial mesh of a scene (with proteins placed from `rng`) and the
 /// resolved substrate height; fills `scene.substrate_height` (and
-/// `scene.initial_geometry` where a term takes a default from it).
-pub fn initial_mesh(scene: &mut Scene, rng: &mut Xoshiro256PlusPlus) -> Result<Mesh> {
+/// `scene.initial_geometry` where a term takes a default from it). A
+/// relative `mesh.input` path (the scene parser has already put the scene's
+/// own directory in front of it) is read from under `root`.
+pub fn initial_mesh(root: &Path, scene: &mut Scene, rng: &mut Xoshiro256PlusPlus) -> Result<Mesh> {
     let file = PathBuf::from(&scene.source);
     let (mut mesh, default_z) = match &scene.mesh {
         MeshSource::Dipyramid { nshell } => {
@@ -137,9 +139,9 @@ pub fn initial_mesh(scene: &mut Scene, rng: &mut Xoshiro256PlusPlus) -> Result<M
             (m, builder::dipyramid_bottom(*nshell))
         }
         MeshSource::Vtu { path } => {
-            let p = Path::new(path);
-            let d = vtu::read(p)?;
-            let m = vtu::to_mesh(p, &d)?;
+            let p = root.join(path);
+            let d = vtu::read(&p)?;
+            let m = vtu::to_mesh(&p, &d)?;
             let z = m.min_z();
             (m, z)
         }
@@ -308,9 +310,16 @@ pub struct Start {
 /// `check` both call it, so whatever a run refuses before its first sweep,
 /// `check` refuses with the same message.
 pub fn start(source: &Path, text: &str, check_invariants: bool) -> Result<Start> {
+    start_in(Path::new(""), source, text, check_invariants)
+}
+
+/// [`start`] for a `source` that is relative to `root` rather than to the
+/// working directory (a sweep's point scene): a relative `mesh.input` is
+/// read from under `root`, while `source` is recorded as it is.
+pub fn start_in(root: &Path, source: &Path, text: &str, check_invariants: bool) -> Result<Start> {
     let mut scene = scene::parse(source, text)?;
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(scene.seed);
-    let mesh = initial_mesh(&mut scene, &mut rng)?;
+    let mesh = initial_mesh(root, &mut scene, &mut rng)?;
     let stage_terms = validate_stages(&scene)?;
     if mesh.n_proteins() == 0 {
         if let Some(k) = scene.stages.iter().position(needs_polarity) {
@@ -408,10 +417,16 @@ pub fn run(scene_path: &Path, out: &Path, opts: &RunOptions) -> Result<RunEnd> {
 
 /// Runs scene text into `out`; `source` names the scene in messages, in the
 /// checkpoint and in `summary.json`, and anchors a relative `mesh.input`.
-/// `minicell sweep` passes a path relative to the sweep directory, so that a
-/// point run in another sweep directory writes the same bytes.
 pub fn run_text(source: &Path, text: &str, out: &Path, opts: &RunOptions) -> Result<RunEnd> {
-    let Start { scene, engine, rng, .. } = start(source, text, opts.check_invariants)?;
+    run_text_in(Path::new(""), source, text, out, opts)
+}
+
+/// [`run_text`] for a `source` relative to `root` (see [`start_in`]).
+/// `minicell sweep` passes the sweep directory and a source relative to it,
+/// so that a point run in another (or a moved) sweep directory writes the
+/// same bytes.
+pub fn run_text_in(root: &Path, source: &Path, text: &str, out: &Path, opts: &RunOptions) -> Result<RunEnd> {
+    let Start { scene, engine, rng, .. } = start_in(root, source, text, opts.check_invariants)?;
     let (lock, created) = prepare_dir(out, opts.force)?;
     let o = Outputs { dir: out.to_path_buf() };
     let run_id = checkpoint::run_id(text);

@@ -16,7 +16,9 @@
 //! readable name, `0007_adhesion_strength=1_shear_rate=0.01_seed=2` (index,
 //! `axis=value` for every axis, replica number), a scene file
 //! `DIR/points/NAME.toml` and an output directory `DIR/runs/NAME/` holding
-//! the usual outputs of `minicell run`.
+//! the usual outputs of `minicell run`. A `mesh.input` file is copied into
+//! `DIR/inputs/` ([`InputFile`]) and the point scenes name the copy relative
+//! to themselves, so the directory can move to another machine.
 //!
 //! **Seeds.** The seed of run `index` is
 //! `SplitMix64(sweep_seed ^ index · 0x9E3779B97F4A7C15)`, kept to 63 bits
@@ -143,6 +145,61 @@ pub struct Grid {
     pub base: toml::Table,
     /// The axes.
     pub axes: Vec<Axis>,
+    /// Every `mesh.input` file a run of the grid reads, with the name of its
+    /// copy in the sweep directory.
+    pub inputs: Vec<InputFile>,
+}
+
+/// `inputs`: the sweep directory's copies of the `mesh.input` files, which
+/// the point scenes name relative to themselves (`../inputs/NAME`), so that
+/// the directory can be moved to another machine.
+pub const INPUTS_DIR: &str = "inputs";
+
+/// A `mesh.input` file of a grid.
+#[derive(Clone, Debug, PartialEq)]
+pub struct InputFile {
+    /// The file as the grid names it, made absolute.
+    pub source: PathBuf,
+    /// The copy's file name in `DIR/inputs/`: the file's stem, `-`, the CRC-32
+    /// of its contents (8 hex digits) and its extension, so that files of the
+    /// same name (`polar/seed-0.vtu`, `two-arc/seed-0.vtu`) stay apart and a
+    /// changed file is a changed grid. A file whose stem already ends in its
+    /// own CRC keeps its name: a grid that names the copies (the SLURM copy of
+    /// the grid) expands to the same scenes.
+    pub name: String,
+}
+
+impl InputFile {
+    /// Reads `source` to name its copy; `grid` names the grid in the error.
+    pub fn new(source: PathBuf, grid: &Path) -> Result<InputFile> {
+        let bytes = std::fs::read(&source).map_err(|e| {
+            Error::io(
+                &source,
+                &format!("read the mesh.input file named by {}", grid.display()),
+                &e,
+            )
+        })?;
+        let tag = format!("-{:08x}", crc32fast::hash(&bytes));
+        let stem = source
+            .file_stem()
+            .map(|x| x.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let ext = source
+            .extension()
+            .map(|x| format!(".{}", x.to_string_lossy()))
+            .unwrap_or_default();
+        let name = if stem.ends_with(&tag) {
+            format!("{stem}{ext}")
+        } else {
+            format!("{stem}{tag}{ext}")
+        };
+        Ok(InputFile { source, name })
+    }
+
+    /// The path a point scene (`DIR/points/NAME.toml`) gives for the copy.
+    pub fn scene_path(&self) -> String {
+        format!("../{INPUTS_DIR}/{}", self.name)
+    }
 }
 
 /// One run of the sweep (a point of the grid and a replica).
@@ -510,17 +567,70 @@ fn axis_from(file: &Path, k: usize, a: AxisSpec) -> Result<Axis> {
     Ok(Axis { name, keys, entries })
 }
 
+/// `p` made absolute (relative to `anchor`) and canonical where it exists.
+fn absolute_input(p: &str, anchor: &Path) -> String {
+    let path = Path::new(p);
+    if path.is_relative() {
+        let full = anchor.join(path);
+        let full = std::fs::canonicalize(&full).unwrap_or(full);
+        full.to_string_lossy().into_owned()
+    } else {
+        p.to_string()
+    }
+}
+
 fn absolutize_mesh_input(table: &mut toml::Table, anchor: &Path) {
-    if let Some(toml::Value::Table(mesh)) = table.get_mut("mesh") {
-        if let Some(toml::Value::String(p)) = mesh.get_mut("input") {
-            let path = Path::new(p.as_str());
-            if path.is_relative() {
-                let full = anchor.join(path);
-                let full = std::fs::canonicalize(&full).unwrap_or(full);
-                *p = full.to_string_lossy().into_owned();
+    if let Some(p) = mesh_input_mut(table) {
+        *p = absolute_input(p, anchor);
+    }
+}
+
+fn mesh_input_mut(table: &mut toml::Table) -> Option<&mut String> {
+    match table.get_mut("mesh") {
+        Some(toml::Value::Table(mesh)) => match mesh.get_mut("input") {
+            Some(toml::Value::String(p)) => Some(p),
+            _ => None,
+        },
+        _ => None,
+    }
+}
+
+/// The directory a grid's relative paths are relative to.
+fn grid_dir(source: &Path) -> PathBuf {
+    match source.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    }
+}
+
+/// Every `mesh.input` file that a run of the grid reads: those the axes set
+/// (relative to the grid file), or the base scene's when no axis sets one.
+fn grid_inputs(path: &Path, base: &toml::Table, axes: &[Axis]) -> Result<Vec<InputFile>> {
+    let dir = grid_dir(path);
+    let mut files: Vec<String> = Vec::new();
+    let mut set_by_axis = false;
+    for a in axes {
+        for e in &a.entries {
+            for (key, v) in &e.set {
+                if key == "mesh.input" {
+                    set_by_axis = true;
+                    if let toml::Value::String(p) = v {
+                        files.push(absolute_input(p, &dir));
+                    }
+                }
             }
         }
     }
+    if !set_by_axis {
+        let mut b = base.clone();
+        files.extend(mesh_input_mut(&mut b).map(|p| p.clone()));
+    }
+    files.sort();
+    files.dedup();
+    files
+        .into_iter()
+        .map(|f| InputFile::new(PathBuf::from(f), path))
+        .collect()
 }
 
 /// Reads and validates a grid file.
@@ -633,6 +743,7 @@ pub fn parse_grid(path: &Path, text: &str) -> Result<Grid> {
             path.display()
         )));
     }
+    let inputs = grid_inputs(path, &base, &axes)?;
     Ok(Grid {
         source: path.to_path_buf(),
         description: f.description.unwrap_or_default(),
@@ -641,6 +752,7 @@ pub fn parse_grid(path: &Path, text: &str) -> Result<Grid> {
         shared_seeds: f.shared_seeds.unwrap_or(false),
         base,
         axes,
+        inputs,
     })
 }
 
@@ -663,8 +775,16 @@ impl Grid {
     }
 
     /// The run with this index (scene text included); every scene is
-    /// validated with the scene parser.
+    /// validated with the scene parser. A `mesh.input` names the sweep
+    /// directory's copy of the file ([`InputFile::scene_path`]).
     pub fn run_entry(&self, index: usize) -> Result<RunEntry> {
+        self.run_entry_reading(index, true)
+    }
+
+    /// [`Self::run_entry`], with `mesh.input` naming the copy in the sweep
+    /// directory (`portable`) or the original file (for `minicell check`,
+    /// which has no sweep directory).
+    fn run_entry_reading(&self, index: usize, portable: bool) -> Result<RunEntry> {
         let n = self.n_runs();
         if index >= n {
             return Err(Error::input(format!(
@@ -706,11 +826,20 @@ impl Grid {
                 values.push([key.clone(), value_label(v)]);
             }
         }
-        let grid_dir = match self.source.parent() {
-            Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-            _ => PathBuf::from("."),
-        };
-        absolutize_mesh_input(&mut table, &grid_dir);
+        absolutize_mesh_input(&mut table, &grid_dir(&self.source));
+        if portable {
+            if let Some(p) = mesh_input_mut(&mut table) {
+                let copy = match self.inputs.iter().find(|f| f.source.as_os_str() == p.as_str()) {
+                    Some(f) => f.clone(),
+                    None => InputFile::new(PathBuf::from(p.as_str()), &self.source)?,
+                };
+                *p = copy.scene_path();
+                // sweep.json records the path the scene holds
+                for v in values.iter_mut().filter(|[k, _]| k == "mesh.input") {
+                    v[1] = value_label(&toml::Value::String(p.clone()));
+                }
+            }
+        }
         let _ = write!(name, "_seed={replica}");
         table.insert("seed".into(), toml::Value::Integer(seed as i64));
         let what = labels
@@ -819,8 +948,9 @@ fn write_same(path: &Path, bytes: &[u8]) -> Result<()> {
 }
 
 /// Creates (or checks) the sweep directory: `sweep.json`, `sweep.toml` (a
-/// copy of the grid), `points/*.toml`, `runs/`. An existing directory must
-/// hold the same expansion.
+/// copy of the grid), `inputs/` (copies of the `mesh.input` files),
+/// `points/*.toml`, `runs/`. An existing directory must hold the same
+/// expansion.
 pub fn prepare(dir: &Path, grid: &Grid, runs: &[RunEntry]) -> Result<Manifest> {
     let manifest = grid.manifest(runs);
     let json = serde_json::to_string_pretty(&manifest).map_err(|e| Error::runtime(format!("sweep.json: {e}")))?;
@@ -872,6 +1002,14 @@ pub fn prepare(dir: &Path, grid: &Grid, runs: &[RunEntry]) -> Result<Manifest> {
     for d in ["points", "runs"] {
         let p = dir.join(d);
         std::fs::create_dir_all(&p).map_err(|e| Error::io(&p, "create", &e))?;
+    }
+    if !grid.inputs.is_empty() {
+        let p = dir.join(INPUTS_DIR);
+        std::fs::create_dir_all(&p).map_err(|e| Error::io(&p, "create", &e))?;
+        for f in &grid.inputs {
+            let bytes = std::fs::read(&f.source).map_err(|e| Error::io(&f.source, "read the mesh.input file", &e))?;
+            write_same(&p.join(&f.name), &bytes)?;
+        }
     }
     for r in runs {
         let p = dir.join(point_scene_path(&r.name));
@@ -973,7 +1111,7 @@ pub fn run_one(dir: &Path, r: &RunEntry, opts: &RunOptions) -> Result<Outcome> {
         }
         let mut o = opts.clone();
         o.force = true;
-        run::run_text(&point_scene_path(&r.name), &r.scene_text, &out, &o).map(Outcome::Ran)
+        run::run_text_in(dir, &point_scene_path(&r.name), &r.scene_text, &out, &o).map(Outcome::Ran)
     })();
     match &result {
         Err(e) => {
@@ -1152,13 +1290,49 @@ pub fn slurm_grid_path(grid: &Grid) -> PathBuf {
 }
 
 /// The grid file with its base scene inlined: `base` becomes the resolved
-/// `[base]` table (a base scene file read in, the grid's `[set]` applied, a
-/// relative `mesh.input` made absolute), so the copy refers to no other scene
-/// file and expands to exactly the runs of the original.
+/// `[base]` table (a base scene file read in, the grid's `[set]` applied),
+/// and every `mesh.input` of the base or an axis names the sweep directory's
+/// copy of the file, so the copy refers to no file outside the sweep
+/// directory and expands to exactly the runs of the original.
 pub fn self_contained_grid(grid: &Grid) -> Result<String> {
     let text = std::fs::read_to_string(&grid.source).map_err(|e| Error::io(&grid.source, "read the grid file", &e))?;
     let mut t: toml::Table = toml::from_str(&text).map_err(|e| scene::toml_error(&grid.source, &text, &e))?;
-    t.insert("base".into(), toml::Value::Table(grid.base.clone()));
+    // The copy lives in DIR/grid/, a sibling of DIR/points/: it names the
+    // sweep directory's copies of the mesh.input files as the point scenes do.
+    let dir = grid_dir(&grid.source);
+    let to_copy = |p: &mut String| {
+        let abs = absolute_input(p, &dir);
+        if let Some(f) = grid.inputs.iter().find(|f| f.source.as_os_str() == abs.as_str()) {
+            *p = f.scene_path();
+        }
+    };
+    let mut base = grid.base.clone();
+    if let Some(p) = mesh_input_mut(&mut base) {
+        to_copy(p);
+    }
+    if let Some(toml::Value::Array(axes)) = t.get_mut("axis") {
+        for (a, parsed) in axes.iter_mut().filter_map(toml::Value::as_table_mut).zip(&grid.axes) {
+            let values = if a.get("key").and_then(toml::Value::as_str) == Some("mesh.input") {
+                a.get_mut("values")
+            } else {
+                a.get_mut("set")
+                    .and_then(toml::Value::as_table_mut)
+                    .and_then(|set| set.get_mut("mesh.input"))
+            };
+            let Some(values) = values.and_then(toml::Value::as_array_mut) else {
+                continue;
+            };
+            for v in values.iter_mut() {
+                if let toml::Value::String(p) = v {
+                    to_copy(p);
+                }
+            }
+            // the labels (and so the run names) stay those of the original paths
+            let labels = parsed.entries.iter().map(|e| toml::Value::String(e.label.clone()));
+            a.insert("labels".into(), toml::Value::Array(labels.collect()));
+        }
+    }
+    t.insert("base".into(), toml::Value::Table(base));
     t.remove("set");
     let body = toml::to_string(&t)
         .map_err(|e| Error::runtime(format!("{}: cannot write the grid's copy: {e}", grid.source.display())))?;
@@ -1288,7 +1462,7 @@ pub fn write_slurm(exe: &Path, grid: &Grid, dir: &Path, s: &SlurmOptions) -> Res
         .ne(want.iter().map(|r| &r.scene_text))
     {
         return Err(Error::runtime(format!(
-            "{}: the self-contained copy of {} expands to other scenes (a relative mesh.input set by an axis?); give mesh.input as an absolute path",
+            "{}: the self-contained copy of {} expands to other scenes than the grid itself",
             gp.display(),
             grid.source.display()
         )));
@@ -1316,7 +1490,8 @@ pub fn check_grid(path: &Path) -> Result<String> {
     let runs = grid.expand()?;
     // the replicas of a point differ only by their seed: check replica 0 of every point
     for r in runs.iter().filter(|r| r.replica == 0) {
-        crate::check::check_text(&point_scene_path(&r.name), &r.scene_text).map_err(|e| Error {
+        let local = grid.run_entry_reading(r.index, false)?;
+        crate::check::check_text(&point_scene_path(&r.name), &local.scene_text).map_err(|e| Error {
             kind: e.kind,
             message: format!("{}: run {}: {}", path.display(), r.name, e.message),
         })?;

@@ -512,3 +512,145 @@ fn documented_grids_are_valid() {
     let o = ok(&["check", s(&root.join("scenes/sweep-demo.toml"))]);
     assert!(String::from_utf8_lossy(&o.stdout).contains("is valid"));
 }
+
+/// A sweep of scenes that start from `mesh.input` files is self-contained:
+/// the files are copied into `DIR/inputs/` (two different files of the same
+/// name stay apart), the point scenes and the SLURM copy of the grid name
+/// the copies relative to themselves, and the directory, moved elsewhere
+/// with the original files gone, runs its tasks with the same bytes as
+/// before. The original files are only read.
+#[test]
+fn a_sweep_with_input_meshes_is_self_contained_and_can_move() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let t = tempfile::tempdir().unwrap();
+    let data = t.path().join("data");
+    for (dir, phenotype) in [("a", "polar"), ("b", "two-arc")] {
+        fs::create_dir_all(data.join(dir)).unwrap();
+        fs::copy(
+            root.join("data/phenotypes").join(phenotype).join("seed-0.vtu"),
+            data.join(dir).join("seed-0.vtu"),
+        )
+        .unwrap();
+    }
+    let scenes = t.path().join("scenes");
+    fs::create_dir_all(&scenes).unwrap();
+    fs::write(
+        scenes.join("base.toml"),
+        r#"seed = 1
+[mesh]
+input = "../data/a/seed-0.vtu"
+[substrate]
+height = -10.724914687230324
+[physics]
+bending_rigidity = 20.0
+binding_energy = 1.0
+active_force = 2.0
+adhesion_strength = 3.0
+[run]
+frame_sweeps = 4
+[[stage]]
+sweeps = 8
+"#,
+    )
+    .unwrap();
+    let grid = t.path().join("g.toml");
+    fs::write(
+        &grid,
+        "seed = 3\nbase = \"scenes/base.toml\"\n[[axis]]\nname = \"phenotype\"\nkey = \"mesh.input\"\nvalues = [\"data/a/seed-0.vtu\", \"data/b/seed-0.vtu\"]\nlabels = [\"polar\", \"two-arc\"]\n",
+    )
+    .unwrap();
+    let outside = files_of(t.path());
+
+    let d = t.path().join("sw");
+    ok(&["sweep", s(&grid), "-o", s(&d), "--slurm", "-q"]);
+    let mut copies: Vec<(String, Vec<u8>)> = files_of(&d.join("inputs"));
+    copies.sort();
+    assert_eq!(copies.len(), 2, "one copy per distinct file");
+    let originals: Vec<Vec<u8>> = ["a", "b"]
+        .iter()
+        .map(|x| fs::read(data.join(x).join("seed-0.vtu")).unwrap())
+        .collect();
+    for (name, bytes) in &copies {
+        assert!(name.starts_with("seed-0-") && name.ends_with(".vtu"), "{name}");
+        assert!(originals.contains(bytes), "{name} is not a copy of an input");
+    }
+    assert_ne!(copies[0].1, copies[1].1);
+    let names = run_names_of_points(&d);
+    assert_eq!(names.len(), 2);
+    for n in &names {
+        let scene = fs::read_to_string(d.join("points").join(format!("{n}.toml"))).unwrap();
+        assert!(scene.contains("input = \"../inputs/seed-0-"), "{scene}");
+        assert!(
+            !scene.contains(s(t.path())),
+            "a point scene names a path outside: {scene}"
+        );
+    }
+    let copy = fs::read_to_string(d.join("grid/g.toml")).unwrap();
+    assert!(
+        copy.contains("\"../inputs/seed-0-") && !copy.contains("data/a/") && !copy.contains("data/b/"),
+        "{copy}"
+    );
+    // run 0 in place, as its array task would
+    ok(&[
+        "sweep",
+        s(&d.join("grid/g.toml")),
+        "-o",
+        s(&d),
+        "--task-index",
+        "0",
+        "-q",
+    ]);
+    assert_eq!(status(&d.join("runs").join(&names[0])), "finished");
+    // minicell wrote nothing outside the sweep directory and changed no input
+    let mut after = files_of(t.path());
+    after.retain(|(p, _)| !p.starts_with("sw/"));
+    assert_eq!(after, outside);
+
+    // the directory moved away, the grid, scenes and inputs gone
+    let moved = t.path().join("elsewhere").join("moved");
+    fs::create_dir_all(moved.parent().unwrap()).unwrap();
+    fs::rename(&d, &moved).unwrap();
+    let gone = t.path().join("gone");
+    fs::create_dir(&gone).unwrap();
+    for x in ["data", "scenes", "g.toml"] {
+        fs::rename(t.path().join(x), gone.join(x)).unwrap();
+    }
+    let st = Command::new("bash")
+        .arg("sweep.sbatch")
+        .env("SLURM_ARRAY_TASK_ID", "1")
+        .env_remove("SLURM_SUBMIT_DIR")
+        .current_dir(&moved)
+        .output()
+        .expect("bash");
+    assert!(st.status.success(), "{}", stderr(&st));
+    assert_eq!(status(&moved.join("runs").join(&names[1])), "finished");
+    // run 0 again in a copy of the moved directory, from another working
+    // directory: the same bytes as the run made before the move
+    let again = t.path().join("again");
+    copy_dir(&moved, &again);
+    fs::remove_dir_all(again.join("runs").join(&names[0])).unwrap();
+    ok(&[
+        "sweep",
+        s(&again.join("grid/g.toml")),
+        "-o",
+        s(&again),
+        "--task-index",
+        "0",
+        "-q",
+    ]);
+    assert_same_run(&moved.join("runs").join(&names[0]), &again.join("runs").join(&names[0]));
+    // a point scene runs by itself too
+    let out = t.path().join("alone");
+    let point = moved.join("points").join(format!("{}.toml", names[1]));
+    ok(&["run", s(&point), "-o", s(&out), "-q"]);
+    assert_eq!(status(&out), "finished");
+}
+
+fn run_names_of_points(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = fs::read_dir(dir.join("points"))
+        .unwrap()
+        .map(|e| e.unwrap().path().file_stem().unwrap().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
