@@ -273,7 +273,7 @@ fn degree_cap_refuses_a_seventeenth_neighbour_and_counts_it() {
         assert!(flip_hits_degree_cap(engine.mesh(), &c, b));
         let before = engine.mesh().clone();
         assert_eq!(engine.try_flip(b, &mut rng), Outcome::Invalid);
-        assert!(!engine.force_flip(b));
+        assert!(!engine.apply_flip(b));
         assert!(engine.mesh().same_state(&before));
         assert_eq!(engine.stats().flip_degree_cap, n as u64 + 1);
     }
@@ -291,7 +291,7 @@ fn degree_cap_refuses_a_seventeenth_neighbour_and_counts_it() {
     // 16: a cap that refused at 15 would fail here
     let apex = apexes[0];
     let away = bond_index(engine.mesh(), [apex as u32, 4]);
-    assert!(engine.force_flip(away));
+    assert!(engine.apply_flip(away));
     assert_eq!(engine.mesh().degree(apex), MAX_DEGREE - 1);
     assert!(!flip_hits_degree_cap(engine.mesh(), &c, capped[0]));
     assert_eq!(engine.try_flip(capped[0], &mut rng), Outcome::Accepted);
