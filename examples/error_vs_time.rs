@@ -31,9 +31,10 @@
 //! * `drift`: |energy_sum − (E(now) − E(start))| at log-spaced sweep counts.
 //!   Writes `drift_SCENE_nNSHELL.csv`.
 //! * `speed`: ms per sweep (wall and thread CPU time) of several cases timed
-//!   round-robin (SCHEDULE `reference`, the default, or `coherent`: flips in
+//!   round-robin (SCHEDULE `reference`, the default, `coherent`: flips in
 //!   storage order and the mesh renumbered along a Hilbert curve at the start
-//!   and every 100 sweeps); `termcost`: ns per vertex-move / flip evaluation of the
+//!   and every 100 sweeps, or `interleaved`: the same with the flips made
+//!   between the vertex trials); `termcost`: ns per vertex-move / flip evaluation of the
 //!   same proposals on one mesh with different term sets; `trials`: a fixed
 //!   number of trials, for callgrind; `analyse`: redo the `stat` analysis on
 //!   a written series after dropping a leading fraction. See
@@ -66,16 +67,17 @@ const SWEEPS_PER_TAU: u64 = 2000;
 const KAPPA: f64 = 20.0;
 
 fn scene_engine(scene: &str, nshell: usize, seed: u64) -> (Engine<Terms>, Xoshiro256PlusPlus, f64) {
-    scene_engine_with(scene, nshell, seed, false)
+    scene_engine_with(scene, nshell, seed, None)
 }
 
-/// `coherent`: the cache-friendly schedule (flips in storage order, the mesh
+/// `coherent`: the cache-friendly schedule with this flip order (flips in
+/// storage order, plain or interleaved with the vertex trials; the mesh
 /// renumbered along a Hilbert curve at the start and every 100 sweeps).
 fn scene_engine_with(
     scene: &str,
     nshell: usize,
     seed: u64,
-    coherent: bool,
+    coherent: Option<minicell::FlipOrder>,
 ) -> (Engine<Terms>, Xoshiro256PlusPlus, f64) {
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
     let mut mesh = builder::dipyramid(nshell).unwrap();
@@ -106,12 +108,12 @@ fn scene_engine_with(
         },
         ..EngineConfig::default()
     };
-    if coherent {
-        config.moves.flip_order = minicell::FlipOrder::Sequential;
+    if let Some(order) = coherent {
+        config.moves.flip_order = order;
         config.renumber_every = 100;
     }
     let mut e = Engine::new(mesh, terms, config).unwrap();
-    if coherent {
+    if coherent.is_some() {
         e.renumber_spatially();
     }
     (e, rng, z_ad)
@@ -521,9 +523,10 @@ fn speed(args: &[String]) {
         let nshell: usize = parts.next().map_or(17, |s| s.parse().unwrap());
         let relax: u64 = parts.next().map_or(300, |s| s.parse().unwrap());
         let coherent = match parts.next() {
-            None | Some("reference") => false,
-            Some("coherent") => true,
-            Some(x) => panic!("unknown schedule {x} (reference | coherent)"),
+            None | Some("reference") => None,
+            Some("coherent") => Some(minicell::FlipOrder::Sequential),
+            Some("interleaved") => Some(minicell::FlipOrder::Interleaved),
+            Some(x) => panic!("unknown schedule {x} (reference | coherent | interleaved)"),
         };
         // As benches/kernel.rs: seed 12345.
         let (mut e, mut rng, _) = scene_engine_with(scene, nshell, 12345, coherent);
@@ -737,7 +740,12 @@ fn schedules(args: &[String]) {
     for coherent in [false, true] {
         let mut per_seed: Vec<[f64; 5]> = Vec::new();
         for seed in 0..seeds {
-            let (mut e, mut rng, _) = scene_engine_with(scene, nshell, 1000 + seed, coherent);
+            let (mut e, mut rng, _) = scene_engine_with(
+                scene,
+                nshell,
+                1000 + seed,
+                coherent.then_some(minicell::FlipOrder::Sequential),
+            );
             e.run(equil, &mut rng);
             e.reset_stats();
             let mut series: [Vec<f64>; 3] = Default::default();

@@ -319,6 +319,21 @@ fn identity_holds_under_the_coherent_schedule() {
     assert!(e.mesh().is_renumbered());
 }
 
+/// The same with the flips interleaved with the vertex trials
+/// (`FlipOrder::Interleaved`).
+#[test]
+fn identity_holds_under_the_interleaved_schedule() {
+    let (e, mut rng) = build(&DEFAULT, bending(), binding(), 15);
+    let mut config = *e.config();
+    config.moves.flip_order = minicell::FlipOrder::Interleaved;
+    config.renumber_every = 10;
+    let mut e = Engine::new(e.mesh().clone(), e.terms().clone(), config).unwrap();
+    e.renumber_spatially();
+    let [v, f, _] = measure(&mut e, &mut rng, 5000, 8192, 1, [32, ALL_BONDS, 0], symmetric);
+    assert_holds("vertex, interleaved schedule", &v);
+    assert_holds("flip, interleaved schedule", &f);
+}
+
 #[test]
 fn identity_holds_for_protein_exchanges() {
     let (mut e, mut rng) = build(&DEFAULT, bending(), binding(), 13);

@@ -164,6 +164,7 @@ fn renumbering_and_sequential_flip_runs_resume_bit_for_bit() {
         (7, FlipOrder::Random),
         (0, FlipOrder::Sequential),
         (5, FlipOrder::Sequential),
+        (5, FlipOrder::Interleaved),
     ] {
         let mesh = builder::dipyramid(9).unwrap();
         let mut a = Engine::new(mesh, term(), config(every, order)).unwrap();
@@ -189,11 +190,27 @@ fn renumbering_and_sequential_flip_runs_resume_bit_for_bit() {
 fn sequential_flips_visit_every_bond() {
     // With 3N trials per sweep and 3N − 6 bonds, two sweeps try each bond at
     // least once: on a fresh dipyramid some flips are accepted everywhere.
-    let mut e = Engine::new(builder::dipyramid(9).unwrap(), term(), config(0, FlipOrder::Sequential)).unwrap();
-    let mut rng = Xoshiro256PlusPlus::seed_from_u64(3);
-    e.run(2, &mut rng);
-    let f = e.stats().flip;
-    assert_eq!(f.attempted, 2 * e.flips_per_sweep() as u64);
-    assert!(f.accepted > 0);
-    e.check_invariants().unwrap();
+    for order in [FlipOrder::Sequential, FlipOrder::Interleaved] {
+        let mut e = Engine::new(builder::dipyramid(9).unwrap(), term(), config(0, order)).unwrap();
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(3);
+        e.run(2, &mut rng);
+        let f = e.stats().flip;
+        assert_eq!(f.attempted, 2 * e.flips_per_sweep() as u64, "{order:?}");
+        assert_eq!(e.stats().vertex.attempted, 2 * e.mesh().n_vertices() as u64);
+        assert!(f.accepted > 0);
+        e.check_invariants().unwrap();
+    }
+}
+
+/// The interleaved schedule is a different sequence of trials from the
+/// sequential one (flips between the vertex trials), not a relabelling.
+#[test]
+fn interleaved_flips_run_another_trajectory() {
+    let run = |order| {
+        let mut e = Engine::new(builder::dipyramid(9).unwrap(), term(), config(0, order)).unwrap();
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(3);
+        e.run(3, &mut rng);
+        e.mesh().positions().to_vec()
+    };
+    assert_ne!(run(FlipOrder::Sequential), run(FlipOrder::Interleaved));
 }

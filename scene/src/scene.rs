@@ -187,8 +187,9 @@ pub struct MovesSpec {
     pub vertex_order: Option<String>,
     /// "reference" (default: radius s·U) or "uniform-ball".
     pub displacement: Option<String>,
-    /// "random" (default, reference: each flip trial draws a bond) or
-    /// "sequential" (bonds in storage order).
+    /// "random" (default, reference: each flip trial draws a bond),
+    /// "sequential" (bonds in storage order) or "interleaved" (the same,
+    /// between the vertex trials).
     pub flip_order: Option<String>,
     /// Renumber the mesh along a Hilbert curve every this many sweeps
     /// (default 0: never).
@@ -1436,6 +1437,25 @@ mod tests {
     }
 
     const MIN: &str = "seed = 1\n[mesh]\nnshell = 5\n[run]\nsweeps = 10\n";
+
+    #[test]
+    fn flip_orders_are_read_by_name() {
+        for (name, want) in [
+            ("random", FlipOrder::Random),
+            ("sequential", FlipOrder::Sequential),
+            ("interleaved", FlipOrder::Interleaved),
+        ] {
+            let s = p(&format!("{MIN}[moves]\nflip_order = \"{name}\"\n")).unwrap();
+            assert_eq!(s.moves.engine_moves().flip_order, want, "{name}");
+        }
+        assert_eq!(p(MIN).unwrap().moves.engine_moves().flip_order, FlipOrder::Random);
+        let e = p(&format!("{MIN}[moves]\nflip_order = \"sideways\"\n")).unwrap_err();
+        assert!(
+            e.message.contains("moves.flip_order") && e.message.contains("\"interleaved\""),
+            "{}",
+            e.message
+        );
+    }
 
     #[test]
     fn minimal_scene_resolves_with_defaults() {
