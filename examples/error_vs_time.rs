@@ -9,7 +9,7 @@
 //! cargo run --release --example error_vs_time -- termcost OUT.csv REPEATS
 //! cargo run --release --example error_vs_time -- analyse SERIES.csv SCENE DISCARD OUTDIR N
 //! cargo run --release --example error_vs_time -- trials SCENE RELAX NV NF [NSHELL]
-//! cargo run --release --example error_vs_time -- schedules OUT.csv SCENE NSHELL EQUIL SWEEPS EVERY SEEDS
+//! cargo run --release --example error_vs_time -- schedules OUT.csv SCENE NSHELL EQUIL SWEEPS EVERY SEEDS [coherent|interleaved]
 //! ```
 //!
 //! SCENE: `none`, `bending`, `adhered`, `adhered_shear`, `polar`, `polar_shear`
@@ -725,7 +725,9 @@ fn trials(args: &[String]) {
 /// and start, each from its own seeds, compared on the equilibrium means of
 /// W_b, total area, volume and the two acceptances (blocking standard
 /// errors of each run, then the mean over seeds with the scatter of the seed
-/// means as its error). Writes one CSV row per schedule and observable.
+/// means as its error). Writes one CSV row per schedule and observable. An
+/// optional 8th argument `interleaved` compares the interleaved variant of
+/// the coherent schedule instead.
 fn schedules(args: &[String]) {
     let out = &args[0];
     let scene = args[1].as_str();
@@ -734,6 +736,11 @@ fn schedules(args: &[String]) {
     let sweeps: u64 = args[4].parse().unwrap();
     let every: u64 = args[5].parse().unwrap();
     let seeds: u64 = args[6].parse().unwrap();
+    let (other, label) = match args.get(7).map(String::as_str) {
+        None | Some("coherent") => (minicell::FlipOrder::Sequential, "coherent"),
+        Some("interleaved") => (minicell::FlipOrder::Interleaved, "interleaved"),
+        Some(x) => panic!("unknown schedule {x} (coherent | interleaved)"),
+    };
     let names = ["W_b", "area", "volume", "vertex_acceptance", "flip_acceptance"];
     let mut csv = String::from("schedule,observable,mean,sem,seeds,sweeps_per_seed\n");
     let mut table: Vec<[(f64, f64); 5]> = Vec::new();
@@ -744,7 +751,7 @@ fn schedules(args: &[String]) {
                 scene,
                 nshell,
                 1000 + seed,
-                coherent.then_some(minicell::FlipOrder::Sequential),
+                coherent.then_some(other),
             );
             e.run(equil, &mut rng);
             e.reset_stats();
@@ -767,7 +774,7 @@ fn schedules(args: &[String]) {
             ]);
             eprintln!(
                 "{} seed {seed}: W_b {:.3} area {:.3} volume {:.3} acc {:.4} / {:.4}",
-                if coherent { "coherent" } else { "reference" },
+                if coherent { label } else { "reference" },
                 per_seed.last().unwrap()[0],
                 per_seed.last().unwrap()[1],
                 per_seed.last().unwrap()[2],
@@ -784,7 +791,7 @@ fn schedules(args: &[String]) {
             writeln!(
                 csv,
                 "{},{},{m:.8},{:.8},{seeds},{sweeps}",
-                if coherent { "coherent" } else { "reference" },
+                if coherent { label } else { "reference" },
                 names[j],
                 r.1
             )
@@ -792,7 +799,7 @@ fn schedules(args: &[String]) {
         }
         table.push(row);
     }
-    println!("| observable | reference | coherent | difference / combined s.e. |");
+    println!("| observable | reference | {label} | difference / combined s.e. |");
     println!("|---|---|---|---|");
     for (j, name) in names.iter().enumerate() {
         let (a, b) = (table[0][j], table[1][j]);
@@ -815,9 +822,9 @@ fn main() {
         Some("trials") if args.len() == 5 || args.len() == 6 => trials(&args[1..]),
         Some("analyse") if args.len() == 6 => analyse_file(&args[1..]),
         Some("speed") if args.len() >= 5 => speed(&args[1..]),
-        Some("schedules") if args.len() == 8 => schedules(&args[1..]),
+        Some("schedules") if args.len() == 8 || args.len() == 9 => schedules(&args[1..]),
         _ => {
-            eprintln!("usage: error_vs_time stat SCENE EQUIL SWEEPS EVERY OUTDIR [NSHELL] | disc OUTDIR | drift SCENE NSHELL SWEEPS OUTDIR | speed OUT.csv SECONDS REPEATS SCENE[:NSHELL[:RELAX[:SCHEDULE]]]... | termcost OUT.csv REPEATS | analyse SERIES.csv SCENE DISCARD OUTDIR N | trials SCENE RELAX NV NF [NSHELL] | schedules OUT.csv SCENE NSHELL EQUIL SWEEPS EVERY SEEDS");
+            eprintln!("usage: error_vs_time stat SCENE EQUIL SWEEPS EVERY OUTDIR [NSHELL] | disc OUTDIR | drift SCENE NSHELL SWEEPS OUTDIR | speed OUT.csv SECONDS REPEATS SCENE[:NSHELL[:RELAX[:SCHEDULE]]]... | termcost OUT.csv REPEATS | analyse SERIES.csv SCENE DISCARD OUTDIR N | trials SCENE RELAX NV NF [NSHELL] | schedules OUT.csv SCENE NSHELL EQUIL SWEEPS EVERY SEEDS [coherent|interleaved]");
             std::process::exit(2);
         }
     }
