@@ -747,12 +747,7 @@ fn schedules(args: &[String]) {
     for coherent in [false, true] {
         let mut per_seed: Vec<[f64; 5]> = Vec::new();
         for seed in 0..seeds {
-            let (mut e, mut rng, _) = scene_engine_with(
-                scene,
-                nshell,
-                1000 + seed,
-                coherent.then_some(other),
-            );
+            let (mut e, mut rng, _) = scene_engine_with(scene, nshell, 1000 + seed, coherent.then_some(other));
             e.run(equil, &mut rng);
             e.reset_stats();
             let mut series: [Vec<f64>; 3] = Default::default();
