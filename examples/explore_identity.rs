@@ -31,119 +31,13 @@
 #[path = "../tests/common/mod.rs"]
 mod common;
 
+use common::identity_system::{build, exact, report, symmetric, Setup, Terms};
 use common::{identity_result, identity_sums, IdentityResult, IdentitySums, MoveKind};
-use minicell::active_force::ActiveForce;
-use minicell::adhesion::Adhesion;
 use minicell::bending::Bending;
 use minicell::binding::Binding;
 use minicell::rand_core::{Rng, SeedableRng};
 use minicell::rand_xoshiro::Xoshiro256PlusPlus;
-use minicell::shear::Shear;
-use minicell::{
-    builder, vec3, BondFlip, Constraints, Delta, EnergyTerm, Engine, EngineConfig, Mesh, ProteinExchange, Requirements,
-    Vec3, VertexMove,
-};
-
-/// Multiplies the *local* price of `inner` by `vertex` / `flip` / `exchange`
-/// while its `total()` stays correct: a deliberately wrong local delta.
-#[derive(Clone)]
-struct Scaled<T> {
-    inner: T,
-    vertex: f64,
-    flip: f64,
-    exchange: f64,
-}
-
-fn scale(d: Delta, f: f64) -> Delta {
-    Delta {
-        energy: d.energy * f,
-        work: d.work * f,
-    }
-}
-
-impl<T: EnergyTerm> EnergyTerm for Scaled<T> {
-    fn name(&self) -> &'static str {
-        "scaled"
-    }
-    fn requirements(&self) -> Requirements {
-        self.inner.requirements()
-    }
-    fn vertex_move(&self, mesh: &Mesh, mv: &VertexMove<'_>) -> Delta {
-        scale(self.inner.vertex_move(mesh, mv), self.vertex)
-    }
-    fn bond_flip(&self, mesh: &Mesh, flip: &BondFlip<'_>) -> Delta {
-        scale(self.inner.bond_flip(mesh, flip), self.flip)
-    }
-    fn protein_exchange(&self, mesh: &Mesh, ex: &ProteinExchange) -> Delta {
-        scale(self.inner.protein_exchange(mesh, ex), self.exchange)
-    }
-    fn total(&self, mesh: &Mesh) -> Option<f64> {
-        self.inner.total(mesh)
-    }
-}
-
-fn exact<T>(t: T) -> Scaled<T> {
-    Scaled {
-        inner: t,
-        vertex: 1.0,
-        flip: 1.0,
-        exchange: 1.0,
-    }
-}
-
-/// The test system: dipyramid(`nshell`) on the substrate, a fraction of
-/// protein vertices, bending + binding + adhesion (+ optional work terms).
-struct Setup {
-    nshell: usize,
-    kappa: f64,
-    proteins: usize,
-    step: f64,
-    active_force: f64,
-    shear: f64,
-    c0: f64,
-}
-
-type Terms = (
-    Scaled<Bending>,
-    Scaled<Binding>,
-    Adhesion,
-    Option<ActiveForce>,
-    Option<Shear>,
-);
-
-fn build(
-    s: &Setup,
-    bending: Scaled<Bending>,
-    binding: Scaled<Binding>,
-    seed: u64,
-) -> (Engine<Terms>, Xoshiro256PlusPlus) {
-    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
-    let mut mesh = builder::dipyramid(s.nshell).unwrap();
-    mesh.place_random_proteins(s.proteins, s.c0, &mut rng).unwrap();
-    let z_ad = builder::dipyramid_bottom(s.nshell);
-    let terms = (
-        bending,
-        binding,
-        Adhesion::new(1.0, z_ad, 1.0).unwrap(),
-        (s.active_force > 0.0).then(|| ActiveForce::new(s.active_force).unwrap()),
-        (s.shear > 0.0).then(|| Shear::new(s.shear, 0.0, vec3(1.0, 0.0, 0.0), z_ad).unwrap()),
-    );
-    let mut config = EngineConfig {
-        constraints: Constraints {
-            wall: Some(z_ad),
-            ..Constraints::default()
-        },
-        ..EngineConfig::default()
-    };
-    config.moves.step_size = s.step;
-    config.moves.exchanges_per_vertex = 1.0;
-    (Engine::new(mesh, terms, config).unwrap(), rng)
-}
-
-/// The engine's own symmetric proposal.
-fn symmetric(e: &Engine<Terms>, _i: usize, rng: &mut Xoshiro256PlusPlus) -> Vec3 {
-    e.propose_displacement(rng)
-}
+use minicell::{vec3, Engine, Vec3};
 
 /// A biased proposal (`IDV=drift`):
 /// the symmetric one plus a drift of `IDB` times the step size, in the
@@ -231,28 +125,6 @@ where
         }
     }
     series.map(|s| identity_result(&s))
-}
-
-fn report(tag: &str, r: &IdentityResult) {
-    println!(
-        "{tag}: <e^-dE>_valid = {:.4}, excess {:+.5} +- {:.5} (z = {:+.2}, inefficiency {:.2}), bounded {:+.5} +- {:.5} (z = {:+.2}), h {:+.5} +- {:.5} (z = {:+.2}), \
-         valid {:.3} of proposals, n_valid {:.0}, acceptance {:.4} vs 2P(<0)+P(0) {:.4}",
-        r.ratio,
-        r.excess.mean,
-        r.excess.err,
-        r.z(),
-        r.excess.inefficiency(),
-        r.bounded.mean,
-        r.bounded.err,
-        r.z_bounded(),
-        r.symmetric.mean,
-        r.symmetric.err,
-        r.z_symmetric(),
-        r.valid_fraction,
-        r.n_valid,
-        r.acceptance,
-        r.crooks_acceptance
-    );
 }
 
 fn env(name: &str, default: f64) -> f64 {

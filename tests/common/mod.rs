@@ -8,6 +8,8 @@
 //! crate), so each piece has its own test in the `validation_*` files.
 #![allow(dead_code)]
 
+pub mod identity_system;
+
 use minicell::rand_core::Rng;
 use minicell::{EnergyTerm, Engine, Mesh, Vec3};
 
