@@ -1,4 +1,4 @@
-//! Error against run time (issue 5): statistical error, discretisation error
+//! Error against run time (docs/PERFORMANCE.md §3): statistical error, discretisation error
 //! and numerical drift, each written as CSV for `docs/perf/plot.py`.
 //!
 //! ```text

@@ -1,4 +1,4 @@
-//! Runs the stability matrix of issue 7 (`tests/common_stability`) for the
+//! Runs the stability matrix (docs/STABILITY.md, `tests/common_stability`) for the
 //! long sweep counts and prints the table of `docs/STABILITY.md` as
 //! Markdown on stdout (one summary line per case on stderr):
 //!

@@ -1,4 +1,4 @@
-//! Long statistical-physics validation runs (issue 6; results in
+//! Long statistical-physics validation runs (results in
 //! `docs/VALIDATION.md`).
 //!
 //! ```text

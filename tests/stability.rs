@@ -1,4 +1,4 @@
-//! Numerical stability on stiff and extreme cases (issue 7; report in
+//! Numerical stability on stiff and extreme cases (report in
 //! `docs/STABILITY.md`).
 //!
 //! Every case of the matrix in `common_stability` (stiff κ, c0, w, E_ad,

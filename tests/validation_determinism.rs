@@ -1,4 +1,4 @@
-//! Bit-exact determinism across processes (issue 6.5): the same seed gives
+//! Bit-exact determinism across processes (docs/VALIDATION.md): the same seed gives
 //! the same final state — positions to the bit, rings in stored order,
 //! bonds, protein labels, counters and energy sums — in two separate
 //! processes (this test binary re-invoked as a child), and a different seed

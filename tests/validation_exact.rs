@@ -1,4 +1,4 @@
-//! Exact small cases (issue 6.1): one vertex moving in a frozen
+//! Exact small cases (docs/VALIDATION.md): one vertex moving in a frozen
 //! environment samples `∝ e^{−U(r)}` restricted to its accessible set `A`
 //! (bond window to its frozen neighbours, distance > 1 to every other
 //! vertex, the wall). `A` does not depend on where the vertex is, so the

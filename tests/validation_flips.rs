@@ -1,4 +1,4 @@
-//! The κ = 0, term-free ensemble (issue 6.4): the stationary vertex-degree
+//! The κ = 0, term-free ensemble (docs/VALIDATION.md): the stationary vertex-degree
 //! distribution is independent of the starting triangulation.
 //!
 //! With positions frozen, flips alone cannot equilibrate the triangulation

@@ -1,4 +1,4 @@
-//! Acceptance identity of Metropolis sampling (MODEL.md §10.5), issue 6.2.
+//! Acceptance identity of Metropolis sampling (MODEL.md §10.5; docs/VALIDATION.md).
 //!
 //! In equilibrium, with a symmetric proposal and symmetric validity, pooled
 //! over states `x ~ π` and proposals `y ~ q(x, ·)`:

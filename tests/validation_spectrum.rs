@@ -1,4 +1,4 @@
-//! Helfrich fluctuation spectrum (issue 6.3, MODEL.md §10.6): the
+//! Helfrich fluctuation spectrum (MODEL.md §10.6, docs/VALIDATION.md): the
 //! estimator is tested here on synthetic surfaces with imposed modes of
 //! known amplitude (fast), and κ_fit on one short run against a measured
 //! window; the long runs that measure κ_fit are the ignored test at the end

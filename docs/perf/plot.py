@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Plots the CSVs written by `examples/error_vs_time.rs` (issue 5).
+"""Plots the CSVs written by `examples/error_vs_time.rs` (docs/PERFORMANCE.md §3).
 
     python3 docs/perf/plot.py docs/perf
 

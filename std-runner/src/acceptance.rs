@@ -2,7 +2,7 @@
 //! every move type and warns (stderr and `summary.json`) when it stays out
 //! of a useful band, with a concrete suggestion.
 //!
-//! Rules (issue 7; the numbers are the constants below):
+//! Rules (docs/STABILITY.md; the numbers are the constants below):
 //!
 //! * **vertex moves**: a warning when the acceptance is below 5 % or above
 //!   95 % in [`SUSTAINED_FRAMES`] = 3 consecutive frames of one stage. The

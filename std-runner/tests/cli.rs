@@ -1,5 +1,6 @@
 //! End-to-end tests of the `minicell` binary: outputs, bit-identical resume,
-//! Ctrl-C, analyze/plot/check, and every bad-input case of issue 4.
+//! Ctrl-C, analyze/plot/check, and every bad-input case of the runner's error
+//! contract (one line naming file, key, value and allowed range).
 
 use std::fs;
 use std::path::{Path, PathBuf};

@@ -1,4 +1,4 @@
-//! The stability matrix of issue 7, shared by `tests/stability.rs` (short
+//! The stability matrix (docs/STABILITY.md), shared by `tests/stability.rs` (short
 //! runs, in CI) and `examples/stability_report.rs` (long runs, prints the
 //! Markdown table of `docs/STABILITY.md`).
 //!

@@ -1,4 +1,4 @@
-//! The measured criteria of issue 8 per group, computed from the
+//! The measured criteria (docs/REPRODUCTION.md) per group, computed from the
 //! `observables.csv` (and, for the two-arc arcs, `clusters.csv`) of every
 //! shear run, with per-seed outcomes and the seed statistics.
 //!
