@@ -14,35 +14,14 @@
 //! ```
 //!
 //! The optional argument is the dipyramid's `nshell` (N = 5 nshell² + 2).
+#[path = "../tests/common/mod.rs"]
+mod common;
+
+use common::degree_histogram;
+use common::flips::{start_a, start_b};
 use minicell::rand_core::SeedableRng;
 use minicell::rand_xoshiro::Xoshiro256PlusPlus;
-use minicell::{builder, BondFlip, Delta, EnergyTerm, Engine, EngineConfig, Mesh, Requirements, VertexMove};
-
-/// `E = −λ Σ_i d_i²` (flips only), the term that scrambles start B; the
-/// same as in `tests/validation_flips.rs`, so that B is the test's start.
-struct DegreeBias(f64);
-
-impl EnergyTerm for DegreeBias {
-    fn requirements(&self) -> Requirements {
-        Requirements::NONE
-    }
-    fn vertex_move(&self, _mesh: &Mesh, _mv: &VertexMove<'_>) -> Delta {
-        Delta::ZERO
-    }
-    fn bond_flip(&self, mesh: &Mesh, f: &BondFlip<'_>) -> Delta {
-        let d = |v: u32| mesh.degree(v as usize) as f64;
-        let change = 2.0 * (d(f.new[0]) + d(f.new[1]) - d(f.old[0]) - d(f.old[1])) + 4.0;
-        Delta::energy(-self.0 * change)
-    }
-}
-
-fn degree_histogram(mesh: &Mesh) -> Vec<f64> {
-    let mut h = vec![0.0; minicell::MAX_DEGREE + 1];
-    for v in 0..mesh.n_vertices() {
-        h[mesh.degree(v)] += 1.0;
-    }
-    h
-}
+use minicell::{builder, Engine, EngineConfig};
 
 fn main() {
     let nshell: usize = match std::env::args().nth(1) {
@@ -52,16 +31,12 @@ fn main() {
             std::process::exit(2)
         }),
     };
-    let start_a = builder::dipyramid(nshell).unwrap_or_else(|e| {
+    if let Err(e) = builder::dipyramid(nshell) {
         eprintln!("explore_flips: nshell = {nshell}: {e}");
         std::process::exit(2)
-    });
-    let start_b = {
-        let mut e = Engine::new(start_a.clone(), DegreeBias(0.4), EngineConfig::default()).unwrap();
-        let mut rng = Xoshiro256PlusPlus::seed_from_u64(99);
-        e.run(300, &mut rng);
-        e.mesh().clone()
-    };
+    }
+    // the test's starts, for this nshell
+    let (start_a, start_b) = (start_a(nshell), start_b(nshell));
     for (name, m) in [("A", start_a), ("B", start_b)] {
         let mut e = Engine::new(m, (), EngineConfig::default()).unwrap();
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(5);

@@ -19,93 +19,19 @@
 //! halves of the production (stationarity).
 mod common;
 
-use common::{chi2_pvalue, degree_histogram, mean, std_err};
-use minicell::rand_core::SeedableRng;
-use minicell::rand_xoshiro::Xoshiro256PlusPlus;
-use minicell::{builder, BondFlip, Delta, EnergyTerm, Engine, EngineConfig, Mesh, Requirements, VertexMove};
-
-/// `E = −λ Σ_i d_i²` (flips only): favours high-degree vertices.
-struct DegreeBias(f64);
-
-impl EnergyTerm for DegreeBias {
-    fn requirements(&self) -> Requirements {
-        Requirements::NONE
-    }
-    fn vertex_move(&self, _mesh: &Mesh, _mv: &VertexMove<'_>) -> Delta {
-        Delta::ZERO
-    }
-    fn bond_flip(&self, mesh: &Mesh, f: &BondFlip<'_>) -> Delta {
-        let d = |v: u32| mesh.degree(v as usize) as f64;
-        let change = 2.0 * (d(f.new[0]) + d(f.new[1]) - d(f.old[0]) - d(f.old[1])) + 4.0;
-        Delta::energy(-self.0 * change)
-    }
-    fn total(&self, mesh: &Mesh) -> Option<f64> {
-        Some(
-            -self.0
-                * (0..mesh.n_vertices())
-                    .map(|v| (mesh.degree(v) * mesh.degree(v)) as f64)
-                    .sum::<f64>(),
-        )
-    }
-}
+use common::flips::{compare, degree_fractions, format_fractions, start_a, start_b};
+use common::{chi2_pvalue, degree_histogram, std_err};
+use minicell::EngineConfig;
 
 const NSHELL: usize = 3; // N = 47
 
-fn start_a() -> Mesh {
-    builder::dipyramid(NSHELL).unwrap()
-}
-
-fn start_b() -> Mesh {
-    let mut e = Engine::new(start_a(), DegreeBias(0.4), EngineConfig::default()).unwrap();
-    let mut rng = Xoshiro256PlusPlus::seed_from_u64(99);
-    e.run(300, &mut rng);
-    e.mesh().clone()
-}
-
-/// Per-degree fractions of one run: (whole production, first half, second half).
-fn run(start: &Mesh, seed: u64, equil: u64, prod: u64, every: u64) -> [Vec<f64>; 3] {
-    let mut e = Engine::new(start.clone(), (), EngineConfig::default()).unwrap();
-    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
-    e.run(equil, &mut rng);
-    let n = e.mesh().n_vertices() as f64;
-    let mut halves = [vec![0.0; minicell::MAX_DEGREE + 1], vec![0.0; minicell::MAX_DEGREE + 1]];
-    let samples = prod / every;
-    for s in 0..samples {
-        e.run(every, &mut rng);
-        let h = degree_histogram(e.mesh());
-        let half = &mut halves[(2 * s / samples) as usize];
-        for (a, b) in half.iter_mut().zip(&h) {
-            *a += b / n / (samples / 2) as f64;
-        }
-    }
-    e.check_invariants().unwrap();
-    let whole = halves[0].iter().zip(&halves[1]).map(|(a, b)| 0.5 * (a + b)).collect();
-    let [a, b] = halves;
-    [whole, a, b]
-}
-
-/// χ² over degrees between two sets of independent per-run fractions
-/// (error of each mean from the run-to-run scatter); degrees with a mean
-/// fraction below `min` in both are skipped. Returns (χ², dof).
-fn compare(a: &[Vec<f64>], b: &[Vec<f64>], min: f64) -> (f64, usize) {
-    let mut chi2 = 0.0;
-    let mut dof = 0;
-    for d in 0..a[0].len() {
-        let xa: Vec<f64> = a.iter().map(|h| h[d]).collect();
-        let xb: Vec<f64> = b.iter().map(|h| h[d]).collect();
-        if mean(&xa) < min && mean(&xb) < min {
-            continue;
-        }
-        let var = std_err(&xa).powi(2) + std_err(&xb).powi(2);
-        chi2 += (mean(&xa) - mean(&xb)).powi(2) / var.max(1e-12);
-        dof += 1;
-    }
-    (chi2, dof)
+fn run(start: &minicell::Mesh, seed: u64, equil: u64, prod: u64, every: u64) -> [Vec<f64>; 3] {
+    degree_fractions(start, (), EngineConfig::default(), seed, equil, prod, every)
 }
 
 #[test]
 fn degree_distribution_is_stationary_and_independent_of_the_start() {
-    let (a0, b0) = (start_a(), start_b());
+    let (a0, b0) = (start_a(NSHELL), start_b(NSHELL));
     assert_eq!(a0.n_vertices(), b0.n_vertices());
     let ha = degree_histogram(&a0);
     let hb = degree_histogram(&b0);
@@ -126,20 +52,8 @@ fn degree_distribution_is_stationary_and_independent_of_the_start() {
         second.push(s);
         wb.push(w);
     }
-    let fmt = |w: &[Vec<f64>]| -> String {
-        (3..12)
-            .map(|d| {
-                format!(
-                    "{d}:{:.4}±{:.4}",
-                    mean(&w.iter().map(|h| h[d]).collect::<Vec<_>>()),
-                    std_err(&w.iter().map(|h| h[d]).collect::<Vec<_>>())
-                )
-            })
-            .collect::<Vec<_>>()
-            .join(" ")
-    };
-    println!("stationary from A: {}", fmt(&wa));
-    println!("stationary from B: {}", fmt(&wb));
+    println!("stationary from A: {}", format_fractions(&wa));
+    println!("stationary from B: {}", format_fractions(&wb));
     let (chi2, dof) = compare(&wa, &wb, 1e-3);
     let p = chi2_pvalue(chi2, dof);
     println!("A vs B: chi2 = {chi2:.2} / {dof}, p = {p:.3}");

@@ -59,8 +59,8 @@ pub mod order;
 pub mod term;
 
 pub use engine::{
-    Constraints, Displacement, Engine, EngineConfig, EngineError, EngineState, FlipOrder, MoveParams, MoveStats,
-    Outcome, Proposal, Stats, VertexOrder, REFRESH_SWEEPS,
+    CellPlan, CellTally, ChangeLog, Constraints, Displacement, Engine, EngineConfig, EngineError, EngineState,
+    FlipOrder, MoveParams, MoveStats, Outcome, PlanCell, Proposal, Schedule, Stats, VertexOrder, REFRESH_SWEEPS,
 };
 pub use error::{InvariantError, MeshError, ParamError};
 pub use geometry::{TriGeom, VertexGeom};

@@ -96,6 +96,15 @@ pub struct Requirements {
     /// deterministic by seed); otherwise it draws none and the stream is
     /// that of a scene without such a term.
     pub noise: bool,
+    /// Whether the term's price depends on a quantity of the whole mesh
+    /// (the enclosed volume, the total area), kept up to date through
+    /// [`EnergyTerm::commit`]. Such a term couples every move to every
+    /// other, so the checkerboard schedule refuses it
+    /// ([`Schedule::Checkerboard`](crate::Schedule::Checkerboard)). A term
+    /// that leaves this false promises that it prices a move from the
+    /// move's patch and the data of the moved, flipped or exchanged
+    /// vertices and their 1-rings alone.
+    pub global: bool,
 }
 
 impl Requirements {
@@ -104,6 +113,7 @@ impl Requirements {
         vertex_move: GeometryLevel::None,
         flip: GeometryLevel::None,
         noise: false,
+        global: false,
     };
 
     /// The larger requirement of both, per move type.
@@ -113,6 +123,7 @@ impl Requirements {
             vertex_move: self.vertex_move.max(other.vertex_move),
             flip: self.flip.max(other.flip),
             noise: self.noise || other.noise,
+            global: self.global || other.global,
         }
     }
 }

@@ -16,6 +16,7 @@
 )]
 
 pub mod error;
+pub mod parallel;
 pub mod placement;
 pub mod scene;
 pub mod terms;

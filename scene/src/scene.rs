@@ -9,7 +9,7 @@
 
 use std::path::{Path, PathBuf};
 
-use minicell::{Displacement, FlipOrder, MoveParams, VertexOrder};
+use minicell::{Displacement, FlipOrder, MoveParams, Schedule, VertexOrder};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
@@ -194,6 +194,11 @@ pub struct MovesSpec {
     /// Renumber the mesh along a Hilbert curve every this many sweeps
     /// (default 0: never).
     pub renumber_every: Option<u64>,
+    /// "serial" (default, the paper's sweep) or "checkerboard" (cubes that
+    /// can run on several threads, `run.threads`; MODEL.md §4.5).
+    pub schedule: Option<String>,
+    /// Side of the checkerboard's cubes in l_min (default: 4 · max_bond_length).
+    pub cell_width: Option<f64>,
 }
 
 /// `[run]`.
@@ -211,6 +216,9 @@ pub struct RunSpec {
     pub fix_com_xy: Option<bool>,
     /// Check every invariant at every frame (also `--check-invariants`).
     pub check_invariants: Option<bool>,
+    /// Threads for the checkerboard schedule (default 1; 0: one per core).
+    /// The trajectory does not depend on it.
+    pub threads: Option<usize>,
 }
 
 /// One `[[stage]]`.
@@ -544,6 +552,10 @@ pub struct Scene {
     pub snapshot_every: u64,
     /// Full invariant check at every frame.
     pub check_invariants: bool,
+    /// Threads for the checkerboard schedule (`None`: 1; `Some(0)`: one per
+    /// core). Not part of the physics: any value gives the same trajectory.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub threads: Option<usize>,
     /// The stages (at least one).
     pub stages: Vec<Stage>,
 }
@@ -580,6 +592,16 @@ pub struct MovesResolved {
     /// Sweeps between spatial renumberings (0: never).
     #[serde(default)]
     pub renumber_every: u64,
+    /// The checkerboard schedule (`moves.schedule = "checkerboard"`).
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub checkerboard: bool,
+    /// Side of its cubes (0: the smallest allowed, 4 · l_max).
+    #[serde(default, skip_serializing_if = "is_zero_f64")]
+    pub cell_width: f64,
+}
+
+fn is_zero_f64(x: &f64) -> bool {
+    *x == 0.0
 }
 
 impl MovesResolved {
@@ -606,6 +628,12 @@ impl MovesResolved {
             } else {
                 FlipOrder::Random
             },
+            schedule: if self.checkerboard {
+                Schedule::Checkerboard
+            } else {
+                Schedule::Serial
+            },
+            cell_width: self.cell_width,
         }
     }
 }
@@ -907,7 +935,45 @@ fn resolve(path: &Path, f: SceneFile, host: bool) -> Result<Scene> {
         sequential_flips: flip_order == "sequential",
         interleaved_flips: flip_order == "interleaved",
         renumber_every: m.renumber_every.unwrap_or(0),
+        checkerboard: match m.schedule.as_deref() {
+            Some(s) => cx.choice("moves.schedule", s, &["serial", "checkerboard"])? == "checkerboard",
+            None => false,
+        },
+        cell_width: 0.0,
     };
+    let mut moves = moves;
+    if let Some(w) = m.cell_width {
+        let lo = 4.0 * moves.max_bond_length;
+        if !moves.checkerboard {
+            return Err(cx.range(
+                "moves.cell_width",
+                w,
+                "only with moves.schedule = \"checkerboard\" (the serial schedule has no cubes)",
+            ));
+        }
+        moves.cell_width = cx.finite(
+            "moves.cell_width",
+            w,
+            w >= lo,
+            &format!("≥ 4 · max_bond_length = {lo} (cubes of one colour must not share a 2-ring)"),
+        )?;
+    }
+    if moves.checkerboard {
+        if moves.random_order {
+            return Err(cx.range(
+                "moves.vertex_order",
+                "\"random\"",
+                "\"sequential\" with moves.schedule = \"checkerboard\" (each cube tries its vertices in index order)",
+            ));
+        }
+        if flip_order != "random" {
+            return Err(cx.range(
+                "moves.flip_order",
+                format!("\"{flip_order}\""),
+                "\"random\" with moves.schedule = \"checkerboard\" (each cube proposes its own flips)",
+            ));
+        }
+    }
 
     let bound = no_tunnelling_step(moves.max_bond_length);
     if !(moves.step_size < bound) {
@@ -931,6 +997,18 @@ fn resolve(path: &Path, f: SceneFile, host: bool) -> Result<Scene> {
         return Err(cx.range("run.snapshot_every", 0, "≥ 1 (frames)"));
     }
     let fix = r.fix_com_xy.unwrap_or(false);
+    if let Some(t) = r.threads {
+        if t != 1 && !moves.checkerboard {
+            return Err(cx.range(
+                "run.threads",
+                t,
+                "1 unless moves.schedule = \"checkerboard\" (the serial schedule runs on one thread)",
+            ));
+        }
+        if t > 1024 {
+            return Err(cx.range("run.threads", t, "0 (one per core) ..= 1024"));
+        }
+    }
 
     let mut stages = Vec::new();
     if f.stages.is_empty() {
@@ -999,6 +1077,18 @@ fn resolve(path: &Path, f: SceneFile, host: bool) -> Result<Scene> {
                 path.display()
             )));
         }
+        let p = &s.physics;
+        let global = [
+            (p.volume.is_some(), "a volume constraint"),
+            (p.area.is_some(), "a total-area constraint"),
+            (p.force_balance_z, "force_balance_z"),
+        ];
+        if let Some((_, what)) = global.iter().find(|g| moves.checkerboard && g.0) {
+            return Err(Error::input(format!(
+                "{}: moves.schedule = \"checkerboard\" cannot be combined with {what} ({where_}): its price depends on the whole vesicle, which couples every cube to every other (use the serial schedule)",
+                path.display()
+            )));
+        }
     }
 
     let mut scene = Scene {
@@ -1016,6 +1106,7 @@ fn resolve(path: &Path, f: SceneFile, host: bool) -> Result<Scene> {
         frame_sweeps,
         snapshot_every,
         check_invariants: r.check_invariants.unwrap_or(false),
+        threads: r.threads,
         stages,
     };
     if let Some(h) = f.substrate.height {

@@ -169,6 +169,7 @@ mod tests {
             vertex_move: GeometryLevel::Patch,
             flip: GeometryLevel::None,
             noise: false,
+            global: false,
         });
         assert!(!s.contains("Patch") && !s.contains('{'), "{s}");
         assert!(s.contains("moved vertex and its neighbours"), "{s}");
@@ -177,6 +178,7 @@ mod tests {
             vertex_move: GeometryLevel::MovedVertex,
             flip: GeometryLevel::Patch,
             noise: true,
+            global: false,
         });
         assert!(m.contains("one extra random draw"), "{m}");
         assert!(

@@ -729,6 +729,7 @@ pub fn stats_since(now: &Stats, before: &Stats) -> Stats {
         flip: d(&now.flip, &before.flip),
         flip_degree_cap: now.flip_degree_cap - before.flip_degree_cap,
         exchange: d(&now.exchange, &before.exchange),
+        cell_exits: now.cell_exits - before.cell_exits,
     }
 }
 

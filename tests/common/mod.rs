@@ -8,6 +8,7 @@
 //! crate), so each piece has its own test in the `validation_*` files.
 #![allow(dead_code)]
 
+pub mod flips;
 pub mod identity_system;
 
 use minicell::rand_core::Rng;

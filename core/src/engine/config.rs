@@ -52,6 +52,30 @@ pub enum FlipOrder {
     Interleaved,
 }
 
+/// How the trials of a sweep are arranged in space and time.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub enum Schedule {
+    /// One sequence of trials over the whole mesh: the vertex trials in
+    /// [`MoveParams::vertex_order`], then the flips in
+    /// [`MoveParams::flip_order`] (the paper's sweep).
+    #[default]
+    Serial,
+    /// The checkerboard schedule ([`Engine::sweep`](super::Engine::sweep),
+    /// MODEL.md §4.5): space is cut into cubes of side
+    /// [`MoveParams::cell_width`] under a grid offset drawn every sweep,
+    /// the cubes are coloured by the parity of their three grid
+    /// coordinates, and the eight colours take turns. Within a cube the
+    /// vertices are tried in index order (a trial that would leave the cube
+    /// is refused), then `flips_per_vertex · n` flips and
+    /// `exchanges_per_vertex · n` exchanges of bonds proposed from the
+    /// cube's `n` vertices. Cubes of one colour are too far apart for their
+    /// moves to read what another writes, so they can run in any order or
+    /// at once: the trajectory is the same for any number of threads, and
+    /// each cube draws from its own random stream.
+    Checkerboard,
+}
+
 /// Move-set parameters.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -75,6 +99,38 @@ pub struct MoveParams {
     /// Which bonds the flip trials pick.
     #[cfg_attr(feature = "serde", serde(default))]
     pub flip_order: FlipOrder,
+    /// How a sweep's trials are arranged. The checkerboard schedule replaces
+    /// `vertex_order` and `flip_order`, which must keep their defaults.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub schedule: Schedule,
+    /// Side of the checkerboard's cubes, in `l_min`; 0 (the default) takes
+    /// the smallest side that keeps cubes of one colour independent,
+    /// `4 · max_bond` ([`MoveParams::min_cell_width`]). Larger cubes refuse
+    /// fewer vertex trials at their faces and leave fewer cubes to share
+    /// among threads.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub cell_width: f64,
+}
+
+impl MoveParams {
+    /// The smallest side of a checkerboard cube for hard constraints `c`:
+    /// `4 · max_bond`. A move made from a cube touches vertices at most one
+    /// bond away from it (a flip's quadrilateral) and reads or writes data
+    /// of their 1-rings; two such moves from cubes more than `4 · max_bond`
+    /// apart therefore share nothing (MODEL.md §4.5).
+    pub fn min_cell_width(c: &Constraints) -> f64 {
+        4.0 * c.max_bond
+    }
+
+    /// The side of the checkerboard's cubes in use (`cell_width`, or the
+    /// smallest allowed side when it is 0).
+    pub fn effective_cell_width(&self, c: &Constraints) -> f64 {
+        if self.cell_width == 0.0 {
+            Self::min_cell_width(c)
+        } else {
+            self.cell_width
+        }
+    }
 }
 
 impl Default for MoveParams {
@@ -86,6 +142,8 @@ impl Default for MoveParams {
             flips_per_vertex: 3.0,
             exchanges_per_vertex: 0.0,
             flip_order: FlipOrder::Random,
+            schedule: Schedule::Serial,
+            cell_width: 0.0,
         }
     }
 }
@@ -174,6 +232,30 @@ impl EngineConfig {
         if let Some(w) = c.wall {
             if !w.is_finite() {
                 return err("wall", w, "a finite height");
+            }
+        }
+        if m.schedule == Schedule::Checkerboard {
+            let lo = MoveParams::min_cell_width(c);
+            if !(m.cell_width == 0.0 || (m.cell_width >= lo && m.cell_width.is_finite())) {
+                return err(
+                    "cell_width",
+                    m.cell_width,
+                    "0 (automatic) or a finite side >= 4 * max_bond",
+                );
+            }
+            if m.vertex_order != VertexOrder::Sequential {
+                return err(
+                    "vertex_order",
+                    1.0,
+                    "sequential with the checkerboard schedule (it orders the trials itself)",
+                );
+            }
+            if m.flip_order != FlipOrder::Random {
+                return err(
+                    "flip_order",
+                    1.0,
+                    "random with the checkerboard schedule (it proposes the flips itself)",
+                );
             }
         }
         // A jump longer than 2·sqrt(d_min² − l_max²/3) can carry a vertex

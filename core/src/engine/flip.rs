@@ -8,12 +8,12 @@ use super::*;
 /// which a by-value return would copy twice per trial.
 #[derive(Clone)]
 pub(super) struct FlipTrial {
-    i: u32,
-    k: u32,
-    m: u32,
-    p: u32,
-    t1: u32,
-    t2: u32,
+    pub(super) i: u32,
+    pub(super) k: u32,
+    pub(super) m: u32,
+    pub(super) p: u32,
+    pub(super) t1: u32,
+    pub(super) t2: u32,
     tri_a: [u32; 3],
     tri_b: [u32; 3],
     geom_a: TriGeom,
@@ -182,7 +182,7 @@ impl<T: EnergyTerm> Engine<T> {
 
     /// Prices flipping bond `b` with the engine's own trial buffers.
     #[inline]
-    fn flip_price_here(&mut self, b: usize, capped: &mut bool) -> Result<Delta, (Outcome, Delta)> {
+    pub(super) fn flip_price_here(&mut self, b: usize, capped: &mut bool) -> Result<Delta, (Outcome, Delta)> {
         Self::flip_price(
             &self.mesh,
             &self.config.constraints,
@@ -246,7 +246,7 @@ impl<T: EnergyTerm> Engine<T> {
     /// Applies a priced flip (trial state in `self.flip`): completes the
     /// patch, lets the terms commit, rewrites rings, triangles, bonds and
     /// caches, adds the price to the energy sums.
-    fn commit_flip(&mut self, b: usize, delta: Delta) {
+    pub(super) fn commit_flip(&mut self, b: usize, delta: Delta) {
         if self.scratch.patch_len == 0 {
             Self::flip_patch(&self.mesh, &self.flip, &mut self.scratch);
         }

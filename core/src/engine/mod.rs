@@ -29,6 +29,7 @@
 //! order (or at random vertices, [`VertexOrder::Random`]), then `3N` flip
 //! trials on uniformly drawn bonds, then the optional protein exchanges.
 
+mod checkerboard;
 mod config;
 mod exchange;
 mod flip;
@@ -47,7 +48,8 @@ use crate::term::{
     BondFlip, Change, Delta, EnergyTerm, GeometryLevel, PatchVertex, ProteinExchange, Requirements, VertexMove,
 };
 
-pub use config::{Constraints, Displacement, EngineConfig, FlipOrder, MoveParams, VertexOrder};
+pub use checkerboard::{CellPlan, CellTally, ChangeLog, PlanCell};
+pub use config::{Constraints, Displacement, EngineConfig, FlipOrder, MoveParams, Schedule, VertexOrder};
 use flip::FlipTrial;
 pub use stats::{MoveStats, Outcome, Proposal, Stats};
 
@@ -214,6 +216,8 @@ pub struct Engine<T> {
     /// ([`Engine::refresh_caches`]): they bound the round-off the
     /// incremental neighbour updates can collect.
     unrefreshed_moves: u64,
+    /// The checkerboard schedule's filing, reused from sweep to sweep.
+    plan: CellPlan,
 }
 
 impl<T: EnergyTerm> Engine<T> {
@@ -241,7 +245,9 @@ impl<T: EnergyTerm> Engine<T> {
             scratch: Scratch::new(),
             flip: FlipTrial::new(),
             unrefreshed_moves: 0,
+            plan: CellPlan::new(),
         };
+        e.check_schedule()?;
         e.check_invariants()?;
         Ok(e)
     }
@@ -289,13 +295,24 @@ impl<T: EnergyTerm> Engine<T> {
 
     /// Mutable access to the terms (e.g. to switch shear on between stages).
     /// The geometry requirements are re-read afterwards.
+    ///
+    /// # Panics
+    /// Under the checkerboard schedule, if the terms come to depend on the
+    /// whole mesh ([`Requirements::global`]).
     pub fn with_terms_mut<F: FnOnce(&mut T)>(&mut self, f: F) {
         f(&mut self.terms);
         self.req = self.terms.requirements();
         self.terms.sync(&self.mesh);
+        if let Err(e) = self.check_schedule() {
+            panic!("{e}");
+        }
     }
 
     /// Replaces the terms, keeping the mesh, counters and sweep count.
+    ///
+    /// # Panics
+    /// Under the checkerboard schedule, if the new terms depend on the whole
+    /// mesh ([`Requirements::global`]).
     pub fn replace_terms<U: EnergyTerm>(self, terms: U) -> Engine<U> {
         let req = terms.requirements();
         let mut terms = terms;
@@ -313,7 +330,32 @@ impl<T: EnergyTerm> Engine<T> {
             scratch: self.scratch,
             flip: self.flip,
             unrefreshed_moves: self.unrefreshed_moves,
+            plan: self.plan,
         }
+        .schedule_checked()
+    }
+
+    /// Refuses terms whose price depends on the whole mesh under the
+    /// checkerboard schedule ([`Requirements::global`]).
+    fn check_schedule(&self) -> Result<(), ParamError> {
+        if self.config.moves.schedule == Schedule::Checkerboard && self.req.global {
+            return Err(ParamError {
+                name: "schedule",
+                value: 1.0,
+                allowed: "serial with a term that depends on the whole mesh (a volume or total-area \
+                          constraint, balanced forces): the checkerboard schedule needs local terms",
+            });
+        }
+        Ok(())
+    }
+
+    /// `self`, after [`Self::check_schedule`] (for the methods that swap
+    /// terms and cannot return an error).
+    fn schedule_checked(self) -> Self {
+        if let Err(e) = self.check_schedule() {
+            panic!("{e}");
+        }
+        self
     }
 
     /// The configuration.
@@ -327,7 +369,11 @@ impl<T: EnergyTerm> Engine<T> {
         let mut c = self.config;
         c.moves = moves;
         c.validate()?;
-        self.config = c;
+        let old = core::mem::replace(&mut self.config, c);
+        if let Err(e) = self.check_schedule() {
+            self.config = old;
+            return Err(e);
+        }
         Ok(())
     }
 
@@ -472,9 +518,14 @@ impl<T: EnergyTerm> Engine<T> {
         libm::round(self.config.moves.exchanges_per_vertex * self.mesh.n_vertices() as f64) as usize
     }
 
-    /// One MC sweep (MODEL.md §4.4). Ends by re-syncing the terms'
+    /// One MC sweep (MODEL.md §4.4, or §4.5 under
+    /// [`Schedule::Checkerboard`]). Ends by re-syncing the terms'
     /// incremental state ([`EnergyTerm::sync`]).
     pub fn sweep<R: Rng + ?Sized>(&mut self, rng: &mut R) {
+        if self.config.moves.schedule == Schedule::Checkerboard {
+            self.sweep_cells(rng);
+            return;
+        }
         let n = self.mesh.n_vertices();
         let nb = self.mesh.n_bonds();
         if self.config.moves.flip_order == FlipOrder::Interleaved {
@@ -521,6 +572,12 @@ impl<T: EnergyTerm> Engine<T> {
             let b = uniform_index(rng, nb);
             self.try_exchange(b, rng);
         }
+        self.end_of_sweep();
+    }
+
+    /// What ends every sweep: the count, the terms' re-sync or the periodic
+    /// re-sum, re-centring and renumbering when they are due.
+    fn end_of_sweep(&mut self) {
         self.sweeps += 1;
         if self.sweeps % REFRESH_SWEEPS == 0 {
             self.refresh_caches();

@@ -56,6 +56,30 @@ pub struct Stats {
     /// Protein exchanges (a draw of a bond that is not protein–bare counts
     /// as invalid).
     pub exchange: MoveStats,
+    /// Trials of the checkerboard schedule refused at their cube: a vertex
+    /// trial whose new position lies outside the vertex's cube, or a flip
+    /// whose new bond has no endpoint in the cube (its reverse could not be
+    /// proposed there). Included in `vertex.invalid` and `flip.invalid`.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub cell_exits: u64,
+}
+
+impl Stats {
+    /// Adds the counters of `o` to these.
+    pub fn add(&mut self, o: &Stats) {
+        for (a, b) in [
+            (&mut self.vertex, &o.vertex),
+            (&mut self.flip, &o.flip),
+            (&mut self.exchange, &o.exchange),
+        ] {
+            a.attempted += b.attempted;
+            a.accepted += b.accepted;
+            a.invalid += b.invalid;
+            a.forbidden += b.forbidden;
+        }
+        self.flip_degree_cap += o.flip_degree_cap;
+        self.cell_exits += o.cell_exits;
+    }
 }
 
 /// What happened to one trial.

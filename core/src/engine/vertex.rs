@@ -203,7 +203,7 @@ impl<T: EnergyTerm> Engine<T> {
     }
 
     #[inline]
-    fn vertex_decide<R: Rng + ?Sized>(&mut self, i: usize, d: &Vec3, rng: &mut R) -> Outcome {
+    pub(super) fn vertex_decide<R: Rng + ?Sized>(&mut self, i: usize, d: &Vec3, rng: &mut R) -> Outcome {
         let new = self.mesh.pos[i] + d;
         // Drawn before any test, so that the stream does not depend on
         // whether the move is valid.

@@ -138,6 +138,7 @@ impl EnergyTerm for SurfaceTension {
             vertex_move: GeometryLevel::Patch,
             flip: GeometryLevel::Patch,
             noise: false,
+            global: false,
         }
     }
 

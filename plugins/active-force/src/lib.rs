@@ -195,6 +195,7 @@ impl EnergyTerm for ActiveForce {
             vertex_move: self.timing.level(),
             flip: GeometryLevel::None,
             noise: self.noise_sd > 0.0,
+            global: false,
         }
     }
 

@@ -59,6 +59,7 @@ const PATCH: Requirements = Requirements {
     vertex_move: GeometryLevel::Patch,
     flip: GeometryLevel::Patch,
     noise: false,
+    global: false,
 };
 
 fn check(name: &'static str, value: f64, ok: bool, allowed: &'static str) -> Result<(), ParamError> {
@@ -121,7 +122,8 @@ impl EnergyTerm for AreaConstraint {
     }
 
     fn requirements(&self) -> Requirements {
-        PATCH
+        // the price depends on the total area
+        Requirements { global: true, ..PATCH }
     }
 
     #[inline]

@@ -147,6 +147,8 @@ impl EnergyTerm for BalancedActiveForce {
             vertex_move: self.timing.level(),
             flip: GeometryLevel::None,
             noise: false,
+            // the compensating force depends on every protein's normal
+            global: true,
         }
     }
 

@@ -174,6 +174,7 @@ impl EnergyTerm for Bending {
             vertex_move: GeometryLevel::Patch,
             flip: GeometryLevel::Patch,
             noise: false,
+            global: false,
         }
     }
 

@@ -307,6 +307,7 @@ impl EnergyTerm for Substrate {
             vertex_move: GeometryLevel::None,
             flip: GeometryLevel::None,
             noise: false,
+            global: false,
         }
     }
 

@@ -205,6 +205,7 @@ impl EnergyTerm for Shear {
             vertex_move: self.timing.level(),
             flip: GeometryLevel::None,
             noise: false,
+            global: false,
         }
     }
 

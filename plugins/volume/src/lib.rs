@@ -196,7 +196,11 @@ impl EnergyTerm for VolumeConstraint {
     }
 
     fn requirements(&self) -> Requirements {
-        Requirements::NONE
+        // the price depends on the enclosed volume
+        Requirements {
+            global: true,
+            ..Requirements::NONE
+        }
     }
 
     #[inline]
