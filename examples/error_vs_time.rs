@@ -9,7 +9,7 @@
 //! cargo run --release --example error_vs_time -- termcost OUT.csv REPEATS
 //! cargo run --release --example error_vs_time -- analyse SERIES.csv SCENE DISCARD OUTDIR N
 //! cargo run --release --example error_vs_time -- trials SCENE RELAX NV NF [NSHELL]
-//! cargo run --release --example error_vs_time -- schedules OUT.csv SCENE NSHELL EQUIL SWEEPS EVERY SEEDS [coherent|interleaved]
+//! cargo run --release --example error_vs_time -- schedules OUT.csv SCENE NSHELL EQUIL SWEEPS EVERY SEEDS [coherent|interleaved|checkerboard]
 //! ```
 //!
 //! SCENE: `none`, `bending`, `adhered`, `adhered_shear`, `polar`, `polar_shear`
@@ -737,9 +737,11 @@ fn schedules(args: &[String]) {
     let every: u64 = args[5].parse().unwrap();
     let seeds: u64 = args[6].parse().unwrap();
     let (other, label) = match args.get(7).map(String::as_str) {
-        None | Some("coherent") => (minicell::FlipOrder::Sequential, "coherent"),
-        Some("interleaved") => (minicell::FlipOrder::Interleaved, "interleaved"),
-        Some(x) => panic!("unknown schedule {x} (coherent | interleaved)"),
+        None | Some("coherent") => (Some(minicell::FlipOrder::Sequential), "coherent"),
+        Some("interleaved") => (Some(minicell::FlipOrder::Interleaved), "interleaved"),
+        // the paper's orders under the checkerboard schedule
+        Some("checkerboard") => (None, "checkerboard"),
+        Some(x) => panic!("unknown schedule {x} (coherent | interleaved | checkerboard)"),
     };
     let names = ["W_b", "area", "volume", "vertex_acceptance", "flip_acceptance"];
     let mut csv = String::from("schedule,observable,mean,sem,seeds,sweeps_per_seed\n");
@@ -747,7 +749,12 @@ fn schedules(args: &[String]) {
     for coherent in [false, true] {
         let mut per_seed: Vec<[f64; 5]> = Vec::new();
         for seed in 0..seeds {
-            let (mut e, mut rng, _) = scene_engine_with(scene, nshell, 1000 + seed, coherent.then_some(other));
+            let (mut e, mut rng, _) = scene_engine_with(scene, nshell, 1000 + seed, other.filter(|_| coherent));
+            if coherent && other.is_none() {
+                let mut m = e.config().moves;
+                m.schedule = minicell::Schedule::Checkerboard;
+                e.set_moves(m).unwrap();
+            }
             e.run(equil, &mut rng);
             e.reset_stats();
             let mut series: [Vec<f64>; 3] = Default::default();
@@ -819,7 +826,7 @@ fn main() {
         Some("speed") if args.len() >= 5 => speed(&args[1..]),
         Some("schedules") if args.len() == 8 || args.len() == 9 => schedules(&args[1..]),
         _ => {
-            eprintln!("usage: error_vs_time stat SCENE EQUIL SWEEPS EVERY OUTDIR [NSHELL] | disc OUTDIR | drift SCENE NSHELL SWEEPS OUTDIR | speed OUT.csv SECONDS REPEATS SCENE[:NSHELL[:RELAX[:SCHEDULE]]]... | termcost OUT.csv REPEATS | analyse SERIES.csv SCENE DISCARD OUTDIR N | trials SCENE RELAX NV NF [NSHELL] | schedules OUT.csv SCENE NSHELL EQUIL SWEEPS EVERY SEEDS [coherent|interleaved]");
+            eprintln!("usage: error_vs_time stat SCENE EQUIL SWEEPS EVERY OUTDIR [NSHELL] | disc OUTDIR | drift SCENE NSHELL SWEEPS OUTDIR | speed OUT.csv SECONDS REPEATS SCENE[:NSHELL[:RELAX[:SCHEDULE]]]... | termcost OUT.csv REPEATS | analyse SERIES.csv SCENE DISCARD OUTDIR N | trials SCENE RELAX NV NF [NSHELL] | schedules OUT.csv SCENE NSHELL EQUIL SWEEPS EVERY SEEDS [coherent|interleaved|checkerboard]");
             std::process::exit(2);
         }
     }

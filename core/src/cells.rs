@@ -20,7 +20,7 @@ const NONE: u32 = u32::MAX;
 /// self-avoidance query): the same value as `libm::floor(u) as i64`
 /// (saturating, NaN → 0) for every input.
 #[inline(always)]
-fn floor_i64(u: f64) -> i64 {
+pub(crate) fn floor_i64(u: f64) -> i64 {
     let t = u as i64;
     if (t as f64) > u {
         t.saturating_sub(1)

@@ -3,145 +3,279 @@
 //! The kernel knows no threads: it offers the cube step of the checkerboard
 //! schedule ([`Engine::run_cell`]) and the means to carry one copy's
 //! changes over to another ([`ChangeLog`], [`Engine::apply_change_log`]).
-//! [`Threads`] runs the cubes of each colour on a rayon pool: thread 0
-//! works on the caller's engine, every other thread on its own copy; after
-//! each colour every copy takes over the others' changes. Cubes of one
-//! colour never touch the same data, and each draws from its own stream, so
-//! the result is the caller's engine after the same sweeps on one thread,
-//! bit for bit, whatever the number of threads or the order the cubes ran.
+//! [`Threads`] runs the cubes of each colour on `T` threads: thread 0 works
+//! on the caller's engine, every other thread on its own copy; after each
+//! colour every copy takes over the others' changes. Cubes of one colour
+//! never touch the same data, and each draws from its own stream, so the
+//! result is the caller's engine after the same sweeps on one thread, bit
+//! for bit, whatever the number of threads or the order the cubes ran.
+//!
+//! **Why not a task pool.** A sweep has 18 points where every thread waits
+//! for the others (per colour: the cubes done, the logs applied; the plan;
+//! the end). A first version spawned each colour's work on a rayon pool;
+//! its idle workers fall asleep between colours and take tens of
+//! microseconds to wake on this project's virtual machines, which cost
+//! 10 – 15 % of a sweep of 12 502 vertices. The threads here stay awake for
+//! a whole [`Threads::run_while`] call and meet at a spinning barrier (they
+//! yield to the operating system after a few thousand spins, so an
+//! oversubscribed machine still makes progress). Threads are therefore only
+//! worth it on cores nothing else uses.
 //!
 //! A copy costs one engine's memory per extra thread. The copies are made
-//! afresh at the start of every [`Threads::run`], so whatever the caller did
-//! to its engine between two calls is taken over.
+//! afresh at the start of every [`Threads::run`] or [`Threads::run_while`],
+//! so whatever the caller did to its engine between two calls is taken
+//! over.
 
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::{RwLock, RwLockReadGuard, RwLockWriteGuard};
 
 use minicell::rand_core::Rng;
 use minicell::{CellPlan, CellTally, ChangeLog, EnergyTerm, Engine, Schedule};
 
-/// A pool of threads for checkerboard sweeps.
+/// Threads for checkerboard sweeps.
 pub struct Threads<T> {
-    pool: Option<rayon::ThreadPool>,
+    threads: usize,
     copies: Vec<Engine<T>>,
-    logs: Vec<ChangeLog>,
     plan: CellPlan,
+    logs: Vec<ChangeLog>,
     tallies: Vec<CellTally>,
 }
 
 impl<T: EnergyTerm + Clone + Send + Sync> Threads<T> {
-    /// A pool of `threads` threads (0: one per available core). One thread
-    /// runs the sweeps on the caller's thread with no pool at all.
-    pub fn new(threads: usize) -> std::result::Result<Self, rayon::ThreadPoolBuildError> {
+    /// `threads` threads (0: one per available core); one thread runs the
+    /// sweeps on the caller's thread alone.
+    pub fn new(threads: usize) -> Self {
         let threads = if threads == 0 {
             std::thread::available_parallelism().map_or(1, |n| n.get())
         } else {
             threads
         };
-        let pool = if threads > 1 {
-            Some(rayon::ThreadPoolBuilder::new().num_threads(threads).build()?)
-        } else {
-            None
-        };
-        Ok(Threads {
-            pool,
+        Threads {
+            threads,
             copies: Vec::new(),
-            logs: (0..threads).map(|_| ChangeLog::new()).collect(),
             plan: CellPlan::new(),
+            logs: Vec::new(),
             tallies: Vec::new(),
-        })
+        }
     }
 
     /// The number of threads.
     pub fn threads(&self) -> usize {
-        self.logs.len()
+        self.threads
     }
 
     /// Runs `n` sweeps of `engine`, drawing from `rng` exactly as
     /// [`Engine::run`] does. Under the serial schedule, or with one thread,
     /// it is [`Engine::run`]; under the checkerboard schedule the cubes of
     /// each colour are shared among the threads.
-    pub fn run<R: Rng + Send + ?Sized>(&mut self, engine: &mut Engine<T>, n: u64, rng: &mut R) {
-        let Some(pool) = self.pool.as_ref() else {
-            engine.run(n, rng);
-            return;
-        };
-        if engine.config().moves.schedule != Schedule::Checkerboard || n == 0 {
-            engine.run(n, rng);
-            return;
+    pub fn run<R: Rng + ?Sized>(&mut self, engine: &mut Engine<T>, n: u64, rng: &mut R) {
+        self.run_while(engine, n, rng, |_| true);
+    }
+
+    /// [`Self::run`] that asks `more` after every sweep whether to go on
+    /// (a host's progress display and interrupt check); returns the sweeps
+    /// made. The copies are taken once per call, so a host that stops for
+    /// its outputs every few thousand sweeps pays for them once per stop.
+    ///
+    /// # Panics
+    /// If a thread cannot be started, or a sweep panics on any thread.
+    pub fn run_while<R, F>(&mut self, engine: &mut Engine<T>, n: u64, rng: &mut R, mut more: F) -> u64
+    where
+        R: Rng + ?Sized,
+        F: FnMut(&Engine<T>) -> bool,
+    {
+        if self.threads == 1 || engine.config().moves.schedule != Schedule::Checkerboard {
+            for k in 0..n {
+                engine.sweep(rng);
+                if !more(engine) {
+                    return k + 1;
+                }
+            }
+            return n;
         }
-        let extra = self.logs.len() - 1;
+        if n == 0 {
+            return 0;
+        }
         self.copies.clear();
-        self.copies.extend((0..extra).map(|_| engine.clone()));
-        let (plan, tallies, logs, copies) = (&mut self.plan, &mut self.tallies, &mut self.logs, &mut self.copies);
-        pool.install(|| {
-            for _ in 0..n {
-                engine.plan_cell_sweep(plan, rng);
-                tallies.clear();
-                tallies.resize(plan.n_cells(), CellTally::default());
-                for colour in 0..8 {
-                    let cells = plan.colour_cells(colour);
-                    if cells.is_empty() {
-                        continue;
+        self.copies.extend((1..self.threads).map(|_| engine.clone()));
+        let shared = Shared {
+            plan: RwLock::new(std::mem::take(&mut self.plan)),
+            logs: (0..self.threads)
+                .map(|k| RwLock::new(self.logs.get_mut(k).map(std::mem::take).unwrap_or_default()))
+                .collect(),
+            tallies: RwLock::new(std::mem::take(&mut self.tallies)),
+            next: std::array::from_fn(|_| AtomicUsize::new(0)),
+            barrier: Barrier::new(self.threads),
+            stop: AtomicBool::new(false),
+        };
+        let mut done = 0;
+        std::thread::scope(|s| {
+            for (k, copy) in self.copies.iter_mut().enumerate() {
+                let shared = &shared;
+                std::thread::Builder::new()
+                    .name(format!("minicell-cubes-{}", k + 1))
+                    .spawn_scoped(s, move || {
+                        let _guard = PoisonOnPanic(&shared.barrier);
+                        while shared.wait_for_plan() {
+                            shared.sweep_share(k + 1, copy);
+                        }
+                    })
+                    .unwrap_or_else(|e| panic!("cannot start a checkerboard thread: {e}"));
+            }
+            let _guard = PoisonOnPanic(&shared.barrier);
+            loop {
+                {
+                    let mut plan = write(&shared.plan);
+                    engine.plan_cell_sweep(&mut plan, rng);
+                    for (colour, next) in shared.next.iter().enumerate() {
+                        next.store(plan.colour_cells(colour).start, Ordering::Relaxed);
                     }
-                    run_colour(engine, copies, logs, plan, cells);
-                    for log in logs.iter() {
-                        for &(c, t) in log.tallies() {
+                    let mut tallies = write(&shared.tallies);
+                    tallies.clear();
+                    tallies.resize(plan.n_cells(), CellTally::default());
+                }
+                if !shared.wait_for_plan() {
+                    break;
+                }
+                shared.sweep_share(0, engine);
+                done += 1;
+                if done == n || !more(engine) {
+                    shared.stop.store(true, Ordering::Relaxed);
+                    shared.wait_for_plan();
+                    break;
+                }
+            }
+        });
+        self.plan = shared.plan.into_inner().unwrap_or_else(|e| e.into_inner());
+        self.tallies = shared.tallies.into_inner().unwrap_or_else(|e| e.into_inner());
+        self.logs = shared
+            .logs
+            .into_iter()
+            .map(|l| l.into_inner().unwrap_or_else(|e| e.into_inner()))
+            .collect();
+        done
+    }
+}
+
+/// What the threads of one call share.
+struct Shared {
+    plan: RwLock<CellPlan>,
+    logs: Vec<RwLock<ChangeLog>>,
+    tallies: RwLock<Vec<CellTally>>,
+    /// Per colour: the next cube to take.
+    next: [AtomicUsize; 8],
+    barrier: Barrier,
+    stop: AtomicBool,
+}
+
+impl Shared {
+    /// Waits until thread 0 has planned the next sweep; false when there is
+    /// none.
+    fn wait_for_plan(&self) -> bool {
+        self.barrier.wait();
+        !self.stop.load(Ordering::Relaxed)
+    }
+
+    /// Thread `k`'s part of one sweep on its copy `e`.
+    fn sweep_share<T: EnergyTerm>(&self, k: usize, e: &mut Engine<T>) {
+        {
+            let plan = read(&self.plan);
+            for colour in 0..8 {
+                let cells = plan.colour_cells(colour);
+                if cells.is_empty() {
+                    continue;
+                }
+                {
+                    let mut log = write(&self.logs[k]);
+                    log.clear();
+                    loop {
+                        let c = self.next[colour].fetch_add(1, Ordering::Relaxed);
+                        if c >= cells.end {
+                            break;
+                        }
+                        e.run_cell(&plan, c, Some(&mut log));
+                    }
+                }
+                self.barrier.wait();
+                for (j, log) in self.logs.iter().enumerate() {
+                    if j != k {
+                        e.apply_change_log(&read(log));
+                    }
+                }
+                if k == 0 {
+                    let mut tallies = write(&self.tallies);
+                    for log in &self.logs {
+                        for &(c, t) in read(log).tallies() {
                             tallies[c] = t;
                         }
                     }
                 }
-                let tallies = &*tallies;
-                rayon::scope(|s| {
-                    for copy in copies.iter_mut() {
-                        s.spawn(move |_| copy.finish_cell_sweep(tallies));
-                    }
-                    engine.finish_cell_sweep(tallies);
-                });
+                self.barrier.wait();
             }
-        });
+        }
+        e.finish_cell_sweep(read(&self.tallies).iter());
     }
 }
 
-/// One colour: the threads take its cubes one at a time from a shared
-/// counter, each on its own copy; then every copy applies the others' logs.
-fn run_colour<T: EnergyTerm + Clone + Send + Sync>(
-    engine: &mut Engine<T>,
-    copies: &mut [Engine<T>],
-    logs: &mut [ChangeLog],
-    plan: &CellPlan,
-    cells: std::ops::Range<usize>,
-) {
-    let next = AtomicUsize::new(cells.start);
-    let work = |e: &mut Engine<T>, log: &mut ChangeLog| {
-        log.clear();
-        loop {
-            let c = next.fetch_add(1, Ordering::Relaxed);
-            if c >= cells.end {
-                break;
+fn read<X>(l: &RwLock<X>) -> RwLockReadGuard<'_, X> {
+    l.read().unwrap_or_else(|e| e.into_inner())
+}
+
+fn write<X>(l: &RwLock<X>) -> RwLockWriteGuard<'_, X> {
+    l.write().unwrap_or_else(|e| e.into_inner())
+}
+
+/// A barrier whose waiters spin (then yield): the threads of a sweep meet
+/// every few hundred microseconds, faster than an operating system wakes a
+/// sleeping thread.
+struct Barrier {
+    n: usize,
+    count: AtomicUsize,
+    generation: AtomicUsize,
+    poisoned: AtomicBool,
+}
+
+impl Barrier {
+    fn new(n: usize) -> Self {
+        Barrier {
+            n,
+            count: AtomicUsize::new(0),
+            generation: AtomicUsize::new(0),
+            poisoned: AtomicBool::new(false),
+        }
+    }
+
+    fn wait(&self) {
+        let g = self.generation.load(Ordering::Acquire);
+        if self.count.fetch_add(1, Ordering::AcqRel) + 1 == self.n {
+            self.count.store(0, Ordering::Relaxed);
+            self.generation.fetch_add(1, Ordering::Release);
+            return;
+        }
+        let mut spins = 0u32;
+        while self.generation.load(Ordering::Acquire) == g {
+            assert!(
+                !self.poisoned.load(Ordering::Relaxed),
+                "another checkerboard thread panicked"
+            );
+            if spins < 4000 {
+                spins += 1;
+                std::hint::spin_loop();
+            } else {
+                std::thread::yield_now();
             }
-            e.run_cell(plan, c, Some(log));
         }
-    };
-    let (first, rest) = logs.split_first_mut().expect("one log per thread");
-    rayon::scope(|s| {
-        for (copy, log) in copies.iter_mut().zip(rest.iter_mut()) {
-            s.spawn(|_| work(copy, log));
+    }
+}
+
+/// Marks the barrier when its thread unwinds, so that the others stop
+/// waiting for it and the panic reaches the caller.
+struct PoisonOnPanic<'a>(&'a Barrier);
+
+impl Drop for PoisonOnPanic<'_> {
+    fn drop(&mut self) {
+        if std::thread::panicking() {
+            self.0.poisoned.store(true, Ordering::Relaxed);
         }
-        work(engine, first);
-    });
-    let logs = &*logs;
-    rayon::scope(|s| {
-        for (k, copy) in copies.iter_mut().enumerate() {
-            s.spawn(move |_| {
-                for (j, log) in logs.iter().enumerate() {
-                    if j != k + 1 {
-                        copy.apply_change_log(log);
-                    }
-                }
-            });
-        }
-        for log in &logs[1..] {
-            engine.apply_change_log(log);
-        }
-    });
+    }
 }

@@ -1530,6 +1530,54 @@ mod tests {
     const MIN: &str = "seed = 1\n[mesh]\nnshell = 5\n[run]\nsweeps = 10\n";
 
     #[test]
+    fn the_checkerboard_schedule_is_read_and_checked() {
+        let cb = "seed = 1\n[mesh]\nnshell = 5\n[moves]\nschedule = \"checkerboard\"\n";
+        let s = p(&format!("{cb}[run]\nsweeps = 10\nthreads = 4\n")).unwrap();
+        assert_eq!(s.moves.engine_moves().schedule, Schedule::Checkerboard);
+        assert_eq!(s.moves.engine_moves().cell_width, 0.0);
+        assert_eq!(s.threads, Some(4));
+        assert_eq!(p(MIN).unwrap().moves.engine_moves().schedule, Schedule::Serial);
+        let s = p(&format!("{cb}cell_width = 10.0\n[run]\nsweeps = 10\n")).unwrap();
+        assert_eq!(s.moves.engine_moves().cell_width, 10.0);
+        let refused = [
+            (
+                format!("{cb}cell_width = 6.0\n[run]\nsweeps = 10\n"),
+                "moves.cell_width",
+            ),
+            (
+                "seed = 1\n[mesh]\nnshell = 5\n[moves]\ncell_width = 8.0\n[run]\nsweeps = 10\n".to_string(),
+                "moves.cell_width",
+            ),
+            (
+                format!("{cb}vertex_order = \"random\"\n[run]\nsweeps = 10\n"),
+                "moves.vertex_order",
+            ),
+            (
+                format!("{cb}flip_order = \"sequential\"\n[run]\nsweeps = 10\n"),
+                "moves.flip_order",
+            ),
+            (format!("{MIN}threads = 2\n"), "run.threads"),
+            (
+                format!("{cb}[run]\nsweeps = 10\n[physics]\nvolume_stiffness = 1.0\n"),
+                "a volume constraint",
+            ),
+            (
+                format!("{cb}[run]\nsweeps = 10\n[physics]\nactive_force = 2.0\nforce_balance_z = true\n"),
+                "force_balance_z",
+            ),
+            (
+                "seed = 1\n[mesh]\nnshell = 5\n[moves]\nschedule = \"diagonal\"\n[run]\nsweeps = 10\n".to_string(),
+                "moves.schedule",
+            ),
+        ];
+        for (text, key) in refused {
+            let e = p(&text).unwrap_err();
+            assert!(e.message.contains(key), "{key}: {}", e.message);
+            assert!(!e.message.contains('\n'), "{}", e.message);
+        }
+    }
+
+    #[test]
     fn flip_orders_are_read_by_name() {
         for (name, want) in [
             ("random", FlipOrder::Random),

@@ -98,6 +98,23 @@ pub fn check_text(path: &Path, text: &str) -> Result<String> {
         if m.random_order { "random" } else { "sequential" },
         if m.uniform_ball { "uniform-ball" } else { "reference" }
     );
+    if m.checkerboard {
+        let em = m.engine_moves();
+        let c = minicell::Constraints {
+            max_bond: m.max_bond_length,
+            ..minicell::Constraints::default()
+        };
+        let _ = writeln!(
+            w,
+            "schedule: checkerboard, cubes of side {} on {} (the trajectory is the same for any thread count)",
+            em.effective_cell_width(&c),
+            match sc.threads.unwrap_or(1) {
+                0 => "one thread per core".to_string(),
+                1 => "1 thread".to_string(),
+                t => format!("{t} threads"),
+            }
+        );
+    }
     let _ = writeln!(
         w,
         "output: a frame every {} sweeps ({} τ), a snapshot every {} frame(s); {} sweeps in all ({} τ)",

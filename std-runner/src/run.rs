@@ -1021,6 +1021,8 @@ fn drive(
 ) -> Result<RunEnd> {
     let started = Instant::now();
     let first_sweep = engine.sweeps();
+    let threads = st.scene.threads.unwrap_or(1);
+    let mut pool = minicell_scene::parallel::Threads::new(threads);
     let mut _held: Option<DirLock> = None;
     let mut rng = st.rng.clone();
     let mut csv = Csv {
@@ -1081,22 +1083,34 @@ fn drive(
                 stopped = Some(RunEnd::Stopped(engine.sweeps()));
                 break;
             }
-            engine.sweep(&mut rng);
-            pb.inc(1);
-            let s = engine.sweeps();
-            if s % 20 == 0 {
-                let d = observables::stats_since(engine.stats(), &st.last_stats);
-                let acc = format!(
-                    "acc vertex {:.3} flip {:.3}",
-                    d.vertex.acceptance(),
-                    d.flip.acceptance()
-                );
-                pb.set_message(if external {
-                    format!("{stage_label} · {acc}")
-                } else {
-                    acc
-                });
+            // Up to the next frame, stage end or stop in one call, so that a
+            // checkerboard pool takes its copies once per frame; the
+            // progress and the interrupt are looked at after every sweep.
+            let s0 = engine.sweeps();
+            let frame_sweeps = st.scene.frame_sweeps;
+            let mut to = ((s0 / frame_sweeps + 1) * frame_sweeps).min(stage_end);
+            if let Some(stop) = opts.stop_after {
+                to = to.min(stop);
             }
+            pool.run_while(&mut engine, to - s0, &mut rng, |engine| {
+                pb.inc(1);
+                let s = engine.sweeps();
+                if s % 20 == 0 {
+                    let d = observables::stats_since(engine.stats(), &st.last_stats);
+                    let acc = format!(
+                        "acc vertex {:.3} flip {:.3}",
+                        d.vertex.acceptance(),
+                        d.flip.acceptance()
+                    );
+                    pb.set_message(if external {
+                        format!("{stage_label} · {acc}")
+                    } else {
+                        acc
+                    });
+                }
+                !INTERRUPTED.load(Ordering::SeqCst)
+            });
+            let s = engine.sweeps();
             if s % st.scene.frame_sweeps == 0 || s == stage_end {
                 if let Some(l) = log.as_mut() {
                     l.maybe_print(&engine, &st);

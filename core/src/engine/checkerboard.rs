@@ -33,6 +33,7 @@ use rand_core::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 
 use super::*;
+use crate::cells::floor_i64;
 use crate::geometry::TriGeom;
 
 /// One cube of a checkerboard sweep.
@@ -111,9 +112,9 @@ impl CellPlan {
     pub fn coords_of(&self, p: &Vec3) -> [i64; 3] {
         let inv = 1.0 / self.width;
         [
-            libm::floor((p.x - self.origin[0]) * inv) as i64,
-            libm::floor((p.y - self.origin[1]) * inv) as i64,
-            libm::floor((p.z - self.origin[2]) * inv) as i64,
+            floor_i64((p.x - self.origin[0]) * inv),
+            floor_i64((p.y - self.origin[1]) * inv),
+            floor_i64((p.z - self.origin[2]) * inv),
         ]
     }
 
@@ -152,31 +153,18 @@ pub struct CellTally {
     pub moved: u64,
 }
 
-#[derive(Clone, Debug)]
-struct VertexRecord {
-    index: u32,
-    pos: Vec3,
-    ring: Ring,
-    protein: bool,
-    c: f64,
-    vgeom: VertexGeom,
-    vsum: VertexAccumulator,
-}
-
-#[derive(Clone, Debug)]
-struct TriRecord {
-    index: u32,
-    corners: [u32; 3],
-    bonds: [u32; 3],
-    geom: TriGeom,
-}
-
-#[derive(Clone, Copy, Debug)]
-struct BondRecord {
-    index: u32,
-    ends: [u32; 2],
-    opp: [u32; 2],
-}
+/// What changed of a vertex (bits of [`ChangeLog`]'s marks).
+const POSITION: u8 = 1;
+/// Its cached geometry and sums.
+const GEOMETRY: u8 = 2;
+/// Its 1-ring.
+const RING: u8 = 4;
+/// Its protein label and spontaneous curvature.
+const LABEL: u8 = 8;
+/// What changed of a triangle: its geometry only, or (a flip) also its
+/// corners and bonds.
+const TRI_GEOMETRY: u8 = 1;
+const TRI_TOPOLOGY: u8 = 2;
 
 /// What the cubes run on one copy of an engine changed, so that the other
 /// copies can take it over ([`Engine::apply_change_log`]).
@@ -184,20 +172,25 @@ struct BondRecord {
 /// A host that runs the cubes of a colour on several threads gives each
 /// thread its own copy of the engine and its own log; after the colour,
 /// every copy applies the logs of all the others and the copies are equal
-/// again. Only the final state of each touched vertex, triangle and bond is
-/// kept, once per cube, so a log grows with the size of the cubes, not with
-/// the number of trials.
+/// again. Only the final state of what each cube changed is kept, and only
+/// the kinds of data that changed (a vertex move changes positions and
+/// cached geometry, not rings), so a log grows with the size of the cubes,
+/// not with the number of trials.
 #[derive(Clone, Debug, Default)]
 pub struct ChangeLog {
-    vmark: Vec<bool>,
-    tmark: Vec<bool>,
+    vmark: Vec<u8>,
+    tmark: Vec<u8>,
     bmark: Vec<bool>,
     vdirty: Vec<u32>,
     tdirty: Vec<u32>,
     bdirty: Vec<u32>,
-    vertices: Vec<VertexRecord>,
-    tris: Vec<TriRecord>,
-    bonds: Vec<BondRecord>,
+    positions: Vec<(u32, Vec3)>,
+    geometry: Vec<(u32, VertexGeom, VertexAccumulator)>,
+    rings: Vec<(u32, Ring)>,
+    labels: Vec<(u32, bool, f64)>,
+    tri_geometry: Vec<(u32, TriGeom)>,
+    tri_topology: Vec<(u32, [u32; 3], [u32; 3])>,
+    bonds: Vec<(u32, [u32; 2], [u32; 2])>,
     tallies: Vec<(usize, CellTally)>,
 }
 
@@ -209,8 +202,12 @@ impl ChangeLog {
 
     /// Forgets the records (keeps the buffers).
     pub fn clear(&mut self) {
-        self.vertices.clear();
-        self.tris.clear();
+        self.positions.clear();
+        self.geometry.clear();
+        self.rings.clear();
+        self.labels.clear();
+        self.tri_geometry.clear();
+        self.tri_topology.clear();
         self.bonds.clear();
         self.tallies.clear();
     }
@@ -222,23 +219,27 @@ impl ChangeLog {
     }
 
     fn fit(&mut self, mesh: &Mesh) {
-        self.vmark.resize(mesh.n_vertices(), false);
-        self.tmark.resize(mesh.tris.len(), false);
+        self.vmark.resize(mesh.n_vertices(), 0);
+        self.tmark.resize(mesh.tris.len(), 0);
         self.bmark.resize(mesh.bonds.len(), false);
     }
 
     #[inline]
-    fn vertex(&mut self, v: u32) {
-        if !core::mem::replace(&mut self.vmark[v as usize], true) {
+    fn vertex(&mut self, v: u32, what: u8) {
+        let m = &mut self.vmark[v as usize];
+        if *m == 0 {
             self.vdirty.push(v);
         }
+        *m |= what;
     }
 
     #[inline]
-    fn tri(&mut self, t: u32) {
-        if !core::mem::replace(&mut self.tmark[t as usize], true) {
+    fn tri(&mut self, t: u32, what: u8) {
+        let m = &mut self.tmark[t as usize];
+        if *m == 0 {
             self.tdirty.push(t);
         }
+        *m |= what;
     }
 
     #[inline]
@@ -253,35 +254,32 @@ impl ChangeLog {
     fn flush(&mut self, mesh: &Mesh) {
         for v in self.vdirty.drain(..) {
             let i = v as usize;
-            self.vmark[i] = false;
-            self.vertices.push(VertexRecord {
-                index: v,
-                pos: mesh.pos[i],
-                ring: mesh.rings[i].clone(),
-                protein: mesh.protein[i],
-                c: mesh.c[i],
-                vgeom: mesh.vgeom[i],
-                vsum: mesh.vsum[i],
-            });
+            let what = core::mem::replace(&mut self.vmark[i], 0);
+            if what & POSITION != 0 {
+                self.positions.push((v, mesh.pos[i]));
+            }
+            if what & GEOMETRY != 0 {
+                self.geometry.push((v, mesh.vgeom[i], mesh.vsum[i]));
+            }
+            if what & RING != 0 {
+                self.rings.push((v, mesh.rings[i].clone()));
+            }
+            if what & LABEL != 0 {
+                self.labels.push((v, mesh.protein[i], mesh.c[i]));
+            }
         }
         for t in self.tdirty.drain(..) {
             let k = t as usize;
-            self.tmark[k] = false;
-            self.tris.push(TriRecord {
-                index: t,
-                corners: mesh.tris[k],
-                bonds: mesh.tri_bonds[k],
-                geom: mesh.tri_geom[k],
-            });
+            let what = core::mem::replace(&mut self.tmark[k], 0);
+            self.tri_geometry.push((t, mesh.tri_geom[k]));
+            if what & TRI_TOPOLOGY != 0 {
+                self.tri_topology.push((t, mesh.tris[k], mesh.tri_bonds[k]));
+            }
         }
         for b in self.bdirty.drain(..) {
             let k = b as usize;
             self.bmark[k] = false;
-            self.bonds.push(BondRecord {
-                index: b,
-                ends: mesh.bonds[k],
-                opp: mesh.opp[k],
-            });
+            self.bonds.push((b, mesh.bonds[k], mesh.opp[k]));
         }
     }
 }
@@ -416,11 +414,11 @@ impl<T: EnergyTerm> Engine<T> {
             self.stats.vertex.record(o);
             if o == Outcome::Accepted {
                 if let Some(l) = log.as_deref_mut() {
-                    l.vertex(v);
+                    l.vertex(v, POSITION | GEOMETRY);
                     let ring = &self.mesh.rings[i];
                     for (&j, &t) in ring.nb.iter().zip(ring.tri.iter()) {
-                        l.vertex(j);
-                        l.tri(t);
+                        l.vertex(j, GEOMETRY);
+                        l.tri(t, TRI_GEOMETRY);
                     }
                 }
             }
@@ -433,10 +431,10 @@ impl<T: EnergyTerm> Engine<T> {
                 if let Some(l) = log.as_deref_mut() {
                     let ft = &self.flip;
                     for v in [ft.i, ft.k, ft.m, ft.p] {
-                        l.vertex(v);
+                        l.vertex(v, GEOMETRY | RING);
                     }
                     for t in [ft.t1, ft.t2] {
-                        l.tri(t);
+                        l.tri(t, TRI_GEOMETRY | TRI_TOPOLOGY);
                         for e in self.mesh.tri_bonds[t as usize] {
                             l.bond(e);
                         }
@@ -449,7 +447,7 @@ impl<T: EnergyTerm> Engine<T> {
             if self.try_exchange(b, &mut rng) == Outcome::Accepted {
                 if let Some(l) = log.as_deref_mut() {
                     for v in self.mesh.bonds[b] {
-                        l.vertex(v);
+                        l.vertex(v, LABEL);
                     }
                 }
             }
@@ -524,28 +522,31 @@ impl<T: EnergyTerm> Engine<T> {
     /// protein labels, cached geometry, triangles and bonds.
     pub fn apply_change_log(&mut self, log: &ChangeLog) {
         let m = &mut self.mesh;
-        for r in &log.vertices {
-            let i = r.index as usize;
-            if m.pos[i] != r.pos {
-                self.cells.relocate(i, &r.pos);
-                m.pos[i] = r.pos;
-            }
-            m.rings[i].clone_from(&r.ring);
-            m.protein[i] = r.protein;
-            m.c[i] = r.c;
-            m.vgeom[i] = r.vgeom;
-            m.vsum[i] = r.vsum;
+        for &(v, p) in &log.positions {
+            self.cells.relocate(v as usize, &p);
+            m.pos[v as usize] = p;
         }
-        for r in &log.tris {
-            let t = r.index as usize;
-            m.tris[t] = r.corners;
-            m.tri_bonds[t] = r.bonds;
-            m.tri_geom[t].copy_from(&r.geom);
+        for (v, g, sum) in &log.geometry {
+            m.vgeom[*v as usize] = *g;
+            m.vsum[*v as usize] = *sum;
         }
-        for r in &log.bonds {
-            let b = r.index as usize;
-            m.bonds[b] = r.ends;
-            m.opp[b] = r.opp;
+        for (v, ring) in &log.rings {
+            m.rings[*v as usize].clone_from(ring);
+        }
+        for &(v, protein, c) in &log.labels {
+            m.protein[v as usize] = protein;
+            m.c[v as usize] = c;
+        }
+        for (t, g) in &log.tri_geometry {
+            m.tri_geom[*t as usize].copy_from(g);
+        }
+        for &(t, corners, bonds) in &log.tri_topology {
+            m.tris[t as usize] = corners;
+            m.tri_bonds[t as usize] = bonds;
+        }
+        for &(b, ends, opp) in &log.bonds {
+            m.bonds[b as usize] = ends;
+            m.opp[b as usize] = opp;
         }
     }
 
