@@ -104,7 +104,6 @@ impl<T: EnergyTerm + Clone + Send + Sync> Threads<T> {
                 .map(|k| RwLock::new(self.logs.get_mut(k).map(std::mem::take).unwrap_or_default()))
                 .collect(),
             tallies: RwLock::new(std::mem::take(&mut self.tallies)),
-            next: std::array::from_fn(|_| AtomicUsize::new(0)),
             barrier: Barrier::new(self.threads),
             stop: AtomicBool::new(false),
         };
@@ -127,9 +126,6 @@ impl<T: EnergyTerm + Clone + Send + Sync> Threads<T> {
                 {
                     let mut plan = write(&shared.plan);
                     engine.plan_cell_sweep(&mut plan, rng);
-                    for (colour, next) in shared.next.iter().enumerate() {
-                        next.store(plan.colour_cells(colour).start, Ordering::Relaxed);
-                    }
                     let mut tallies = write(&shared.tallies);
                     tallies.clear();
                     tallies.resize(plan.n_cells(), CellTally::default());
@@ -162,8 +158,6 @@ struct Shared {
     plan: RwLock<CellPlan>,
     logs: Vec<RwLock<ChangeLog>>,
     tallies: RwLock<Vec<CellTally>>,
-    /// Per colour: the next cube to take.
-    next: [AtomicUsize; 8],
     barrier: Barrier,
     stop: AtomicBool,
 }
@@ -188,11 +182,7 @@ impl Shared {
                 {
                     let mut log = write(&self.logs[k]);
                     log.clear();
-                    loop {
-                        let c = self.next[colour].fetch_add(1, Ordering::Relaxed);
-                        if c >= cells.end {
-                            break;
-                        }
+                    for c in share(&plan, cells, k, self.logs.len()) {
                         e.run_cell(&plan, c, Some(&mut log));
                     }
                 }
@@ -215,6 +205,30 @@ impl Shared {
         }
         e.finish_cell_sweep(read(&self.tallies).iter());
     }
+}
+
+/// Thread `k`'s cubes of the range `cells`: a contiguous run holding its
+/// share (1/`t`) of the range's vertices. Contiguous, because consecutive
+/// cubes of a colour are neighbours in space and share the data around
+/// them in the thread's cache (dealing the cubes out one by one made each
+/// cube 1.5× dearer with two threads); by vertices, because a cube's work
+/// is proportional to them.
+fn share(plan: &CellPlan, cells: std::ops::Range<usize>, k: usize, t: usize) -> std::ops::Range<usize> {
+    let total: usize = cells.clone().map(|c| plan.cell_vertices(c).len()).sum();
+    let (lo, hi) = (total * k / t, total * (k + 1) / t);
+    let (mut start, mut end, mut seen) = (cells.end, cells.end, 0);
+    for c in cells.clone() {
+        // a cube goes to the thread whose share holds its first vertex
+        if seen >= lo && start == cells.end {
+            start = c;
+        }
+        if seen >= hi {
+            end = c;
+            break;
+        }
+        seen += plan.cell_vertices(c).len();
+    }
+    start.min(end)..end
 }
 
 fn read<X>(l: &RwLock<X>) -> RwLockReadGuard<'_, X> {

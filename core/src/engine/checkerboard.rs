@@ -407,11 +407,11 @@ impl<T: EnergyTerm> Engine<T> {
             let d = self.propose_displacement(&mut rng);
             let o = if plan.coords_of(&(self.mesh.pos[i] + d)) != coords {
                 self.stats.cell_exits += 1;
+                self.stats.vertex.record(Outcome::Invalid);
                 Outcome::Invalid
             } else {
-                self.vertex_decide(i, &d, &mut rng)
+                self.try_vertex_move(i, d, &mut rng)
             };
-            self.stats.vertex.record(o);
             if o == Outcome::Accepted {
                 if let Some(l) = log.as_deref_mut() {
                     l.vertex(v, POSITION | GEOMETRY);

@@ -202,8 +202,11 @@ impl<T: EnergyTerm> Engine<T> {
         o
     }
 
+    // Called from `try_vertex_move` alone: with a second caller the
+    // runner's build stops inlining it (+2.2 % instructions per sweep of the
+    // serial schedule; forcing it inline at both made it +7.9 %).
     #[inline]
-    pub(super) fn vertex_decide<R: Rng + ?Sized>(&mut self, i: usize, d: &Vec3, rng: &mut R) -> Outcome {
+    fn vertex_decide<R: Rng + ?Sized>(&mut self, i: usize, d: &Vec3, rng: &mut R) -> Outcome {
         let new = self.mesh.pos[i] + d;
         // Drawn before any test, so that the stream does not depend on
         // whether the move is valid.
