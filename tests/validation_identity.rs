@@ -206,6 +206,34 @@ fn identity_holds_under_the_interleaved_schedule() {
     assert_holds("flip, interleaved schedule", &f);
 }
 
+/// The checkerboard schedule (MODEL.md §4.5) samples the same ensemble:
+/// on a chain swept cube by cube (here with cubes of the smallest side, so
+/// that this 82-vertex vesicle is cut into several), the identity of the
+/// uniform symmetric probes holds for vertex moves, flips and exchanges.
+#[test]
+fn identity_holds_under_the_checkerboard_schedule() {
+    let (e, mut rng) = build(&DEFAULT, bending(), binding(), 16);
+    let mut config = *e.config();
+    config.moves.schedule = minicell::Schedule::Checkerboard;
+    let mut e = Engine::new(e.mesh().clone(), e.terms().clone(), config).unwrap();
+    let [v, f, x] = measure(
+        &mut e,
+        &mut rng,
+        5000,
+        8192,
+        1,
+        [32, ALL_BONDS, ALL_BONDS / 4],
+        symmetric,
+    );
+    assert_holds("vertex, checkerboard schedule", &v);
+    assert_holds("flip, checkerboard schedule", &f);
+    assert_holds("exchange, checkerboard schedule", &x);
+    let mut plan = minicell::CellPlan::new();
+    e.plan_cell_sweep(&mut plan, &mut rng);
+    assert!(plan.n_cells() > 1, "one cube only");
+    assert!(e.stats().cell_exits > 0);
+}
+
 #[test]
 fn identity_holds_for_protein_exchanges() {
     let (mut e, mut rng) = build(&DEFAULT, bending(), binding(), 13);

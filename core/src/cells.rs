@@ -191,7 +191,7 @@ impl CellList {
     }
 
     /// Files vertex `i` under its new position `p`.
-    #[inline]
+    #[inline(always)]
     pub fn relocate(&mut self, i: usize, p: &Vec3) {
         let b = self.bucket_of_point(p);
         if b != self.bucket[i] {

@@ -172,6 +172,36 @@ fn resume_is_bit_identical_to_an_uninterrupted_run() {
     assert_same_outputs(&a, &b);
 }
 
+/// The checkerboard schedule on two threads, stopped and resumed mid-run,
+/// writes the frames and snapshots of one uninterrupted thread.
+#[test]
+fn checkerboard_threads_do_not_change_the_outputs() {
+    let t = tempfile::tempdir().unwrap();
+    let cb = SCENE.replace("[run]\n", "[moves]\nschedule = \"checkerboard\"\n[run]\n");
+    let one = write(t.path(), "one.toml", &cb);
+    let two = write(t.path(), "two.toml", &cb.replace("[run]\n", "[run]\nthreads = 2\n"));
+    let (a, b) = (t.path().join("a"), t.path().join("b"));
+    ok(&["run", s(&one), "-o", s(&a), "-q"]);
+    ok(&["run", s(&two), "-o", s(&b), "-q", "--stop-after", "27"]);
+    ok(&["resume", s(&b), "-q"]);
+    let outputs = |d: &Path| {
+        files_of(d)
+            .into_iter()
+            .filter(|(name, _)| name.ends_with(".csv") || name.ends_with(".vtu"))
+            .collect::<Vec<_>>()
+    };
+    let (fa, fb) = (outputs(&a), outputs(&b));
+    assert!(fa.len() >= 4, "{:?}", fa.iter().map(|f| &f.0).collect::<Vec<_>>());
+    assert_eq!(fa.len(), fb.len());
+    for ((name, x), (_, y)) in fa.iter().zip(&fb) {
+        assert!(x == y, "{name} differs between one and two threads");
+    }
+    // and the schedule did run: it differs from the serial one
+    let c = t.path().join("c");
+    ok(&["run", s(&write(t.path(), "serial.toml", SCENE)), "-o", s(&c), "-q"]);
+    assert!(fs::read(c.join("observables.csv")).unwrap() != fs::read(a.join("observables.csv")).unwrap());
+}
+
 #[cfg(unix)]
 #[test]
 fn ctrl_c_writes_a_checkpoint_and_exits_cleanly() {

@@ -43,6 +43,12 @@ impl<T: EnergyTerm> Engine<T> {
     /// Topological validity and trial state of flipping bond `b` (into
     /// `ft`): `Err(true)` when the flip fails only on the degree cap,
     /// `Err(false)` for any other reason.
+    ///
+    /// Always inlined, like [`Self::commit_flip`]: with the checkerboard's
+    /// flip trial as a second caller, the compiler stopped inlining them
+    /// into the serial sweep's flip trial (+2.2 % instructions per sweep of
+    /// the runner's demo scene; +0.5 % left with both forced inline).
+    #[inline(always)]
     fn flip_build(mesh: &Mesh, c: &Constraints, b: usize, ft: &mut FlipTrial) -> Result<(), bool> {
         let [i, k] = mesh.bonds[b];
         // Most flips fail on the new bond's length: test it first, from the
@@ -246,6 +252,7 @@ impl<T: EnergyTerm> Engine<T> {
     /// Applies a priced flip (trial state in `self.flip`): completes the
     /// patch, lets the terms commit, rewrites rings, triangles, bonds and
     /// caches, adds the price to the energy sums.
+    #[inline(always)]
     pub(super) fn commit_flip(&mut self, b: usize, delta: Delta) {
         if self.scratch.patch_len == 0 {
             Self::flip_patch(&self.mesh, &self.flip, &mut self.scratch);

@@ -202,9 +202,9 @@ impl<T: EnergyTerm> Engine<T> {
         o
     }
 
-    // Called from `try_vertex_move` alone: with a second caller the
-    // runner's build stops inlining it (+2.2 % instructions per sweep of the
-    // serial schedule; forcing it inline at both made it +7.9 %).
+    // Called from `try_vertex_move` alone (a checkerboard cube calls that
+    // too): forcing it inline into a second caller measured +7.9 %
+    // instructions per sweep of the serial schedule.
     #[inline]
     fn vertex_decide<R: Rng + ?Sized>(&mut self, i: usize, d: &Vec3, rng: &mut R) -> Outcome {
         let new = self.mesh.pos[i] + d;
