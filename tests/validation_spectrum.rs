@@ -202,7 +202,20 @@ fn milner_safran_fit_inverts_the_formula() {
 /// rigidity `kappa` started from `start`: `equil` sweeps, then the mean over
 /// `samples` snapshots `every` sweeps apart.
 fn measured_spectrum(start: Mesh, kappa: f64, seed: u64, equil: u64, samples: u64, every: u64) -> Vec<f64> {
-    let mut e = Engine::new(start, Bending::new(kappa).unwrap(), EngineConfig::default()).unwrap();
+    measured_spectrum_with(start, kappa, EngineConfig::default(), seed, equil, samples, every)
+}
+
+/// [`measured_spectrum`] under the move configuration `config`.
+fn measured_spectrum_with(
+    start: Mesh,
+    kappa: f64,
+    config: EngineConfig,
+    seed: u64,
+    equil: u64,
+    samples: u64,
+    every: u64,
+) -> Vec<f64> {
+    let mut e = Engine::new(start, Bending::new(kappa).unwrap(), config).unwrap();
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
     e.run(equil, &mut rng);
     let mut acc = vec![0.0; LMAX + 1];
@@ -242,6 +255,23 @@ fn kappa_from_a_short_spectrum_run_is_in_the_measured_window() {
     let p = measured_spectrum(icosphere_start(8), kappa, 1, 2000, 500, 20);
     let ratio = fit_kappa(&p, 4, 10).0 / kappa;
     println!("N = 642, kappa = {kappa}: kappa_fit/kappa over l in [4, 10] = {ratio:.3}");
+    assert!(
+        (0.44..=0.65).contains(&ratio),
+        "kappa_fit/kappa = {ratio:.3}, outside the measured window [0.44, 0.65]"
+    );
+}
+
+/// The same short run under the checkerboard schedule (MODEL.md §4.5,
+/// cubes of side 6.8 on a vesicle of radius ≈ 7: a few dozen cubes) lands
+/// in the same window.
+#[test]
+fn kappa_from_a_short_spectrum_run_under_the_checkerboard_schedule() {
+    let kappa = 20.0;
+    let mut config = EngineConfig::default();
+    config.moves.schedule = minicell::Schedule::Checkerboard;
+    let p = measured_spectrum_with(icosphere_start(8), kappa, config, 1, 2000, 500, 20);
+    let ratio = fit_kappa(&p, 4, 10).0 / kappa;
+    println!("N = 642, kappa = {kappa}, checkerboard: kappa_fit/kappa over l in [4, 10] = {ratio:.3}");
     assert!(
         (0.44..=0.65).contains(&ratio),
         "kappa_fit/kappa = {ratio:.3}, outside the measured window [0.44, 0.65]"

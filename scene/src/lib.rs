@@ -2,8 +2,9 @@
 //!
 //! The one definition of a minicell scene: the TOML format ([`scene`]:
 //! parsing, validation, the resolved [`scene::Scene`]), the seeded protein
-//! placements it names ([`placement`]), and the energy terms a stage of it
-//! builds ([`terms`]). The `minicell` runner (`minicell-runner`) and the C
+//! placements it names ([`placement`]), the energy terms a stage of it
+//! builds ([`terms`]), and the threads that run the checkerboard schedule
+//! of one vesicle ([`parallel`]). The `minicell` runner (`minicell-runner`) and the C
 //! ABI (`minicell-ffi`) both read scenes through this crate, so a scene
 //! means the same to both and a bad one gets the same one-line error
 //! ([`error`]). The format is documented in `std-runner/README.md`.
