@@ -13,7 +13,7 @@
 mod common;
 
 use common::flips::{compare, degree_fractions, format_fractions, start_a, start_b};
-use common::{chi2_pvalue, global_energy, state_hash};
+use common::{chi2_pvalue, fingerprint, global_energy, state_hash};
 use minicell::rand_core::SeedableRng;
 use minicell::rand_xoshiro::Xoshiro256PlusPlus;
 use minicell::{
@@ -26,16 +26,6 @@ fn checkerboard<T: EnergyTerm>(mut e: Engine<T>) -> Engine<T> {
     m.schedule = Schedule::Checkerboard;
     e.set_moves(m).unwrap();
     e
-}
-
-fn fingerprint<T: EnergyTerm>(e: &Engine<T>) -> String {
-    format!(
-        "{:016x} {:016x} {:016x} {:?}",
-        state_hash(e.mesh()),
-        e.energy_sum().to_bits(),
-        e.work_sum().to_bits(),
-        e.stats()
-    )
 }
 
 /// Sweeps the way a pool of `1 + copies.len()` threads does, on one

@@ -8,6 +8,7 @@ mod common;
 use std::process::Command;
 
 use common::state_hash;
+
 use minicell::{builder, VertexOrder};
 
 const CHILD_ENV: &str = "MINICELL_DETERMINISM_CHILD_SEED";
@@ -16,13 +17,7 @@ const CHILD_ENV: &str = "MINICELL_DETERMINISM_CHILD_SEED";
 fn fingerprint(seed: u64) -> String {
     let (mut e, mut rng) = common::all_terms_engine(5, 12, 1.0, VertexOrder::Random, seed);
     e.run(300, &mut rng);
-    format!(
-        "{:016x} {:016x} {:016x} {:?}",
-        state_hash(e.mesh()),
-        e.energy_sum().to_bits(),
-        e.work_sum().to_bits(),
-        e.stats()
-    )
+    common::fingerprint(&e)
 }
 
 /// The child side: does nothing unless the parent set the environment

@@ -657,6 +657,18 @@ pub fn identity_result(series: &[IdentitySums]) -> IdentityResult {
 // state hash
 // ----------------------------------------------------------------------
 
+/// Everything a run leaves, exactly: the state hash of the mesh, the bits of
+/// both energy sums and the counters.
+pub fn fingerprint<T: EnergyTerm>(e: &Engine<T>) -> String {
+    format!(
+        "{:016x} {:016x} {:016x} {:?}",
+        state_hash(e.mesh()),
+        e.energy_sum().to_bits(),
+        e.work_sum().to_bits(),
+        e.stats()
+    )
+}
+
 /// FNV-1a over the bit patterns of every position, every ring (in stored
 /// order), every bond and every protein label.
 pub fn state_hash(mesh: &Mesh) -> u64 {
