@@ -143,8 +143,11 @@ fn checkerboard_keeps_the_books() {
     let s = e.stats();
     assert_eq!(s.vertex.attempted, 200 * e.mesh().n_vertices() as u64);
     assert!(s.vertex.acceptance() > 0.2 && s.flip.acceptance() > 0.01, "{s:?}");
-    // the cube faces refuse a few per cent of the vertex trials, no more
+    // the cube faces refuse a few per cent of the trials, no more
     let exits = s.cell_exits as f64 / s.vertex.attempted as f64;
+    // vertex trials that leave their cube (about 3 · s/(4w) = 0.017 of them)
+    // and flips whose new bond has no endpoint in the cube
+    println!("cube refusals per vertex trial: {exits:.4}");
     assert!(exits > 0.0 && exits < 0.1, "{exits}");
 }
 
