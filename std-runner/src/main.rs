@@ -35,6 +35,10 @@ struct Control {
     /// No progress bars.
     #[arg(short, long)]
     quiet: bool,
+    /// Threads for the checkerboard schedule, instead of the scene's
+    /// run.threads (0: one per core). The outputs do not depend on it.
+    #[arg(long, value_name = "N")]
+    threads: Option<usize>,
 }
 
 #[derive(Subcommand)]
@@ -452,6 +456,10 @@ struct ReproduceArgs {
     /// No progress bars.
     #[arg(short, long)]
     quiet: bool,
+    /// Threads for the checkerboard schedule, instead of the scene's
+    /// run.threads (0: one per core). The outputs do not depend on it.
+    #[arg(long, value_name = "N")]
+    threads: Option<usize>,
 }
 
 impl ReproduceArgs {
@@ -491,6 +499,7 @@ fn main() -> ExitCode {
                     stop_after,
                     check_invariants,
                     quiet,
+                    threads,
                 },
         } => {
             let dir = output.unwrap_or_else(|| {
@@ -502,6 +511,7 @@ fn main() -> ExitCode {
                 check_invariants,
                 stop_after,
                 quiet,
+                threads,
                 ..Default::default()
             };
             run::run(&scene, &dir, &opts).map(|e| report_end(e, &dir))
@@ -513,6 +523,7 @@ fn main() -> ExitCode {
                     stop_after,
                     check_invariants,
                     quiet,
+                    threads,
                 },
         } => {
             run::install_signal_handlers();
@@ -521,6 +532,7 @@ fn main() -> ExitCode {
                 check_invariants,
                 stop_after,
                 quiet,
+                threads,
                 ..Default::default()
             };
             run::resume(&dir, &opts).map(|e| report_end(e, &dir))
@@ -593,6 +605,7 @@ fn main() -> ExitCode {
                     stop_after,
                     check_invariants,
                     quiet,
+                    threads,
                 },
         } => {
             let dir = output.unwrap_or_else(|| {
@@ -600,6 +613,11 @@ fn main() -> ExitCode {
             });
             if let Err(e) = check_jobs(jobs) {
                 return exit_with(e);
+            }
+            if let Some(t) = threads {
+                return exit_with(Error::input(format!(
+                    "--threads {t}: minicell sweep runs its points side by side (--jobs); give run.threads in the grid's scene instead"
+                )));
             }
             let opts = SweepOptions {
                 jobs: jobs.unwrap_or(0),

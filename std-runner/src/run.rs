@@ -111,6 +111,9 @@ pub struct RunOptions {
     pub progress: Option<ProgressBar>,
     /// Names the run in warnings (`minicell sweep`: the point's name).
     pub label: Option<String>,
+    /// Threads for the checkerboard schedule instead of the scene's
+    /// `run.threads` (`--threads`; 0: one per core).
+    pub threads: Option<usize>,
 }
 
 /// How a run ended.
@@ -1021,7 +1024,12 @@ fn drive(
 ) -> Result<RunEnd> {
     let started = Instant::now();
     let first_sweep = engine.sweeps();
-    let threads = st.scene.threads.unwrap_or(1);
+    let threads = opts.threads.or(st.scene.threads).unwrap_or(1);
+    if threads != 1 && !st.scene.moves.checkerboard {
+        return Err(Error::input(format!(
+            "--threads {threads}: allowed only with moves.schedule = \"checkerboard\" (the serial schedule runs on one thread)"
+        )));
+    }
     let mut pool = minicell_scene::parallel::Threads::new(threads);
     let mut _held: Option<DirLock> = None;
     let mut rng = st.rng.clone();

@@ -1136,6 +1136,7 @@ fn run_options(opts: &SweepOptions) -> RunOptions {
         quiet: true,
         progress: None,
         label: None,
+        threads: None,
     }
 }
 

@@ -196,10 +196,22 @@ fn checkerboard_threads_do_not_change_the_outputs() {
     for ((name, x), (_, y)) in fa.iter().zip(&fb) {
         assert!(x == y, "{name} differs between one and two threads");
     }
+    // --threads overrides run.threads without changing a byte
+    let d = t.path().join("d");
+    ok(&["run", s(&one), "-o", s(&d), "-q", "--threads", "2"]);
+    assert!(outputs(&d) == fa);
     // and the schedule did run: it differs from the serial one
     let c = t.path().join("c");
-    ok(&["run", s(&write(t.path(), "serial.toml", SCENE)), "-o", s(&c), "-q"]);
+    let serial = write(t.path(), "serial.toml", SCENE);
+    ok(&["run", s(&serial), "-o", s(&c), "-q"]);
     assert!(fs::read(c.join("observables.csv")).unwrap() != fs::read(a.join("observables.csv")).unwrap());
+    // threads for the serial schedule are refused in one line
+    let e = run(&["run", s(&serial), "-o", s(&t.path().join("e")), "-q", "--threads", "2"]);
+    let err = String::from_utf8_lossy(&e.stderr);
+    assert!(
+        !e.status.success() && err.contains("--threads 2") && err.contains("checkerboard"),
+        "{err}"
+    );
 }
 
 #[cfg(unix)]

@@ -426,6 +426,7 @@ pub fn form(plan: &Plan, k: usize, bar: &ProgressBar) -> Result<Option<Phenotype
         quiet: true,
         progress: Some(bar.clone()),
         label: Some(format!("{} phenotype seed-{k}", plan.group.name())),
+        threads: None,
     };
     let mut finished = false;
     let formed = loop {
