@@ -203,7 +203,15 @@ mod tests {
         let t = BalancedActiveForce::new(1.0)
             .unwrap()
             .with_normal(NormalTiming::PreMove);
-        assert_eq!(t.requirements(), Requirements::NONE);
+        // the pre-move normal needs no trial geometry; the balance makes the
+        // price depend on every protein (`global`)
+        assert_eq!(
+            t.requirements(),
+            Requirements {
+                global: true,
+                ..Requirements::NONE
+            }
+        );
         assert_eq!(t.normal_timing(), NormalTiming::PreMove);
     }
 
