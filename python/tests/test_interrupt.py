@@ -17,7 +17,11 @@ import minicell
 from conftest import small_scene
 
 SCRIPT = r"""
-import json, sys
+import json, signal, sys
+# A shell starts background jobs with SIGINT ignored, and Python then installs
+# no handler for it, so a CI run launched in the background would never see the
+# interrupt: restore Python's default (KeyboardInterrupt), as in a terminal.
+signal.signal(signal.SIGINT, signal.default_int_handler)
 import minicell
 sim = minicell.Simulation.from_scene(sys.argv[1], out=sys.argv[2])
 print("started", flush=True)

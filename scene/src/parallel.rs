@@ -135,7 +135,9 @@ impl<T: EnergyTerm + Clone + Send + Sync> Threads<T> {
                 }
                 shared.sweep_share(0, engine);
                 done += 1;
-                if done == n || !more(engine) {
+                // asked after every sweep, the last one too, as the serial path does
+                let go_on = more(engine);
+                if done == n || !go_on {
                     shared.stop.store(true, Ordering::Relaxed);
                     shared.wait_for_plan();
                     break;

@@ -78,3 +78,28 @@ fn the_serial_schedule_ignores_the_pool() {
     Threads::new(2).run(&mut b, 5, &mut rng_b);
     assert!(fingerprint(&a, &mut rng_a) == fingerprint(&b, &mut rng_b));
 }
+
+/// `run_while` asks after every sweep, stops when told, and leaves the
+/// engine where one thread stopping at the same sweep leaves it.
+#[test]
+fn run_while_asks_after_every_sweep_and_stops_when_told() {
+    for threads in [1, 2] {
+        let (mut e, mut rng) = engine(5);
+        let mut asked = Vec::new();
+        let done = Threads::new(threads).run_while(&mut e, 10, &mut rng, |e| {
+            asked.push(e.sweeps());
+            e.sweeps() < 4
+        });
+        assert_eq!(done, 4, "{threads} threads");
+        assert_eq!(asked, [1, 2, 3, 4], "{threads} threads");
+        let (mut alone, mut rng_alone) = engine(5);
+        alone.run(4, &mut rng_alone);
+        assert!(fingerprint(&e, &mut rng) == fingerprint(&alone, &mut rng_alone));
+        let mut asked = 0;
+        let done = Threads::new(threads).run_while(&mut e, 3, &mut rng, |_| {
+            asked += 1;
+            true
+        });
+        assert_eq!((done, asked), (3, 3), "{threads} threads");
+    }
+}
