@@ -12,14 +12,15 @@
 //!
 //! **Why not a task pool.** A sweep has 18 points where every thread waits
 //! for the others (per colour: the cubes done, the logs applied; the plan;
-//! the end). A first version spawned each colour's work on a rayon pool;
-//! its idle workers fall asleep between colours and take tens of
-//! microseconds to wake on this project's virtual machines, which cost
-//! 10 – 15 % of a sweep of 12 502 vertices. The threads here stay awake for
-//! a whole [`Threads::run_while`] call and meet at a spinning barrier (they
-//! yield to the operating system after a few thousand spins, so an
-//! oversubscribed machine still makes progress). Threads are therefore only
-//! worth it on cores nothing else uses.
+//! the end). A first version spawned each colour's work on a rayon pool,
+//! whose idle workers go to sleep between colours, so that every one of
+//! those points cost a wake-up through the operating system. The threads
+//! here stay awake for a whole [`Threads::run_while`] call and meet at a
+//! spinning barrier (they yield to the operating system after a few
+//! thousand spins, so an oversubscribed machine still makes progress). On
+//! the project's 2-core VM the two versions could not be told apart beyond
+//! its noise (docs/PERFORMANCE.md §5.3); the spinning one needs no pool
+//! crate. Threads are only worth it on cores nothing else uses.
 //!
 //! A copy costs one engine's memory per extra thread. The copies are made
 //! afresh at the start of every [`Threads::run`] or [`Threads::run_while`],
