@@ -1077,18 +1077,6 @@ fn resolve(path: &Path, f: SceneFile, host: bool) -> Result<Scene> {
                 path.display()
             )));
         }
-        let p = &s.physics;
-        let global = [
-            (p.volume.is_some(), "a volume constraint"),
-            (p.area.is_some(), "a total-area constraint"),
-            (p.force_balance_z, "force_balance_z"),
-        ];
-        if let Some((_, what)) = global.iter().find(|g| moves.checkerboard && g.0) {
-            return Err(Error::input(format!(
-                "{}: moves.schedule = \"checkerboard\" cannot be combined with {what} ({where_}): its price depends on the whole vesicle, which couples every cube to every other (use the serial schedule)",
-                path.display()
-            )));
-        }
     }
 
     let mut scene = Scene {
@@ -1557,14 +1545,6 @@ mod tests {
                 "moves.flip_order",
             ),
             (format!("{MIN}threads = 2\n"), "run.threads"),
-            (
-                format!("{cb}[run]\nsweeps = 10\n[physics]\nvolume_stiffness = 1.0\n"),
-                "a volume constraint",
-            ),
-            (
-                format!("{cb}[run]\nsweeps = 10\n[physics]\nactive_force = 2.0\nforce_balance_z = true\n"),
-                "force_balance_z",
-            ),
             (
                 "seed = 1\n[mesh]\nnshell = 5\n[moves]\nschedule = \"diagonal\"\n[run]\nsweeps = 10\n".to_string(),
                 "moves.schedule",

@@ -480,6 +480,7 @@ pub fn build(scene: &Scene, k: usize, shear_direction: Option<[f64; 3]>) -> Resu
         x.plates = Some(Plates::new(bottom, top).map_err(err)?);
     }
     t.extra = (!x.is_empty()).then_some(x);
+    check_schedule(scene, prefix, &t)?;
     Ok(t)
 }
 
@@ -696,25 +697,57 @@ pub fn describe(t: &Terms, shear_note: Option<&str>) -> String {
 
 /// Names of the built terms (their [`EnergyTerm::name`]s), the paper's terms first.
 pub fn built_names(t: &Terms) -> Vec<&'static str> {
+    built(t).into_iter().map(|(name, _)| name).collect()
+}
+
+/// Each built term's name and requirements, the paper's terms first.
+fn built(t: &Terms) -> Vec<(&'static str, Requirements)> {
+    fn one<E: EnergyTerm>(e: &Option<E>) -> Option<(&'static str, Requirements)> {
+        e.as_ref().map(|e| (e.name(), e.requirements()))
+    }
     let (b, bi, a, ad, sh) = t.paper();
     let (bal, sub, ar, st, pr, vo, pl) = t.extras().parts();
     [
-        b.as_ref().map(EnergyTerm::name),
-        bi.as_ref().map(EnergyTerm::name),
-        a.as_ref().map(EnergyTerm::name),
-        ad.as_ref().map(EnergyTerm::name),
-        sh.as_ref().map(EnergyTerm::name),
-        bal.as_ref().map(EnergyTerm::name),
-        sub.as_ref().map(EnergyTerm::name),
-        ar.as_ref().map(EnergyTerm::name),
-        st.as_ref().map(EnergyTerm::name),
-        pr.as_ref().map(EnergyTerm::name),
-        vo.as_ref().map(EnergyTerm::name),
-        pl.as_ref().map(EnergyTerm::name),
+        one(b),
+        one(bi),
+        one(a),
+        one(ad),
+        one(sh),
+        one(bal),
+        one(sub),
+        one(ar),
+        one(st),
+        one(pr),
+        one(vo),
+        one(pl),
     ]
     .into_iter()
     .flatten()
     .collect()
+}
+
+/// Refuses, under the checkerboard schedule, the built terms that say
+/// their price depends on the whole vesicle ([`Requirements::global`]):
+/// the terms themselves decide, so a new global term needs no entry here.
+fn check_schedule(scene: &Scene, prefix: &str, t: &Terms) -> Result<()> {
+    if !scene.moves.checkerboard {
+        return Ok(());
+    }
+    let global: Vec<&str> = built(t)
+        .into_iter()
+        .filter(|(_, r)| r.global)
+        .map(|(name, _)| name)
+        .collect();
+    if global.is_empty() {
+        return Ok(());
+    }
+    Err(Error::input(format!(
+        "{}: moves.schedule = \"checkerboard\" cannot be combined with the {} term{} of {prefix}: {} on the whole vesicle, which couples every cube to every other (use the serial schedule)",
+        scene.source,
+        global.join(", "),
+        if global.len() == 1 { "" } else { "s" },
+        if global.len() == 1 { "its price depends" } else { "their prices depend" },
+    )))
 }
 
 #[cfg(test)]
@@ -725,9 +758,14 @@ mod tests {
 
     /// A resolved one-stage scene on the nshell = 4 dipyramid with `physics` added.
     fn scene_with(physics: &str, substrate: &str) -> Scene {
-        let text =
-            format!("seed = 1\n[mesh]\nnshell = 4\n[run]\nsweeps = 1\n[substrate]\n{substrate}[physics]\n{physics}");
-        let mut sc = scene::parse(Path::new("s.toml"), &text).unwrap();
+        resolved(&format!(
+            "seed = 1\n[mesh]\nnshell = 4\n[run]\nsweeps = 1\n[substrate]\n{substrate}[physics]\n{physics}"
+        ))
+    }
+
+    /// The scene `text` on the nshell = 4 dipyramid, resolved as a run resolves it.
+    fn resolved(text: &str) -> Scene {
+        let mut sc = scene::parse(Path::new("s.toml"), text).unwrap();
         let mesh = builder::dipyramid(4).unwrap();
         sc.substrate_height = Some(mesh.min_z());
         sc.initial_geometry = Some(InitialGeometry {
@@ -736,6 +774,48 @@ mod tests {
             vertices: mesh.n_vertices(),
         });
         sc
+    }
+
+    #[test]
+    fn the_checkerboard_schedule_refuses_the_terms_that_say_they_are_global() {
+        let cb = "seed = 1\n[mesh]\nnshell = 4\n[moves]\nschedule = \"checkerboard\"\n";
+        let one = |physics: &str| format!("{cb}[run]\nsweeps = 1\n[physics]\n{physics}");
+        let refused = [
+            (one("volume_stiffness = 1.0\n"), "the volume_constraint term of physics"),
+            (one("area_stiffness = 1.0\n"), "the area_constraint term of physics"),
+            (
+                one("active_force = 2.0\nforce_balance_z = true\n"),
+                "the balanced_active_force term of physics",
+            ),
+            (
+                one("area_stiffness = 1.0\nvolume_stiffness = 1.0\n"),
+                "the area_constraint, volume_constraint terms of physics",
+            ),
+        ];
+        for (text, want) in refused {
+            let e = build(&resolved(&text), 0, None).unwrap_err();
+            assert!(e.message.contains(want), "{want}: {}", e.message);
+            assert!(e.message.starts_with("s.toml: moves.schedule"), "{}", e.message);
+            assert!(!e.message.contains('\n'), "{}", e.message);
+        }
+        // The stage that asks for one is named; local terms build.
+        let staged = format!(
+            "{cb}[[stage]]\nsweeps = 1\n[stage.physics]\nbending_rigidity = 20.0\nadhesion_strength = 1.0\n\
+             [[stage]]\nsweeps = 1\n[stage.physics]\npressure_difference = 0.1\nstretching_modulus = 1.0\n\
+             [[stage]]\nsweeps = 1\n[stage.physics]\nvolume_stiffness = 1.0\n"
+        );
+        let sc = resolved(&staged);
+        assert!(build(&sc, 0, None).is_ok());
+        assert!(build(&sc, 1, None).is_ok());
+        let e = build(&sc, 2, None).unwrap_err();
+        assert!(
+            e.message.contains("volume_constraint term of stage[2].physics"),
+            "{}",
+            e.message
+        );
+        // The serial schedule builds the same global terms.
+        let serial = resolved("seed = 1\n[mesh]\nnshell = 4\n[run]\nsweeps = 1\n[physics]\nvolume_stiffness = 1.0\n");
+        assert!(build(&serial, 0, None).unwrap().requirements().global);
     }
 
     #[test]

@@ -212,6 +212,24 @@ fn checkerboard_threads_do_not_change_the_outputs() {
         !e.status.success() && err.contains("--threads 2") && err.contains("checkerboard"),
         "{err}"
     );
+    assert!(!t.path().join("e").exists());
+    // a term that depends on the whole vesicle is refused by its name, and
+    // the refused run writes nothing
+    let global = write(
+        t.path(),
+        "global.toml",
+        &cb.replace("[physics]\n", "[physics]\nvolume_stiffness = 1.0\n"),
+    );
+    let f = t.path().join("f");
+    for args in [vec!["check", s(&global)], vec!["run", s(&global), "-o", s(&f), "-q"]] {
+        let e = run(&args);
+        let err = String::from_utf8_lossy(&e.stderr);
+        assert!(
+            !e.status.success() && err.contains("volume_constraint") && err.trim().lines().count() == 1,
+            "{args:?}: {err}"
+        );
+    }
+    assert!(!f.exists());
 }
 
 #[cfg(unix)]
