@@ -296,14 +296,17 @@ impl<T: EnergyTerm> Engine<T> {
         plan.origin = [w * uniform(rng), w * uniform(rng), w * uniform(rng)];
         let pos = self.mesh.positions();
         let n = pos.len();
-        let (mut lo, mut hi) = ([i64::MAX; 3], [i64::MIN; 3]);
+        // The grid's range from the positions' range: `coords_of` is
+        // monotonic along each axis (a shift, a positive scale and a floor,
+        // each monotonic in IEEE arithmetic), so the cube of the smallest
+        // coordinate is the smallest cube, with one floor per axis instead
+        // of one per vertex.
+        let (mut pmin, mut pmax) = (pos[0], pos[0]);
         for p in pos {
-            let c = plan.coords_of(p);
-            for a in 0..3 {
-                lo[a] = lo[a].min(c[a]);
-                hi[a] = hi[a].max(c[a]);
-            }
+            pmin = pmin.inf(p);
+            pmax = pmax.sup(p);
         }
+        let (mut lo, hi) = (plan.coords_of(&pmin), plan.coords_of(&pmax));
         // Buckets ordered by colour, then by the cube's place in the
         // colour's sub-grid (every other cube along each axis): a counting
         // sort then yields the cubes grouped by colour, vertices ascending.
