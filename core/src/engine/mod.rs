@@ -641,22 +641,31 @@ impl<T: EnergyTerm> Engine<T> {
         self.unrefreshed_moves = 0;
     }
 
-    /// Draws a displacement from the configured proposal (3 uniforms).
+    /// Draws a displacement from the configured proposal: a radius from one
+    /// uniform, then an isotropic direction by Marsaglia's method (a point
+    /// uniform in the unit disk, `4/π` pairs of uniforms on average, mapped
+    /// onto the sphere), which needs one square root and no sine or cosine:
+    /// the `sincos` of the angle it replaced cost ~90 instructions per
+    /// vertex trial, 2 – 3 % of a sweep (docs/PERFORMANCE.md §1.9).
     #[inline]
     pub fn propose_displacement<R: Rng + ?Sized>(&self, rng: &mut R) -> Vec3 {
         let s = self.config.moves.step_size;
         let u1 = uniform(rng);
-        let u2 = uniform(rng);
-        let u3 = uniform(rng);
         let r = match self.config.moves.displacement {
             Displacement::Reference => s * u1,
             Displacement::UniformBall => s * libm::cbrt(u1),
         };
-        let phi = 2.0 * core::f64::consts::PI * u2;
-        let cos_t = 2.0 * u3 - 1.0;
-        let sin_t = libm::sqrt((1.0 - cos_t * cos_t).max(0.0));
-        let (sp, cp) = libm::sincos(phi);
-        vec3(r * sin_t * cp, r * sin_t * sp, r * cos_t)
+        let (x, y, q) = loop {
+            let x = 2.0 * uniform(rng) - 1.0;
+            let y = 2.0 * uniform(rng) - 1.0;
+            let q = x * x + y * y;
+            if q < 1.0 {
+                break (x, y, q);
+            }
+        };
+        // (2x√(1−q), 2y√(1−q), 1−2q) is a unit vector, uniform on the sphere.
+        let w = 2.0 * r * libm::sqrt(1.0 - q);
+        vec3(w * x, w * y, r * (1.0 - 2.0 * q))
     }
 
     /// Translates the vesicle so that its centre of mass has `x = y = 0`
