@@ -284,12 +284,17 @@ fn set_positions_with_a_pair_at_the_minimal_distance_fails_and_changes_nothing()
 // geometry at the corners of the bond window
 // ---------------------------------------------------------------------------
 
-/// The triangle with side lengths `(a, b, c)` opposite corners (0, 1, 2).
-fn triangle(a: f64, b: f64, c: f64) -> TriGeom {
+/// The triangle with side lengths `(a, b, c)` opposite corners (0, 1, 2),
+/// with its cotangents.
+fn triangle(a: f64, b: f64, c: f64) -> (TriGeom, [f64; 3]) {
     // corner 0 at the origin, corner 1 on x, corner 2 in the xy plane
     let x = (b * b + c * c - a * a) / (2.0 * c);
     let y = (b * b - x * x).max(0.0).sqrt();
-    TriGeom::new(&vec3(0.0, 0.0, 0.0), &vec3(c, 0.0, 0.0), &vec3(x, y, 0.0))
+    let p = [vec3(0.0, 0.0, 0.0), vec3(c, 0.0, 0.0), vec3(x, y, 0.0)];
+    (
+        TriGeom::new(&p[0], &p[1], &p[2]),
+        TriGeom::cotangents(&p[0], &p[1], &p[2]),
+    )
 }
 
 #[test]
@@ -306,15 +311,15 @@ fn triangles_allowed_by_the_window_have_finite_positive_geometry() {
         for i in 0..=k {
             for j in 0..=k {
                 for l in 0..=k {
-                    let g = triangle(side(i), side(j), side(l));
+                    let (g, cot) = triangle(side(i), side(j), side(l));
                     assert!(!g.is_degenerate());
                     assert!(g.normal.iter().all(|x| x.is_finite()));
                     min_area = min_area.min(g.area);
-                    for q in 0..3 {
-                        assert!(g.cot[q].is_finite() && g.corner_area(q).is_finite());
+                    for (q, c) in cot.into_iter().enumerate() {
+                        assert!(c.is_finite() && g.corner_area(q).is_finite());
                         assert!(g.corner_h(q).iter().all(|x| x.is_finite()));
                         min_corner = min_corner.min(g.corner_area(q));
-                        max_cot = max_cot.max(g.cot[q].abs());
+                        max_cot = max_cot.max(c.abs());
                     }
                 }
             }
@@ -334,7 +339,7 @@ fn triangles_allowed_by_the_window_have_finite_positive_geometry() {
 
 #[test]
 fn degenerate_triangles_are_flagged_and_such_meshes_rejected() {
-    let g = triangle(2.0, 1.0, 1.0);
+    let (g, _) = triangle(2.0, 1.0, 1.0);
     assert!(g.is_degenerate());
     // a mesh with a collapsed vertex pair cannot start
     let mut mesh = builder::dipyramid(3).unwrap();

@@ -32,14 +32,18 @@ use crate::math::{norm2, Vec3};
 
 /// Geometry of one triangle, corners in the mesh's stored (canonical) order.
 ///
-/// Besides the normal, cotangents and area it holds each corner's share of
-/// the vertex sums (`h_i` and `A_i` of the cotangent formula), so that
-/// re-summing a vertex after a move only adds cached numbers. A corner's
-/// four shares are stored side by side (`[h_x, h_y, h_z, A]`) because the
-/// vertex sums add them as one 4-vector: this is the innermost operation of
-/// every vertex move, and the layout lets the compiler use packed adds.
+/// Besides the normal and area it holds each corner's share of the vertex
+/// sums (`h_i` and `A_i` of the cotangent formula), so that re-summing a
+/// vertex after a move only adds cached numbers. A corner's four shares are
+/// stored side by side (`[h_x, h_y, h_z, A]`) because the vertex sums add
+/// them as one 4-vector: this is the innermost operation of every vertex
+/// move, and the layout lets the compiler use packed adds.
+///
+/// The cotangents themselves are not kept (no term reads them; they live on
+/// in the corner shares): without them a record is 128 bytes, two cache
+/// lines, aligned to them ([`TriGeom::cotangents`] computes them).
 #[derive(Clone, Copy, Debug, PartialEq)]
-#[repr(C)]
+#[repr(C, align(64))]
 pub struct TriGeom {
     /// Per corner `v` (followed by `x, y`): its share of `h`,
     /// `½ (cot_y (r_x − r_v) + cot_x (r_y − r_v))`, as the first three
@@ -50,8 +54,6 @@ pub struct TriGeom {
     pub normal: Vec3,
     /// Triangle area.
     pub area: f64,
-    /// Cotangent of the interior angle at each corner.
-    pub cot: [f64; 3],
 }
 
 impl Default for TriGeom {
@@ -68,28 +70,61 @@ impl Default for TriGeom {
 /// clean rejection.
 pub const DEGENERATE_DOUBLE_AREA: f64 = 1e-12;
 
-impl TriGeom {
-    /// All zeros (a placeholder; [`TriGeom::is_degenerate`] is true for it).
-    pub const ZERO: TriGeom = TriGeom {
-        corner: [[0.0; 4]; 3],
-        normal: Vec3::new(0.0, 0.0, 0.0),
-        area: 0.0,
-        cot: [0.0; 3],
-    };
+/// What [`TriGeom::new`] and [`TriGeom::cotangents`] share: the edges, the
+/// doubled area vector, its length and the three corner cotangents.
+struct Edges {
+    ab: Vec3,
+    ac: Vec3,
+    bc: Vec3,
+    cross: Vec3,
+    len: f64,
+    inv: f64,
+    cot: [f64; 3],
+}
 
-    /// Computes the geometry of the triangle `(a, b, c)` (counter-clockwise
-    /// seen from outside).
-    #[inline]
-    pub fn new(a: &Vec3, b: &Vec3, c: &Vec3) -> TriGeom {
+impl Edges {
+    #[inline(always)]
+    fn new(a: &Vec3, b: &Vec3, c: &Vec3) -> Edges {
         let ab = b - a;
         let ac = c - a;
         let bc = c - b;
         let cross = ab.cross(&ac);
         let len = libm::sqrt(norm2(&cross));
         let inv = 1.0 / len;
-        let cot_a = ab.dot(&ac) * inv;
-        let cot_b = -ab.dot(&bc) * inv;
-        let cot_c = ac.dot(&bc) * inv;
+        let cot = [ab.dot(&ac) * inv, -ab.dot(&bc) * inv, ac.dot(&bc) * inv];
+        Edges {
+            ab,
+            ac,
+            bc,
+            cross,
+            len,
+            inv,
+            cot,
+        }
+    }
+}
+
+impl TriGeom {
+    /// All zeros (a placeholder; [`TriGeom::is_degenerate`] is true for it).
+    pub const ZERO: TriGeom = TriGeom {
+        corner: [[0.0; 4]; 3],
+        normal: Vec3::new(0.0, 0.0, 0.0),
+        area: 0.0,
+    };
+
+    /// Computes the geometry of the triangle `(a, b, c)` (counter-clockwise
+    /// seen from outside).
+    #[inline]
+    pub fn new(a: &Vec3, b: &Vec3, c: &Vec3) -> TriGeom {
+        let Edges {
+            ab,
+            ac,
+            bc,
+            cross,
+            len,
+            inv,
+            cot: [cot_a, cot_b, cot_c],
+        } = Edges::new(a, b, c);
         let (lab, lac, lbc) = (norm2(&ab), norm2(&ac), norm2(&bc));
         let h0 = (ab * cot_c + ac * cot_b) * 0.5;
         let h1 = (bc * cot_a - ab * cot_c) * 0.5;
@@ -102,19 +137,25 @@ impl TriGeom {
             ],
             normal: cross * inv,
             area: 0.5 * len,
-            cot: [cot_a, cot_b, cot_c],
         }
     }
 
+    /// The cotangents of the interior angles at `a`, `b` and `c`, as
+    /// [`TriGeom::new`] computes them: `u·v / |u × v|`, with the
+    /// cross-product norm shared by the three.
+    #[inline]
+    pub fn cotangents(a: &Vec3, b: &Vec3, c: &Vec3) -> [f64; 3] {
+        Edges::new(a, b, c).cot
+    }
+
     /// `*self = *other`, field by field: a whole-struct assignment of these
-    /// 152 bytes compiles to a `memcpy` call, and the engine does six of them
-    /// per accepted vertex move.
+    /// 128 bytes can compile to a `memcpy` call, and the engine does six of
+    /// them per accepted vertex move.
     #[inline(always)]
     pub fn copy_from(&mut self, other: &TriGeom) {
         self.corner = other.corner;
         self.normal = other.normal;
         self.area = other.area;
-        self.cot = other.cot;
     }
 
     /// Corner `q`'s share of the vertex vector `h` (see [`TriGeom::corner`]).
@@ -289,8 +330,13 @@ mod tests {
             &vec3(0.5, libm::sqrt(3.0) / 2.0, 0.0),
         );
         let c = 1.0 / libm::sqrt(3.0);
-        for k in 0..3 {
-            assert!((g.cot[k] - c).abs() < 1e-15);
+        let cot = TriGeom::cotangents(
+            &vec3(0.0, 0.0, 0.0),
+            &vec3(1.0, 0.0, 0.0),
+            &vec3(0.5, libm::sqrt(3.0) / 2.0, 0.0),
+        );
+        for x in cot {
+            assert!((x - c).abs() < 1e-15);
         }
         assert!((g.area - libm::sqrt(3.0) / 4.0).abs() < 1e-15);
         assert!((g.normal - vec3(0.0, 0.0, 1.0)).norm() < 1e-15);
@@ -300,15 +346,15 @@ mod tests {
     #[test]
     fn right_and_obtuse_angles() {
         // right angle at a: cot = 0; obtuse angle at a (120°): cot = -1/sqrt(3)
-        let g = TriGeom::new(&vec3(0.0, 0.0, 0.0), &vec3(1.0, 0.0, 0.0), &vec3(0.0, 2.0, 0.0));
-        assert!(g.cot[0].abs() < 1e-15);
-        assert!((g.cot[1] - 0.5).abs() < 1e-15); // angle at b: adjacent 1, opposite 2
-        let h = TriGeom::new(
+        let g = TriGeom::cotangents(&vec3(0.0, 0.0, 0.0), &vec3(1.0, 0.0, 0.0), &vec3(0.0, 2.0, 0.0));
+        assert!(g[0].abs() < 1e-15);
+        assert!((g[1] - 0.5).abs() < 1e-15); // angle at b: adjacent 1, opposite 2
+        let h = TriGeom::cotangents(
             &vec3(0.0, 0.0, 0.0),
             &vec3(1.0, 0.0, 0.0),
             &vec3(-0.5, libm::sqrt(3.0) / 2.0, 0.0),
         );
-        assert!((h.cot[0] + 1.0 / libm::sqrt(3.0)).abs() < 1e-15);
+        assert!((h[0] + 1.0 / libm::sqrt(3.0)).abs() < 1e-15);
     }
 
     #[test]
@@ -324,12 +370,12 @@ mod tests {
         // angle of 1e-7 rad at a: cot ≈ 1e7; the cancellation-prone formula
         // loses about half of the digits here.
         let eps = 1e-7;
-        let g = TriGeom::new(
+        let cot = TriGeom::cotangents(
             &vec3(0.0, 0.0, 0.0),
             &vec3(1.0, 0.0, 0.0),
             &vec3(libm::cos(eps), libm::sin(eps), 0.0),
         );
         let exact = libm::cos(eps) / libm::sin(eps);
-        assert!(((g.cot[0] - exact) / exact).abs() < 1e-9);
+        assert!(((cot[0] - exact) / exact).abs() < 1e-9);
     }
 }

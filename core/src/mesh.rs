@@ -676,6 +676,14 @@ impl Mesh {
         &self.tri_geom[t]
     }
 
+    /// Cotangents of the interior angles of triangle `t`, at its corners in
+    /// stored order (computed from the positions: the cache keeps only
+    /// what the sums need, [`TriGeom`]).
+    pub fn triangle_cotangents(&self, t: usize) -> [f64; 3] {
+        let [a, b, c] = self.tris[t].map(|v| self.pos[v as usize]);
+        TriGeom::cotangents(&a, &b, &c)
+    }
+
     /// True if `i` and `j` are bonded.
     #[inline]
     pub fn are_bonded(&self, i: usize, j: usize) -> bool {
@@ -950,8 +958,8 @@ impl Mesh {
             let h = &self.tri_geom[t];
             worst = worst.max(norm2(&(g.normal - h.normal)));
             worst = worst.max((g.area - h.area).abs());
-            for k in 0..3 {
-                worst = worst.max((g.cot[k] - h.cot[k]).abs());
+            for (x, y) in g.corner.iter().flatten().zip(h.corner.iter().flatten()) {
+                worst = worst.max((x - y).abs());
             }
         }
         for v in 0..self.n_vertices() {

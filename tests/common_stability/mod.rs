@@ -549,7 +549,7 @@ pub fn shape(e: &Engine<Terms>, z_start: f64) -> Shape {
     for k in 0..m.n_triangles() {
         let g = m.triangle_geometry(k);
         s.min_tri_area = s.min_tri_area.min(g.area);
-        for c in g.cot {
+        for c in m.triangle_cotangents(k) {
             s.max_angle_deg = s.max_angle_deg.max(angle_deg(c));
         }
     }

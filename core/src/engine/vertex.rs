@@ -92,21 +92,39 @@ impl<T: EnergyTerm> Engine<T> {
         if !upto_ring || sc.patch_len > 1 {
             return;
         }
-        let (tri, corner) = (&ring_i.tri[..d], &ring_i.corner[..d]);
-        for s in 0..d {
-            let j = ring_i.nb[s] as usize;
-            let sp = if s == 0 { d - 1 } else { s - 1 };
+        // One pass over the ring's slots, zipped so that only the indices
+        // read from the mesh are bounds-checked; the triangle before slot s
+        // (s − 1, wrapping) is carried from the previous slot.
+        let (nb, tri, corner) = (&ring_i.nb[..], &ring_i.tri[..d], &ring_i.corner[..d]);
+        debug_assert_eq!(sc.patch_len, 1);
+        let new_tri = &sc.new_tri[..d];
+        let (patch, sums) = (&mut sc.patch[1..=d], &mut sc.sums[1..=d]);
+        let (mut tp, mut qp, mut gp) = (tri[d - 1], corner[d - 1], &new_tri[d - 1]);
+        let slots = nb
+            .iter()
+            .zip(tri)
+            .zip(corner)
+            .zip(new_tri)
+            .zip(patch.iter_mut().zip(sums.iter_mut()));
+        for ((((&j, &t), &q), g), (pv, sum)) in slots {
+            let j = j as usize;
             // Triangle s is the cycle (i, nb[s], nb[s+1]) with i at corner
             // q: nb[s] sits at corner q + 1 there and at corner q' + 2 of
             // triangle s − 1 = (i, nb[s−1], nb[s]).
-            let (q, qp) = (corner[s] as usize, corner[sp] as usize);
-            let next = if q == 2 { 0 } else { q + 1 };
-            let prev = if qp == 0 { 2 } else { qp - 1 };
+            let next = if q == 2 { 0 } else { q as usize + 1 };
+            let prev = if qp == 0 { 2 } else { qp as usize - 1 };
             let mut acc = mesh.vsum[j];
-            acc.replace(&mesh.tri_geom[tri[s] as usize], &sc.new_tri[s], next);
-            acc.replace(&mesh.tri_geom[tri[sp] as usize], &sc.new_tri[sp], prev);
-            sc.push(j as u32, mesh.vgeom[j], acc);
+            acc.replace(&mesh.tri_geom[t as usize], g, next);
+            acc.replace(&mesh.tri_geom[tp as usize], gp, prev);
+            *pv = PatchVertex {
+                index: j as u32,
+                old: mesh.vgeom[j],
+                new: acc.finish(),
+            };
+            *sum = acc;
+            (tp, qp, gp) = (t, q, g);
         }
+        sc.patch_len = d + 1;
     }
 
     /// Prices moving vertex `i` to `new` into `sc`: `Err` with the outcome
