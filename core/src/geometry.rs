@@ -28,6 +28,8 @@
 //! as degenerate ([`TriGeom::is_degenerate`]); the engine rejects any move
 //! that would create one instead of pricing it.
 
+use wide::f64x2;
+
 use crate::math::{norm2, Vec3};
 
 /// Geometry of one triangle, corners in the mesh's stored (canonical) order.
@@ -102,6 +104,71 @@ impl Edges {
             cot,
         }
     }
+}
+
+/// Two triangles' geometry at once, lane 0 from the corners `p`, lane 1
+/// from `q`: bit for bit `[TriGeom::new(p…), TriGeom::new(q…)]`.
+///
+/// Each quantity of [`TriGeom::new`] is computed for both triangles in
+/// the two halves of one [`wide::f64x2`] (SSE2 on x86-64, NEON on aarch64,
+/// plain arrays elsewhere) in the same order of operations. Packed
+/// additions, subtractions, multiplications and divisions round exactly as
+/// the scalar ones, and the square roots are libm's, lane by lane, so no
+/// result differs by a bit (tested). The vertex trials evaluate their ring's
+/// triangles two at a time through this (docs/PERFORMANCE.md §1.9).
+#[inline(always)]
+pub(crate) fn tri_geom_pair(p: [&Vec3; 3], q: [&Vec3; 3]) -> [TriGeom; 2] {
+    type V = [f64x2; 3];
+    let load = |k: usize| -> V {
+        [
+            f64x2::new([p[k].x, q[k].x]),
+            f64x2::new([p[k].y, q[k].y]),
+            f64x2::new([p[k].z, q[k].z]),
+        ]
+    };
+    let (a, b, c) = (load(0), load(1), load(2));
+    let sub = |u: &V, w: &V| -> V { [u[0] - w[0], u[1] - w[1], u[2] - w[2]] };
+    let dot = |u: &V, w: &V| u[0] * w[0] + u[1] * w[1] + u[2] * w[2];
+    let scale = |u: &V, s: f64x2| -> V { [u[0] * s, u[1] * s, u[2] * s] };
+    let ab = sub(&b, &a);
+    let ac = sub(&c, &a);
+    let bc = sub(&c, &b);
+    let cross: V = [
+        ab[1] * ac[2] - ab[2] * ac[1],
+        ab[2] * ac[0] - ab[0] * ac[2],
+        ab[0] * ac[1] - ab[1] * ac[0],
+    ];
+    let [n0, n1] = dot(&cross, &cross).to_array();
+    let len = f64x2::new([libm::sqrt(n0), libm::sqrt(n1)]);
+    let inv = f64x2::ONE / len;
+    let cot_a = dot(&ab, &ac) * inv;
+    // (−1)·x is an exact negation, signed zeros included
+    let cot_b = f64x2::splat(-1.0) * dot(&ab, &bc) * inv;
+    let cot_c = dot(&ac, &bc) * inv;
+    let (lab, lac, lbc) = (dot(&ab, &ab), dot(&ac, &ac), dot(&bc, &bc));
+    let (half, eighth) = (f64x2::splat(0.5), f64x2::splat(0.125));
+    let add = |u: &V, w: &V| -> V { [u[0] + w[0], u[1] + w[1], u[2] + w[2]] };
+    let h0 = scale(&add(&scale(&ab, cot_c), &scale(&ac, cot_b)), half);
+    let h1 = scale(&sub(&scale(&bc, cot_a), &scale(&ab, cot_c)), half);
+    let h2 = scale(&add(&scale(&ac, cot_b), &scale(&bc, cot_a)), f64x2::splat(-0.5));
+    let area0 = eighth * (cot_c * lab + cot_b * lac);
+    let area1 = eighth * (cot_a * lbc + cot_c * lab);
+    let area2 = eighth * (cot_b * lac + cot_a * lbc);
+    let normal = scale(&cross, inv);
+    let area = half * len;
+    let lanes = |v: &V| v.map(|x| x.to_array());
+    let (h0, h1, h2, normal) = (lanes(&h0), lanes(&h1), lanes(&h2), lanes(&normal));
+    let (area0, area1, area2, area) = (area0.to_array(), area1.to_array(), area2.to_array(), area.to_array());
+    let one = |k: usize| TriGeom {
+        corner: [
+            [h0[0][k], h0[1][k], h0[2][k], area0[k]],
+            [h1[0][k], h1[1][k], h1[2][k], area1[k]],
+            [h2[0][k], h2[1][k], h2[2][k], area2[k]],
+        ],
+        normal: Vec3::new(normal[0][k], normal[1][k], normal[2][k]),
+        area: area[k],
+    };
+    [one(0), one(1)]
 }
 
 impl TriGeom {
@@ -363,6 +430,46 @@ mod tests {
         assert!(g.is_degenerate());
         let g = TriGeom::new(&vec3(0.0, 0.0, 0.0), &vec3(0.0, 0.0, 0.0), &vec3(2.0, 0.0, 0.0));
         assert!(g.is_degenerate());
+    }
+
+    /// Every field of `a` and `b` has the same bits.
+    fn same_bits(a: &TriGeom, b: &TriGeom) -> bool {
+        let f = |g: &TriGeom| {
+            let mut v: alloc::vec::Vec<u64> = g.corner.iter().flatten().map(|x| x.to_bits()).collect();
+            v.extend(g.normal.iter().map(|x| x.to_bits()));
+            v.push(g.area.to_bits());
+            v
+        };
+        f(a) == f(b)
+    }
+
+    #[test]
+    fn a_pair_gives_the_bits_of_two_single_triangles() {
+        use rand_core::{Rng, SeedableRng};
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(3);
+        let mut u = || (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64 * 4.0 - 2.0;
+        let mut cases = alloc::vec::Vec::new();
+        for _ in 0..2000 {
+            cases.push([0, 1, 2].map(|_| vec3(u(), u(), u())));
+        }
+        // right angles (zero dot products, signed zeros), a degenerate and a
+        // tiny triangle, and huge coordinates
+        cases.push([vec3(0.0, 0.0, 0.0), vec3(1.0, 0.0, 0.0), vec3(0.0, 1.0, 0.0)]);
+        cases.push([vec3(0.0, 0.0, 0.0), vec3(-1.0, 0.0, 0.0), vec3(0.0, 0.0, -2.0)]);
+        cases.push([vec3(0.0, 0.0, 0.0), vec3(1.0, 0.0, 0.0), vec3(2.0, 0.0, 0.0)]);
+        cases.push([vec3(0.0, 0.0, 0.0), vec3(1e-9, 0.0, 0.0), vec3(0.0, 1e-9, 1e-9)]);
+        cases.push([
+            vec3(1e8, 1e8, 0.0),
+            vec3(1e8 + 1.0, 1e8, 0.0),
+            vec3(1e8, 1e8 + 1.0, 0.5),
+        ]);
+        for (k, p) in cases.iter().enumerate() {
+            let q = &cases[(k * 7 + 3) % cases.len()];
+            let [g, h] = tri_geom_pair([&p[0], &p[1], &p[2]], [&q[0], &q[1], &q[2]]);
+            let (g1, h1) = (TriGeom::new(&p[0], &p[1], &p[2]), TriGeom::new(&q[0], &q[1], &q[2]));
+            assert!(same_bits(&g, &g1), "lane 0 of case {k}: {g:?} vs {g1:?}");
+            assert!(same_bits(&h, &h1), "lane 1 of case {k}: {h:?} vs {h1:?}");
+        }
     }
 
     #[test]

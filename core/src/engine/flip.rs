@@ -75,15 +75,10 @@ impl<T: EnergyTerm> Engine<T> {
         }
         let tri_a = canonical_triangle([p, k, m]);
         let tri_b = canonical_triangle([m, i, p]);
-        let tg = |t: [u32; 3]| {
-            TriGeom::new(
-                &mesh.pos[t[0] as usize],
-                &mesh.pos[t[1] as usize],
-                &mesh.pos[t[2] as usize],
-            )
-        };
-        ft.geom_a = tg(tri_a);
-        ft.geom_b = tg(tri_b);
+        let corners = |t: [u32; 3]| t.map(|v| &mesh.pos[v as usize]);
+        let [ga, gb] = tri_geom_pair(corners(tri_a), corners(tri_b));
+        ft.geom_a = ga;
+        ft.geom_b = gb;
         if ft.geom_a.is_degenerate() || ft.geom_b.is_degenerate() {
             return Err(false);
         }

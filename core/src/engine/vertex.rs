@@ -50,20 +50,38 @@ impl<T: EnergyTerm> Engine<T> {
     /// triangle's corner list.
     #[inline]
     fn vertex_move_triangles(mesh: &Mesh, i: usize, new: &Vec3, sc: &mut Scratch) -> bool {
+        /// Corner k of a triangle whose cycle (i, nb[s], nb[s+1]) is rotated
+        /// so that i sits at corner q is element `ROT[q][k]` of that cycle.
+        const ROT: [[usize; 3]; 3] = [[0, 1, 2], [2, 0, 1], [1, 2, 0]];
         let ring = &mesh.rings[i];
         let d = ring.len();
         let nbpos = &sc.nbpos[..d];
-        for (s, (slot, &q)) in sc.new_tri[..d].iter_mut().zip(ring.corner.iter()).enumerate() {
-            let a = &nbpos[s];
-            let b = &nbpos[if s + 1 == d { 0 } else { s + 1 }];
-            *slot = match q {
-                0 => TriGeom::new(new, a, b),
-                1 => TriGeom::new(b, new, a),
-                _ => TriGeom::new(a, b, new),
-            };
-            if slot.is_degenerate() {
+        let corner = &ring.corner[..d];
+        let corners = |s: usize| {
+            let cycle = [new, &nbpos[s], &nbpos[if s + 1 == d { 0 } else { s + 1 }]];
+            let r = &ROT[corner[s] as usize];
+            [cycle[r[0]], cycle[r[1]], cycle[r[2]]]
+        };
+        // Two triangles per evaluation (one per SSE2 lane), the last one of
+        // an odd ring alone.
+        let mut s = 0;
+        while s + 1 < d {
+            let (p, q) = (corners(s), corners(s + 1));
+            let [g, h] = tri_geom_pair(p, q);
+            if g.is_degenerate() || h.is_degenerate() {
                 return false;
             }
+            sc.new_tri[s].copy_from(&g);
+            sc.new_tri[s + 1].copy_from(&h);
+            s += 2;
+        }
+        if s < d {
+            let p = corners(s);
+            let g = TriGeom::new(p[0], p[1], p[2]);
+            if g.is_degenerate() {
+                return false;
+            }
+            sc.new_tri[s].copy_from(&g);
         }
         true
     }
