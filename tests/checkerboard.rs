@@ -13,7 +13,7 @@
 mod common;
 
 use common::flips::{compare, degree_fractions, format_fractions, start_a, start_b};
-use common::{chi2_pvalue, fingerprint, global_energy, state_hash};
+use common::{fingerprint, global_energy, state_hash};
 use minicell::rand_core::SeedableRng;
 use minicell::rand_xoshiro::Xoshiro256PlusPlus;
 use minicell::{
@@ -208,16 +208,14 @@ fn flips_from_cubes_sample_the_paper_triangulations() {
         ("cubes from B", &cubes_b),
         ("one cube", &one_cube),
     ] {
-        let (chi2, dof) = compare(&serial, w, 1e-3);
-        let p = chi2_pvalue(chi2, dof);
-        println!("serial vs {name}: chi2 = {chi2:.2} / {dof}, p = {p:.3}");
+        let (t2, p) = compare(&serial, w, 1e-3);
+        println!("serial vs {name}: Σt² = {t2:.2}, p = {p:.3}");
         assert!(
             p > 1e-3,
             "{name}: degree distribution differs from the serial schedule's, p = {p}"
         );
     }
-    let (chi2, dof) = compare(&serial, &faulty, 1e-3);
-    let p = chi2_pvalue(chi2, dof);
-    println!("serial vs no Hastings: chi2 = {chi2:.2} / {dof}, p = {p:.2e}");
+    let (t2, p) = compare(&serial, &faulty, 1e-3);
+    println!("serial vs no Hastings: Σt² = {t2:.2}, p = {p:.2e}");
     assert!(p < 1e-6, "the missing Hastings factor went unnoticed: p = {p}");
 }

@@ -20,7 +20,7 @@
 mod common;
 
 use common::flips::{compare, degree_fractions, format_fractions, start_a, start_b};
-use common::{chi2_pvalue, degree_histogram, std_err};
+use common::{degree_histogram, std_err};
 use minicell::EngineConfig;
 
 const NSHELL: usize = 3; // N = 47
@@ -54,13 +54,11 @@ fn degree_distribution_is_stationary_and_independent_of_the_start() {
     }
     println!("stationary from A: {}", format_fractions(&wa));
     println!("stationary from B: {}", format_fractions(&wb));
-    let (chi2, dof) = compare(&wa, &wb, 1e-3);
-    let p = chi2_pvalue(chi2, dof);
-    println!("A vs B: chi2 = {chi2:.2} / {dof}, p = {p:.3}");
+    let (t2, p) = compare(&wa, &wb, 1e-3);
+    println!("A vs B: Σt² = {t2:.2}, p = {p:.3}");
     assert!(p > 1e-3, "stationary degree distribution depends on the start: p = {p}");
-    let (chi2, dof) = compare(&first, &second, 1e-3);
-    let p = chi2_pvalue(chi2, dof);
-    println!("first vs second half: chi2 = {chi2:.2} / {dof}, p = {p:.3}");
+    let (t2, p) = compare(&first, &second, 1e-3);
+    println!("first vs second half: Σt² = {t2:.2}, p = {p:.3}");
     assert!(p > 1e-3, "degree distribution drifts during production: p = {p}");
     // the comparison has power: the two *starts* are far apart on this scale
     let starts: (Vec<Vec<f64>>, Vec<Vec<f64>>) = (

@@ -7,7 +7,7 @@ use minicell::rand_core::SeedableRng;
 use minicell::rand_xoshiro::Xoshiro256PlusPlus;
 use minicell::{builder, BondFlip, Delta, EnergyTerm, Engine, EngineConfig, Mesh, Requirements, VertexMove};
 
-use super::{degree_histogram, mean, std_err};
+use super::{degree_histogram, gamma_q, mean, std_err, variance};
 
 /// `E = −λ Σ_i d_i²` (flips only): favours high-degree vertices.
 pub struct DegreeBias(pub f64);
@@ -80,23 +80,40 @@ pub fn degree_fractions<T: EnergyTerm>(
     [whole, a, b]
 }
 
-/// χ² over degrees between two sets of independent per-run fractions
-/// (error of each mean from the run-to-run scatter); degrees with a mean
-/// fraction below `min` in both are skipped. Returns (χ², dof).
-pub fn compare(a: &[Vec<f64>], b: &[Vec<f64>], min: f64) -> (f64, usize) {
-    let mut chi2 = 0.0;
-    let mut dof = 0;
+/// Two sets of independent per-run degree fractions compared degree by
+/// degree; degrees with a mean fraction below `min` in both are skipped.
+///
+/// Each degree contributes `t² = (mean_a − mean_b)² / se²`, with `se²` from
+/// the run-to-run scatter pooled over both sets (`ν = n_a + n_b − 2`
+/// degrees of freedom). With a handful of runs per set these terms are
+/// squared Student-t variables, not squared normals: `t²(ν)` has mean
+/// `ν/(ν−2)` and variance `2ν²(ν−1)/((ν−2)²(ν−4))`, both well above the χ²
+/// values 1 and 2 for ν = 8, so reading their sum as a χ² made honest
+/// samples fail now and then (p ≈ 2·10⁻⁵ for one seed set of identical
+/// ensembles; the same comparison with 24 runs per set gave p = 0.33). The
+/// p-value matches the sum's mean and variance with a scaled χ²
+/// (Satterthwaite's approximation). Returns `(Σ t², p)`.
+pub fn compare(a: &[Vec<f64>], b: &[Vec<f64>], min: f64) -> (f64, f64) {
+    let (na, nb) = (a.len() as f64, b.len() as f64);
+    let nu = na + nb - 2.0;
+    assert!(nu > 4.0, "need more than six runs in all for the variance of t²");
+    let mut sum = 0.0;
+    let mut terms = 0.0;
     for d in 0..a[0].len() {
         let xa: Vec<f64> = a.iter().map(|h| h[d]).collect();
         let xb: Vec<f64> = b.iter().map(|h| h[d]).collect();
         if mean(&xa) < min && mean(&xb) < min {
             continue;
         }
-        let var = std_err(&xa).powi(2) + std_err(&xb).powi(2);
-        chi2 += (mean(&xa) - mean(&xb)).powi(2) / var.max(1e-12);
-        dof += 1;
+        let pooled = ((na - 1.0) * variance(&xa) + (nb - 1.0) * variance(&xb)) / nu;
+        let se2 = pooled * (1.0 / na + 1.0 / nb);
+        sum += (mean(&xa) - mean(&xb)).powi(2) / se2.max(1e-24);
+        terms += 1.0;
     }
-    (chi2, dof)
+    let m = terms * nu / (nu - 2.0);
+    let v = terms * 2.0 * nu * nu * (nu - 1.0) / ((nu - 2.0).powi(2) * (nu - 4.0));
+    let (scale, dof) = (v / (2.0 * m), 2.0 * m * m / v);
+    (sum, gamma_q(0.5 * dof, 0.5 * sum / scale))
 }
 
 /// `d: mean ± s.e.` of the fractions of degrees 3 … 11 over runs.
