@@ -30,7 +30,7 @@
 
 use wide::f64x2;
 
-use crate::math::{norm2, Vec3};
+use crate::math::Vec3;
 
 /// Geometry of one triangle, corners in the mesh's stored (canonical) order.
 ///
@@ -72,29 +72,77 @@ impl Default for TriGeom {
 /// clean rejection.
 pub const DEGENERATE_DOUBLE_AREA: f64 = 1e-12;
 
-/// What [`TriGeom::new`] and [`TriGeom::cotangents`] share: the edges, the
-/// doubled area vector, its length and the three corner cotangents.
-struct Edges {
-    ab: Vec3,
-    ac: Vec3,
-    bc: Vec3,
-    cross: Vec3,
-    len: f64,
-    inv: f64,
-    cot: [f64; 3],
+/// A vector of two lanes per component: lane 0 one triangle's, lane 1
+/// another's.
+type V2 = [f64x2; 3];
+
+/// What the geometry of a triangle is built from, for two triangles at
+/// once: the edges, the doubled area vector, its length and inverse, the
+/// three corner cotangents.
+struct PairEdges {
+    ab: V2,
+    ac: V2,
+    bc: V2,
+    cross: V2,
+    len: f64x2,
+    inv: f64x2,
+    cot: [f64x2; 3],
 }
 
-impl Edges {
+#[inline(always)]
+fn sub2(u: &V2, w: &V2) -> V2 {
+    [u[0] - w[0], u[1] - w[1], u[2] - w[2]]
+}
+
+#[inline(always)]
+fn add2(u: &V2, w: &V2) -> V2 {
+    [u[0] + w[0], u[1] + w[1], u[2] + w[2]]
+}
+
+#[inline(always)]
+fn dot2(u: &V2, w: &V2) -> f64x2 {
+    u[0] * w[0] + u[1] * w[1] + u[2] * w[2]
+}
+
+#[inline(always)]
+fn scale2(u: &V2, s: f64x2) -> V2 {
+    [u[0] * s, u[1] * s, u[2] * s]
+}
+
+impl PairEdges {
+    /// The cotangent of a corner is `u·v / |u × v|`, the three sharing one
+    /// `1/|u × v|` (no `sqrt(|u|²|v|² − (u·v)²)`, which cancels for small
+    /// angles).
     #[inline(always)]
-    fn new(a: &Vec3, b: &Vec3, c: &Vec3) -> Edges {
-        let ab = b - a;
-        let ac = c - a;
-        let bc = c - b;
-        let cross = ab.cross(&ac);
-        let len = libm::sqrt(norm2(&cross));
-        let inv = 1.0 / len;
-        let cot = [ab.dot(&ac) * inv, -ab.dot(&bc) * inv, ac.dot(&bc) * inv];
-        Edges {
+    fn new(p: [&Vec3; 3], q: [&Vec3; 3]) -> PairEdges {
+        let load = |k: usize| -> V2 {
+            [
+                f64x2::new([p[k].x, q[k].x]),
+                f64x2::new([p[k].y, q[k].y]),
+                f64x2::new([p[k].z, q[k].z]),
+            ]
+        };
+        let (a, b, c) = (load(0), load(1), load(2));
+        let ab = sub2(&b, &a);
+        let ac = sub2(&c, &a);
+        let bc = sub2(&c, &b);
+        let cross: V2 = [
+            ab[1] * ac[2] - ab[2] * ac[1],
+            ab[2] * ac[0] - ab[0] * ac[2],
+            ab[0] * ac[1] - ab[1] * ac[0],
+        ];
+        let [n0, n1] = dot2(&cross, &cross).to_array();
+        // libm's square root in each lane: the same bits on every target,
+        // whatever `wide` does for a vector square root there
+        let len = f64x2::new([libm::sqrt(n0), libm::sqrt(n1)]);
+        let inv = f64x2::ONE / len;
+        // (−1)·x is an exact negation, signed zeros included
+        let cot = [
+            dot2(&ab, &ac) * inv,
+            f64x2::splat(-1.0) * dot2(&ab, &bc) * inv,
+            dot2(&ac, &bc) * inv,
+        ];
+        PairEdges {
             ab,
             ac,
             bc,
@@ -107,56 +155,38 @@ impl Edges {
 }
 
 /// Two triangles' geometry at once, lane 0 from the corners `p`, lane 1
-/// from `q`: bit for bit `[TriGeom::new(p…), TriGeom::new(q…)]`.
+/// from `q`: the one definition of a triangle's geometry ([`TriGeom::new`]
+/// is lane 0 of a pair of equal triangles).
 ///
-/// Each quantity of [`TriGeom::new`] is computed for both triangles in
-/// the two halves of one [`wide::f64x2`] (SSE2 on x86-64, NEON on aarch64,
-/// plain arrays elsewhere) in the same order of operations. Packed
-/// additions, subtractions, multiplications and divisions round exactly as
-/// the scalar ones, and the square roots are libm's, lane by lane, so no
-/// result differs by a bit (tested). The vertex trials evaluate their ring's
-/// triangles two at a time through this (docs/PERFORMANCE.md §1.9).
+/// Each quantity is computed for both triangles in the two halves of one
+/// [`wide::f64x2`] (SSE2 on x86-64, NEON on aarch64, plain arrays
+/// elsewhere). Packed additions, subtractions, multiplications and
+/// divisions round exactly as scalar ones and the square roots are libm's,
+/// lane by lane, so a lane's bits do not depend on its partner (tested).
+/// The vertex trials evaluate their ring's triangles two at a time through
+/// this (docs/PERFORMANCE.md §1.9).
 #[inline(always)]
 pub(crate) fn tri_geom_pair(p: [&Vec3; 3], q: [&Vec3; 3]) -> [TriGeom; 2] {
-    type V = [f64x2; 3];
-    let load = |k: usize| -> V {
-        [
-            f64x2::new([p[k].x, q[k].x]),
-            f64x2::new([p[k].y, q[k].y]),
-            f64x2::new([p[k].z, q[k].z]),
-        ]
-    };
-    let (a, b, c) = (load(0), load(1), load(2));
-    let sub = |u: &V, w: &V| -> V { [u[0] - w[0], u[1] - w[1], u[2] - w[2]] };
-    let dot = |u: &V, w: &V| u[0] * w[0] + u[1] * w[1] + u[2] * w[2];
-    let scale = |u: &V, s: f64x2| -> V { [u[0] * s, u[1] * s, u[2] * s] };
-    let ab = sub(&b, &a);
-    let ac = sub(&c, &a);
-    let bc = sub(&c, &b);
-    let cross: V = [
-        ab[1] * ac[2] - ab[2] * ac[1],
-        ab[2] * ac[0] - ab[0] * ac[2],
-        ab[0] * ac[1] - ab[1] * ac[0],
-    ];
-    let [n0, n1] = dot(&cross, &cross).to_array();
-    let len = f64x2::new([libm::sqrt(n0), libm::sqrt(n1)]);
-    let inv = f64x2::ONE / len;
-    let cot_a = dot(&ab, &ac) * inv;
-    // (−1)·x is an exact negation, signed zeros included
-    let cot_b = f64x2::splat(-1.0) * dot(&ab, &bc) * inv;
-    let cot_c = dot(&ac, &bc) * inv;
-    let (lab, lac, lbc) = (dot(&ab, &ab), dot(&ac, &ac), dot(&bc, &bc));
+    let PairEdges {
+        ab,
+        ac,
+        bc,
+        cross,
+        len,
+        inv,
+        cot: [cot_a, cot_b, cot_c],
+    } = PairEdges::new(p, q);
+    let (lab, lac, lbc) = (dot2(&ab, &ab), dot2(&ac, &ac), dot2(&bc, &bc));
     let (half, eighth) = (f64x2::splat(0.5), f64x2::splat(0.125));
-    let add = |u: &V, w: &V| -> V { [u[0] + w[0], u[1] + w[1], u[2] + w[2]] };
-    let h0 = scale(&add(&scale(&ab, cot_c), &scale(&ac, cot_b)), half);
-    let h1 = scale(&sub(&scale(&bc, cot_a), &scale(&ab, cot_c)), half);
-    let h2 = scale(&add(&scale(&ac, cot_b), &scale(&bc, cot_a)), f64x2::splat(-0.5));
+    let h0 = scale2(&add2(&scale2(&ab, cot_c), &scale2(&ac, cot_b)), half);
+    let h1 = scale2(&sub2(&scale2(&bc, cot_a), &scale2(&ab, cot_c)), half);
+    let h2 = scale2(&add2(&scale2(&ac, cot_b), &scale2(&bc, cot_a)), f64x2::splat(-0.5));
     let area0 = eighth * (cot_c * lab + cot_b * lac);
     let area1 = eighth * (cot_a * lbc + cot_c * lab);
     let area2 = eighth * (cot_b * lac + cot_a * lbc);
-    let normal = scale(&cross, inv);
+    let normal = scale2(&cross, inv);
     let area = half * len;
-    let lanes = |v: &V| v.map(|x| x.to_array());
+    let lanes = |v: &V2| v.map(|x| x.to_array());
     let (h0, h1, h2, normal) = (lanes(&h0), lanes(&h1), lanes(&h2), lanes(&normal));
     let (area0, area1, area2, area) = (area0.to_array(), area1.to_array(), area2.to_array(), area.to_array());
     let one = |k: usize| TriGeom {
@@ -180,31 +210,13 @@ impl TriGeom {
     };
 
     /// Computes the geometry of the triangle `(a, b, c)` (counter-clockwise
-    /// seen from outside).
+    /// seen from outside): lane 0 of [`tri_geom_pair`] with the triangle in
+    /// both lanes, which costs about what a scalar evaluation costs and
+    /// keeps one definition of the formulas.
     #[inline]
     pub fn new(a: &Vec3, b: &Vec3, c: &Vec3) -> TriGeom {
-        let Edges {
-            ab,
-            ac,
-            bc,
-            cross,
-            len,
-            inv,
-            cot: [cot_a, cot_b, cot_c],
-        } = Edges::new(a, b, c);
-        let (lab, lac, lbc) = (norm2(&ab), norm2(&ac), norm2(&bc));
-        let h0 = (ab * cot_c + ac * cot_b) * 0.5;
-        let h1 = (bc * cot_a - ab * cot_c) * 0.5;
-        let h2 = (ac * cot_b + bc * cot_a) * -0.5;
-        TriGeom {
-            corner: [
-                [h0.x, h0.y, h0.z, 0.125 * (cot_c * lab + cot_b * lac)],
-                [h1.x, h1.y, h1.z, 0.125 * (cot_a * lbc + cot_c * lab)],
-                [h2.x, h2.y, h2.z, 0.125 * (cot_b * lac + cot_a * lbc)],
-            ],
-            normal: cross * inv,
-            area: 0.5 * len,
-        }
+        let [g, _] = tri_geom_pair([a, b, c], [a, b, c]);
+        g
     }
 
     /// The cotangents of the interior angles at `a`, `b` and `c`, as
@@ -212,7 +224,7 @@ impl TriGeom {
     /// cross-product norm shared by the three.
     #[inline]
     pub fn cotangents(a: &Vec3, b: &Vec3, c: &Vec3) -> [f64; 3] {
-        Edges::new(a, b, c).cot
+        PairEdges::new([a, b, c], [a, b, c]).cot.map(|x| x.to_array()[0])
     }
 
     /// `*self = *other`, field by field: a whole-struct assignment of these
@@ -443,8 +455,38 @@ mod tests {
         f(a) == f(b)
     }
 
+    /// The triangle's geometry from the textbook formulas (angles from
+    /// `atan2`, shares summed edge by edge), as a check of the formulas
+    /// rather than of their rounding.
+    fn reference(a: &Vec3, b: &Vec3, c: &Vec3) -> TriGeom {
+        let p = [*a, *b, *c];
+        let cot = |k: usize| {
+            let (u, v) = (p[(k + 1) % 3] - p[k], p[(k + 2) % 3] - p[k]);
+            let angle = libm::atan2(u.cross(&v).norm(), u.dot(&v));
+            libm::cos(angle) / libm::sin(angle)
+        };
+        let cots = [cot(0), cot(1), cot(2)];
+        let mut corner = [[0.0; 4]; 3];
+        for (v, share) in corner.iter_mut().enumerate() {
+            // the edge to x is weighted by the cotangent at the third corner y
+            for (x, y) in [((v + 1) % 3, (v + 2) % 3), ((v + 2) % 3, (v + 1) % 3)] {
+                let e = p[x] - p[v];
+                for d in 0..3 {
+                    share[d] += 0.5 * cots[y] * e[d];
+                }
+                share[3] += 0.125 * cots[y] * e.norm_squared();
+            }
+        }
+        let n = (b - a).cross(&(c - a));
+        TriGeom {
+            corner,
+            normal: n / n.norm(),
+            area: 0.5 * n.norm(),
+        }
+    }
+
     #[test]
-    fn a_pair_gives_the_bits_of_two_single_triangles() {
+    fn a_lane_does_not_depend_on_its_partner_and_matches_the_formulas() {
         use rand_core::{Rng, SeedableRng};
         let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(3);
         let mut u = || (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64 * 4.0 - 2.0;
@@ -463,12 +505,22 @@ mod tests {
             vec3(1e8 + 1.0, 1e8, 0.0),
             vec3(1e8, 1e8 + 1.0, 0.5),
         ]);
+        // Each lane against the triangle alone (both lanes equal): what a
+        // trial computes next to one triangle, the re-sum computes next to
+        // itself, and the caches must agree to the bit.
         for (k, p) in cases.iter().enumerate() {
             let q = &cases[(k * 7 + 3) % cases.len()];
             let [g, h] = tri_geom_pair([&p[0], &p[1], &p[2]], [&q[0], &q[1], &q[2]]);
             let (g1, h1) = (TriGeom::new(&p[0], &p[1], &p[2]), TriGeom::new(&q[0], &q[1], &q[2]));
             assert!(same_bits(&g, &g1), "lane 0 of case {k}: {g:?} vs {g1:?}");
             assert!(same_bits(&h, &h1), "lane 1 of case {k}: {h:?} vs {h1:?}");
+            if !g.is_degenerate() {
+                let r = reference(&p[0], &p[1], &p[2]);
+                let scale = 1.0 + r.corner.iter().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
+                let worst = g.corner.iter().flatten().zip(r.corner.iter().flatten());
+                let worst = worst.fold((g.normal - r.normal).norm(), |m, (x, y)| m.max((x - y).abs()));
+                assert!(worst <= 1e-9 * scale, "case {k}: {worst:e} from the textbook formulas");
+            }
         }
     }
 
