@@ -11,7 +11,7 @@ use minicell::binding::Binding;
 use minicell::rand_core::SeedableRng;
 use minicell::rand_xoshiro::Xoshiro256PlusPlus;
 use minicell::shear::Shear;
-use minicell::{builder, vec3, Constraints, EnergyTerm, Engine, EngineConfig};
+use minicell::{builder, vec3, EnergyTerm, Engine};
 
 type Terms = (
     Option<Bending>,
@@ -39,15 +39,7 @@ fn engine<T: EnergyTerm>(nshell: usize, proteins: usize, t: T, warm: u64) -> (En
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(12345);
     let mut mesh = builder::dipyramid(nshell).unwrap();
     mesh.place_random_proteins(proteins, 1.0, &mut rng).unwrap();
-    let config = EngineConfig {
-        constraints: Constraints {
-            wall: Some(builder::dipyramid_bottom(nshell)),
-            ..Constraints::default()
-        },
-        ..EngineConfig::default()
-    };
-    let mut e = Engine::new(mesh, t, config).unwrap();
-    e.run(warm, &mut rng);
+    let e = minicell_testkit::warmed_engine(mesh, t, nshell, warm, &mut rng);
     (e, rng)
 }
 

@@ -22,7 +22,7 @@ use minicell::binding::Binding;
 use minicell::rand_core::SeedableRng;
 use minicell::rand_xoshiro::Xoshiro256PlusPlus;
 use minicell::shear::Shear;
-use minicell::{builder, Constraints, EnergyTerm, Engine, EngineConfig, Mesh};
+use minicell::{builder, EnergyTerm, Engine, Mesh};
 use minicell_scene::scene;
 use minicell_scene::terms::{self, Terms};
 
@@ -48,16 +48,8 @@ fn polar_terms() -> Terms {
 }
 
 fn engine<T: EnergyTerm>(mesh: &Mesh, t: T) -> (Engine<T>, Xoshiro256PlusPlus) {
-    let config = EngineConfig {
-        constraints: Constraints {
-            wall: Some(builder::dipyramid_bottom(NSHELL)),
-            ..Constraints::default()
-        },
-        ..EngineConfig::default()
-    };
-    let mut e = Engine::new(mesh.clone(), t, config).unwrap();
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(99);
-    e.run(RELAX, &mut rng);
+    let e = minicell_testkit::warmed_engine(mesh.clone(), t, NSHELL, RELAX, &mut rng);
     (e, rng)
 }
 

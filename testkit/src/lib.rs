@@ -1,12 +1,14 @@
 //! # minicell-testkit
 //!
 //! Test support shared by the plugin crates' integration tests: random valid
-//! meshes, applying a priced move to a copy, the local-vs-global tolerance.
+//! meshes, applying a priced move to a copy, the local-vs-global tolerance;
+//! and the engine set-up the criterion benches of the facade and the scene
+//! crate share.
 //! It depends on `minicell-core` only and is a dev-dependency, so plugins
 //! still never depend on each other.
 
 use minicell_core::rand_core::SeedableRng;
-use minicell_core::{builder, vec3, Engine, EngineConfig, Mesh, Vec3};
+use minicell_core::{builder, vec3, Constraints, EnergyTerm, Engine, EngineConfig, Mesh, Vec3};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
 /// Proptest configuration: `cases` cases, failures persisted next to the
@@ -174,4 +176,33 @@ pub fn normal_from_scratch(mesh: &Mesh, i: usize) -> Vec3 {
         s += n / n.norm();
     }
     s / s.norm()
+}
+
+/// The configuration of the benches' scenes on the dipyramid of `nshell`:
+/// the default moves and constraints, with the wall at the dipyramid's
+/// lowest vertex.
+pub fn on_the_substrate(nshell: usize) -> EngineConfig {
+    EngineConfig {
+        constraints: Constraints {
+            wall: Some(builder::dipyramid_bottom(nshell)),
+            ..Constraints::default()
+        },
+        ..EngineConfig::default()
+    }
+}
+
+/// An engine of `mesh` and `terms` under [`on_the_substrate`], run for
+/// `warm` sweeps from `rng` so that what is timed next is a relaxed,
+/// irregular mesh (a fresh dipyramid's flip acceptance is ~10× below its
+/// relaxed value for the first tens of sweeps).
+pub fn warmed_engine<T: EnergyTerm>(
+    mesh: Mesh,
+    terms: T,
+    nshell: usize,
+    warm: u64,
+    rng: &mut Xoshiro256PlusPlus,
+) -> Engine<T> {
+    let mut e = Engine::new(mesh, terms, on_the_substrate(nshell)).expect("a valid bench scene");
+    e.run(warm, rng);
+    e
 }
