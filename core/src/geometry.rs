@@ -210,7 +210,7 @@ impl TriGeom {
     };
 
     /// Computes the geometry of the triangle `(a, b, c)` (counter-clockwise
-    /// seen from outside): lane 0 of [`tri_geom_pair`] with the triangle in
+    /// seen from outside): lane 0 of the engine's two-triangle evaluation with the triangle in
     /// both lanes, which costs about what a scalar evaluation costs and
     /// keeps one definition of the formulas.
     #[inline]
