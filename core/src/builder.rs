@@ -93,7 +93,7 @@ fn neighbour_pairs<F: Fn(&Vec3, &Vec3) -> bool>(pos: &[Vec3], reach: f64, accept
     let cells = crate::cells::CellList::new(pos, reach);
     let mut nb: Vec<Vec<u32>> = alloc::vec![Vec::new(); pos.len()];
     for (i, p) in pos.iter().enumerate() {
-        cells.for_each_within(p, reach * reach, i as u32, pos, |j| {
+        cells.for_each_within(p, reach * reach, i as u32, |j| {
             if accept(p, &pos[j]) {
                 nb[i].push(j as u32);
             }

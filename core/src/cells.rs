@@ -9,6 +9,14 @@
 //! vesicle can migrate any distance (the reference code's finite grid aborts
 //! at ≈ 55 `l_min`). Hash collisions only add candidates, which the distance
 //! test discards. Queries and updates are O(1) and never allocate.
+//!
+//! Each vertex's list node carries a copy of its position beside the link
+//! to the next node (32 bytes, two nodes per cache line), so a query reads
+//! one record per candidate instead of a link from one array and a
+//! position from another: fewer loads and bounds checks per candidate, and
+//! half the cache lines once the mesh outgrows the caches. The copy is
+//! refreshed by [`CellList::relocate`] on every accepted move, and
+//! [`CellList::is_filed_at`] checks it bit for bit.
 
 use alloc::vec::Vec;
 
@@ -29,6 +37,16 @@ pub(crate) fn floor_i64(u: f64) -> i64 {
     }
 }
 
+/// One vertex's entry: its position as filed and the next vertex of its
+/// bucket (`NONE` at the end).
+#[derive(Clone, Copy, Debug)]
+#[repr(C, align(32))]
+struct Node {
+    pos: Vec3,
+    next: u32,
+    bucket: u32,
+}
+
 /// The cell list. Built once per mesh; updated when a vertex move is accepted.
 #[derive(Clone, Debug)]
 pub struct CellList {
@@ -36,9 +54,16 @@ pub struct CellList {
     inv_side: f64,
     mask: usize,
     head: Vec<u32>,
-    next: Vec<u32>,
+    nodes: Vec<Node>,
     prev: Vec<u32>,
-    bucket: Vec<u32>,
+}
+
+/// Per axis of a query: the two hashed super-cube parts of the block's two
+/// cubes along that axis and their sub-cube bits.
+#[derive(Clone, Copy)]
+struct AxisPair {
+    part: [u64; 2],
+    bit: [usize; 2],
 }
 
 impl CellList {
@@ -51,9 +76,15 @@ impl CellList {
             inv_side: 0.5 / radius,
             mask: size - 1,
             head: alloc::vec![NONE; size],
-            next: alloc::vec![NONE; n],
+            nodes: positions
+                .iter()
+                .map(|&pos| Node {
+                    pos,
+                    next: NONE,
+                    bucket: 0,
+                })
+                .collect(),
             prev: alloc::vec![NONE; n],
-            bucket: alloc::vec![0; n],
         };
         for (i, p) in positions.iter().enumerate() {
             let b = cl.bucket_of_point(p);
@@ -78,47 +109,54 @@ impl CellList {
     /// super-cube share one run of eight buckets (32 bytes of `head`), so a
     /// query's 2×2×2 block touches ~3.4 cache lines on average instead of 8
     /// scattered ones — what matters once the table outgrows the caches.
-    #[inline]
-    fn mix(&self, hx: u64, hy: u64, hz: u64, sub: usize) -> usize {
-        let h = hx ^ hy ^ hz;
+    #[inline(always)]
+    fn mix(&self, h: u64, sub: usize) -> usize {
         ((((h ^ (h >> 29)) as usize) << 3) | sub) & self.mask
     }
 
     #[inline]
     fn hash(&self, c: [i64; 3]) -> usize {
         let sub = (c[0] & 1) as usize | ((c[1] & 1) as usize) << 1 | ((c[2] & 1) as usize) << 2;
-        self.mix(
-            ((c[0] >> 1) as u64).wrapping_mul(Self::MUL[0]),
-            ((c[1] >> 1) as u64).wrapping_mul(Self::MUL[1]),
-            ((c[2] >> 1) as u64).wrapping_mul(Self::MUL[2]),
-            sub,
-        )
+        let h = ((c[0] >> 1) as u64).wrapping_mul(Self::MUL[0])
+            ^ ((c[1] >> 1) as u64).wrapping_mul(Self::MUL[1])
+            ^ ((c[2] >> 1) as u64).wrapping_mul(Self::MUL[2]);
+        self.mix(h, sub)
+    }
+
+    /// The block's two cubes along one axis: the cube of coordinate `x`
+    /// and its lower neighbour if `x` is in the lower half of its cube,
+    /// else its upper one.
+    #[inline(always)]
+    fn axis_pair(&self, x: f64, axis: usize) -> AxisPair {
+        let u = x * self.inv_side;
+        let c = floor_i64(u);
+        let lo = if u - (c as f64) < 0.5 { c - 1 } else { c };
+        let hi = lo + 1;
+        AxisPair {
+            part: [
+                ((lo >> 1) as u64).wrapping_mul(Self::MUL[axis]),
+                ((hi >> 1) as u64).wrapping_mul(Self::MUL[axis]),
+            ],
+            bit: [((lo & 1) as usize) << axis, ((hi & 1) as usize) << axis],
+        }
     }
 
     /// The 8 buckets that hold every point within `radius` of `p`.
-    #[inline]
+    #[inline(always)]
     fn block(&self, p: &Vec3) -> [usize; 8] {
-        let mut parts = [[0u64; 2]; 3];
-        let mut bits = [[0usize; 2]; 3];
-        for (axis, x) in [p.x, p.y, p.z].into_iter().enumerate() {
-            let u = x * self.inv_side;
-            let c = floor_i64(u);
-            // lower neighbour if p is in the lower half of its cube
-            let lo = if u - (c as f64) < 0.5 { c - 1 } else { c };
-            for (j, cj) in [lo, lo + 1].into_iter().enumerate() {
-                parts[axis][j] = ((cj >> 1) as u64).wrapping_mul(Self::MUL[axis]);
-                bits[axis][j] = ((cj & 1) as usize) << axis;
-            }
-        }
+        let (x, y, z) = (self.axis_pair(p.x, 0), self.axis_pair(p.y, 1), self.axis_pair(p.z, 2));
+        // x and y combined once (4 values), then each with z's two.
+        let xy = [
+            (x.part[0] ^ y.part[0], x.bit[0] | y.bit[0]),
+            (x.part[1] ^ y.part[0], x.bit[1] | y.bit[0]),
+            (x.part[0] ^ y.part[1], x.bit[0] | y.bit[1]),
+            (x.part[1] ^ y.part[1], x.bit[1] | y.bit[1]),
+        ];
         let mut out = [0usize; 8];
         for (k, o) in out.iter_mut().enumerate() {
-            let (a, b, c) = (k & 1, (k >> 1) & 1, k >> 2);
-            *o = self.mix(
-                parts[0][a],
-                parts[1][b],
-                parts[2][c],
-                bits[0][a] | bits[1][b] | bits[2][c],
-            );
+            let (h, b) = xy[k & 3];
+            let zk = k >> 2;
+            *o = self.mix(h ^ z.part[zk], b | z.bit[zk]);
         }
         out
     }
@@ -131,22 +169,23 @@ impl CellList {
     #[inline]
     fn link(&mut self, i: u32, b: u32) {
         let h = self.head[b as usize];
-        self.next[i as usize] = h;
+        let node = &mut self.nodes[i as usize];
+        node.next = h;
+        node.bucket = b;
         self.prev[i as usize] = NONE;
         if h != NONE {
             self.prev[h as usize] = i;
         }
         self.head[b as usize] = i;
-        self.bucket[i as usize] = b;
     }
 
     #[inline]
     fn unlink(&mut self, i: u32) {
-        let (p, n) = (self.prev[i as usize], self.next[i as usize]);
+        let (p, n) = (self.prev[i as usize], self.nodes[i as usize].next);
         if p != NONE {
-            self.next[p as usize] = n;
+            self.nodes[p as usize].next = n;
         } else {
-            self.head[self.bucket[i as usize] as usize] = n;
+            self.head[self.nodes[i as usize].bucket as usize] = n;
         }
         if n != NONE {
             self.prev[n as usize] = p;
@@ -154,25 +193,27 @@ impl CellList {
     }
 
     /// True if some vertex other than `exclude` lies within distance²
-    /// `r2` (inclusive, `r2 ≤ radius²`) of `p`.
+    /// `r2` (inclusive, `r2 ≤ radius²`) of `p`, at the positions filed.
     #[inline]
-    pub fn any_within(&self, p: &Vec3, r2: f64, exclude: u32, positions: &[Vec3]) -> bool {
+    pub fn any_within(&self, p: &Vec3, r2: f64, exclude: u32) -> bool {
         debug_assert!(r2 <= self.radius * self.radius * (1.0 + 1e-12));
         for b in self.block(p) {
             let mut j = self.head[b];
             while j != NONE {
-                if j != exclude && dist2(p, &positions[j as usize]) <= r2 {
+                let node = &self.nodes[j as usize];
+                // the distance first: it fails for almost every candidate
+                if dist2(p, &node.pos) <= r2 && j != exclude {
                     return true;
                 }
-                j = self.next[j as usize];
+                j = node.next;
             }
         }
         false
     }
 
     /// Calls `f(j)` for every vertex `j != exclude` within distance² `r2`
-    /// (`r2 ≤ radius²`) of `p`.
-    pub fn for_each_within<F: FnMut(usize)>(&self, p: &Vec3, r2: f64, exclude: u32, positions: &[Vec3], mut f: F) {
+    /// (`r2 ≤ radius²`) of `p`, at the positions filed.
+    pub fn for_each_within<F: FnMut(usize)>(&self, p: &Vec3, r2: f64, exclude: u32, mut f: F) {
         debug_assert!(r2 <= self.radius * self.radius * (1.0 + 1e-12));
         let block = self.block(p);
         // Two cubes of the block can share a bucket; visit each bucket once.
@@ -182,10 +223,11 @@ impl CellList {
             }
             let mut j = self.head[b];
             while j != NONE {
-                if j != exclude && dist2(p, &positions[j as usize]) <= r2 {
+                let node = &self.nodes[j as usize];
+                if j != exclude && dist2(p, &node.pos) <= r2 {
                     f(j as usize);
                 }
-                j = self.next[j as usize];
+                j = node.next;
             }
         }
     }
@@ -194,15 +236,22 @@ impl CellList {
     #[inline(always)]
     pub fn relocate(&mut self, i: usize, p: &Vec3) {
         let b = self.bucket_of_point(p);
-        if b != self.bucket[i] {
+        if b != self.nodes[i].bucket {
             self.unlink(i as u32);
             self.link(i as u32, b);
         }
+        self.nodes[i].pos = *p;
     }
 
-    /// True if vertex `i` is filed under the bucket of `p`.
+    /// True if vertex `i` is filed under the bucket of `p`, with `p`
+    /// (bit for bit) as its position.
     pub fn is_filed_at(&self, i: usize, p: &Vec3) -> bool {
-        self.bucket[i] == self.bucket_of_point(p)
+        let node = &self.nodes[i];
+        let same = |a: f64, b: f64| a.to_bits() == b.to_bits();
+        node.bucket == self.bucket_of_point(p)
+            && same(node.pos.x, p.x)
+            && same(node.pos.y, p.y)
+            && same(node.pos.z, p.z)
     }
 }
 
@@ -262,9 +311,9 @@ mod tests {
                 uniform(&mut rng) * 8.0 - 4.0,
             );
             let brute = pts.iter().enumerate().any(|(j, p)| j != i && dist2(&q, p) <= 1.0);
-            assert_eq!(cl.any_within(&q, 1.0, i as u32, &pts), brute);
+            assert_eq!(cl.any_within(&q, 1.0, i as u32), brute);
             let mut found = Vec::new();
-            cl.for_each_within(&q, 1.0, i as u32, &pts, |j| found.push(j));
+            cl.for_each_within(&q, 1.0, i as u32, |j| found.push(j));
             let mut expect: Vec<usize> = (0..pts.len())
                 .filter(|&j| j != i && dist2(&q, &pts[j]) <= 1.0)
                 .collect();

@@ -242,7 +242,7 @@ impl fmt::Display for InvariantError {
             InvariantError::StaleCache { deviation } => {
                 write!(f, "cached geometry deviates from recomputation by {deviation}")
             }
-            InvariantError::CellList(v) => write!(f, "vertex {v} is filed in the wrong cell"),
+            InvariantError::CellList(v) => write!(f, "vertex {v} is filed in the wrong cell or at a stale position"),
             InvariantError::StaleTermState { deviation } => {
                 write!(
                     f,

@@ -336,13 +336,35 @@ impl VertexAccumulator {
     /// which makes the caches exact again.
     #[inline(always)]
     pub(crate) fn replace(&mut self, old: &TriGeom, new: &TriGeom, q: usize) {
-        let (o, n) = (&old.corner[q], &new.corner[q]);
+        self.swap(old, q, new, q);
+    }
+
+    /// Swaps the contribution of triangle `old` to its corner `q_old` for
+    /// that of triangle `new` to its corner `q_new` (a flip replaces one
+    /// triangle around a vertex by another); round-off as for
+    /// [`VertexAccumulator::replace`].
+    #[inline(always)]
+    pub(crate) fn swap(&mut self, old: &TriGeom, q_old: usize, new: &TriGeom, q_new: usize) {
+        let (o, n) = (&old.corner[q_old], &new.corner[q_new]);
         for ((a, x), y) in self.ha.iter_mut().zip(n).zip(o) {
             *a += x - y;
         }
         self.n[0] += new.normal.x - old.normal.x;
         self.n[1] += new.normal.y - old.normal.y;
         self.n[2] += new.normal.z - old.normal.z;
+    }
+
+    /// Takes away the contribution of triangle `g` to its corner `q` (a
+    /// triangle a flip removes from around a vertex).
+    #[inline(always)]
+    pub(crate) fn remove(&mut self, g: &TriGeom, q: usize) {
+        let c = &g.corner[q];
+        for (a, x) in self.ha.iter_mut().zip(c) {
+            *a -= x;
+        }
+        self.n[0] -= g.normal.x;
+        self.n[1] -= g.normal.y;
+        self.n[2] -= g.normal.z;
     }
 
     /// The seven sums `[h_x, h_y, h_z, A, n_x, n_y, n_z]`.

@@ -73,11 +73,12 @@ fn flip_applied_twice_restores_the_mesh_exactly() {
     let mut engine = Engine::new(mesh, (), EngineConfig::default()).unwrap();
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(5);
     engine.run(30, &mut rng); // an irregular triangulation
-                              // a flip re-sums its four vertices exactly, so start from exact caches
-    engine.refresh_caches();
     let mut flipped = 0;
     for _ in 0..3000 {
         let b = uniform_index(&mut rng, engine.mesh().n_bonds());
+        // A flip updates its four vertices' sums incrementally (round-off
+        // ~1e-16); compare against exact caches, re-summed after the pair.
+        engine.refresh_caches();
         let before = engine.mesh().clone();
         let old = before.bond(b);
         if !engine.apply_flip(b) {
@@ -87,6 +88,9 @@ fn flip_applied_twice_restores_the_mesh_exactly() {
         assert_ne!(old, new);
         assert!(!engine.mesh().are_bonded(old[0] as usize, old[1] as usize));
         assert!(engine.apply_flip(b), "the reverse flip is always valid");
+        let dev = engine.mesh().cache_deviation();
+        assert!(dev <= 1e-12, "caches off by {dev:e} after a double flip");
+        engine.refresh_caches();
         assert!(
             engine.mesh().same_state(&before),
             "double flip of bond {b} changed the state"

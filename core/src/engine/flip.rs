@@ -3,9 +3,10 @@
 
 use super::*;
 
-/// The trial state of a flip, computed before the decision. It lives in
-/// the engine and is filled in place: it holds four rings (~700 bytes),
-/// which a by-value return would copy twice per trial.
+/// The trial state of a flip, computed before the decision: the
+/// quadrilateral, its two new triangles and where the four rings change.
+/// The rings themselves are rewritten only when a flip is accepted
+/// ([`Engine::commit_flip`]); pricing needs none of them.
 #[derive(Clone)]
 pub(super) struct FlipTrial {
     pub(super) i: u32,
@@ -18,7 +19,13 @@ pub(super) struct FlipTrial {
     tri_b: [u32; 3],
     geom_a: TriGeom,
     geom_b: TriGeom,
-    rings: [Ring; 4],
+    /// The ring slots that change: `k` in the ring of `i`, `i` in that of
+    /// `k`, `i` in that of `m`, `k` in that of `p`.
+    slots: [u8; 4],
+    /// The corner of `i` in the old triangles `t1 = (i, k, m)` and
+    /// `t2 = (i, p, k)` (cyclic order).
+    q1: u8,
+    q2: u8,
 }
 
 impl FlipTrial {
@@ -34,9 +41,27 @@ impl FlipTrial {
             tri_b: [0; 3],
             geom_a: TriGeom::ZERO,
             geom_b: TriGeom::ZERO,
-            rings: Default::default(),
+            slots: [0; 4],
+            q1: 0,
+            q2: 0,
         }
     }
+}
+
+/// The slot before `s` in a ring of `d` slots.
+#[inline(always)]
+fn before(s: usize, d: usize) -> usize {
+    if s == 0 {
+        d - 1
+    } else {
+        s - 1
+    }
+}
+
+/// Corner `q + k` (mod 3) of a triangle.
+#[inline(always)]
+fn corner_after(q: u8, k: u8) -> usize {
+    ((q + k) % 3) as usize
 }
 
 impl<T: EnergyTerm> Engine<T> {
@@ -61,87 +86,71 @@ impl<T: EnergyTerm> Engine<T> {
         let ri = &mesh.rings[i as usize];
         let di = ri.len();
         let a = ri.position(k).ok_or(false)?;
-        let ap = if a == 0 { di - 1 } else { a - 1 };
+        let ap = before(a, di);
         debug_assert!(ri.nb[if a + 1 == di { 0 } else { a + 1 }] == m && ri.nb[ap] == p);
         let (t1, t2) = (ri.tri[a], ri.tri[ap]);
-        if m == p || mesh.rings[m as usize].position(p).is_some() {
+        let (rk, rm, rp) = (
+            &mesh.rings[k as usize],
+            &mesh.rings[m as usize],
+            &mesh.rings[p as usize],
+        );
+        if m == p || rm.position(p).is_some() {
             return Err(false);
         }
-        if di <= MIN_DEGREE || mesh.rings[k as usize].len() <= MIN_DEGREE {
+        if di <= MIN_DEGREE || rk.len() <= MIN_DEGREE {
             return Err(false);
         }
-        if mesh.rings[m as usize].len() >= MAX_DEGREE || mesh.rings[p as usize].len() >= MAX_DEGREE {
+        if rm.len() >= MAX_DEGREE || rp.len() >= MAX_DEGREE {
             return Err(true);
         }
         let tri_a = canonical_triangle([p, k, m]);
         let tri_b = canonical_triangle([m, i, p]);
         let corners = |t: [u32; 3]| t.map(|v| &mesh.pos[v as usize]);
         let [ga, gb] = tri_geom_pair(corners(tri_a), corners(tri_b));
-        ft.geom_a = ga;
-        ft.geom_b = gb;
-        if ft.geom_a.is_degenerate() || ft.geom_b.is_degenerate() {
+        if ga.is_degenerate() || gb.is_degenerate() {
             return Err(false);
         }
-        // New rings (see BondFlip for the labelling). Corner indices move
-        // with their slots; only the slots of the two rewritten triangles
-        // get new ones (t1 becomes tri_a, t2 becomes tri_b).
-        let [r_i, r_k, r_m, r_p] = &mut ft.rings;
-        r_i.clone_from(ri);
-        r_i.nb.remove(a);
-        r_i.tri.remove(a);
-        r_i.corner.remove(a);
-        r_i.corner[if ap < a { ap } else { ap - 1 }] = corner_of(&tri_b, i) as u8;
-        r_k.clone_from(&mesh.rings[k as usize]);
-        let dk = r_k.len();
-        let bk = r_k.position(i).ok_or(false)?;
-        let bkm = if bk == 0 { dk - 1 } else { bk - 1 };
-        r_k.nb.remove(bk);
-        r_k.tri.remove(bk);
-        r_k.corner.remove(bk);
-        r_k.corner[if bkm < bk { bkm } else { bkm - 1 }] = corner_of(&tri_a, k) as u8;
-        r_m.clone_from(&mesh.rings[m as usize]);
-        let cm = r_m.position(i).ok_or(false)?;
-        r_m.tri[cm] = t2;
-        r_m.corner[cm] = corner_of(&tri_b, m) as u8;
-        r_m.nb.insert(cm + 1, p).map_err(|_| false)?;
-        r_m.tri.insert(cm + 1, t1).map_err(|_| false)?;
-        r_m.corner
-            .insert(cm + 1, corner_of(&tri_a, m) as u8)
-            .map_err(|_| false)?;
-        r_p.clone_from(&mesh.rings[p as usize]);
-        let ep = r_p.position(k).ok_or(false)?;
-        r_p.tri[ep] = t1;
-        r_p.corner[ep] = corner_of(&tri_a, p) as u8;
-        r_p.nb.insert(ep + 1, m).map_err(|_| false)?;
-        r_p.tri.insert(ep + 1, t2).map_err(|_| false)?;
-        r_p.corner
-            .insert(ep + 1, corner_of(&tri_b, p) as u8)
-            .map_err(|_| false)?;
-        r_i.rotate_canonical();
-        r_k.rotate_canonical();
-        r_m.rotate_canonical();
-        r_p.rotate_canonical();
+        let bk = rk.position(i).ok_or(false)?;
+        let cm = rm.position(i).ok_or(false)?;
+        let ep = rp.position(k).ok_or(false)?;
+        ft.geom_a = ga;
+        ft.geom_b = gb;
+        ft.slots = [a as u8, bk as u8, cm as u8, ep as u8];
+        (ft.q1, ft.q2) = (ri.corner[a], ri.corner[ap]);
         (ft.i, ft.k, ft.m, ft.p) = (i, k, m, p);
         (ft.t1, ft.t2) = (t1, t2);
         (ft.tri_a, ft.tri_b) = (tri_a, tri_b);
         Ok(())
     }
 
-    /// Trial geometry of the four quadrilateral vertices.
+    /// Trial geometry of the four quadrilateral vertices: each one's cached
+    /// sums with the shares of the two old triangles swapped for those of
+    /// the new ones it belongs to (the same incremental update as a vertex
+    /// move's neighbours, exact again at the next [`Engine::refresh_caches`]).
     fn flip_patch(mesh: &Mesh, ft: &FlipTrial, sc: &mut Scratch) {
         sc.patch_len = 0;
-        for (n, &v) in [ft.i, ft.k, ft.m, ft.p].iter().enumerate() {
-            let acc = vertex_sum_with(&ft.rings[n], |_, t| {
-                if t == ft.t1 {
-                    &ft.geom_a
-                } else if t == ft.t2 {
-                    &ft.geom_b
-                } else {
-                    &mesh.tri_geom[t as usize]
-                }
-            });
-            sc.push(v, mesh.vgeom[v as usize], acc);
-        }
+        let (g1, g2) = (&mesh.tri_geom[ft.t1 as usize], &mesh.tri_geom[ft.t2 as usize]);
+        let (ga, gb) = (&ft.geom_a, &ft.geom_b);
+        let (q1, q2) = (ft.q1, ft.q2);
+        let (qa, qb) = (|v| corner_of(&ft.tri_a, v), |v| corner_of(&ft.tri_b, v));
+        // t1 = (i, k, m) with i at corner q1; t2 = (i, p, k) with i at q2.
+        let (i, k, m, p) = (ft.i, ft.k, ft.m, ft.p);
+        let mut acc = mesh.vsum[i as usize];
+        acc.swap(g1, q1 as usize, gb, qb(i));
+        acc.remove(g2, q2 as usize);
+        sc.push(i, mesh.vgeom[i as usize], acc);
+        let mut acc = mesh.vsum[k as usize];
+        acc.swap(g1, corner_after(q1, 1), ga, qa(k));
+        acc.remove(g2, corner_after(q2, 2));
+        sc.push(k, mesh.vgeom[k as usize], acc);
+        let mut acc = mesh.vsum[m as usize];
+        acc.swap(g1, corner_after(q1, 2), ga, qa(m));
+        acc.add(gb, qb(m));
+        sc.push(m, mesh.vgeom[m as usize], acc);
+        let mut acc = mesh.vsum[p as usize];
+        acc.swap(g2, corner_after(q2, 1), ga, qa(p));
+        acc.add(gb, qb(p));
+        sc.push(p, mesh.vgeom[p as usize], acc);
     }
 
     /// Prices flipping bond `b`: the trial state goes into `ft` and `sc`
@@ -266,13 +275,46 @@ impl<T: EnergyTerm> Engine<T> {
         let sc = &self.scratch;
         let ft = &self.flip;
         let quad = [ft.i, ft.k, ft.m, ft.p];
-        for (&v, r) in quad.iter().zip(&ft.rings) {
-            m.rings[v as usize].clone_from(r);
-        }
+        let (t1, t2) = (ft.t1, ft.t2);
+        let [a, bk, cm, ep] = ft.slots.map(usize::from);
+        // The four rings edited in place (see BondFlip for the labelling):
+        // corner indices move with their slots; only the slots of the two
+        // rewritten triangles get new ones (t1 becomes tri_a, t2 tri_b).
+        // flip_build checked every slot and the degree cap, so no edit fails.
+        let r = &mut m.rings[ft.i as usize];
+        let ap = before(a, r.len());
+        r.nb.remove(a);
+        r.tri.remove(a);
+        r.corner.remove(a);
+        r.corner[if ap < a { ap } else { ap - 1 }] = corner_of(&ft.tri_b, ft.i) as u8;
+        r.rotate_canonical();
+        let r = &mut m.rings[ft.k as usize];
+        let bkm = before(bk, r.len());
+        r.nb.remove(bk);
+        r.tri.remove(bk);
+        r.corner.remove(bk);
+        r.corner[if bkm < bk { bkm } else { bkm - 1 }] = corner_of(&ft.tri_a, ft.k) as u8;
+        r.rotate_canonical();
+        let r = &mut m.rings[ft.m as usize];
+        r.tri[cm] = t2;
+        r.corner[cm] = corner_of(&ft.tri_b, ft.m) as u8;
+        let inserted = r.nb.insert(cm + 1, ft.p).is_ok()
+            & r.tri.insert(cm + 1, t1).is_ok()
+            & r.corner.insert(cm + 1, corner_of(&ft.tri_a, ft.m) as u8).is_ok();
+        r.rotate_canonical();
+        let r = &mut m.rings[ft.p as usize];
+        r.tri[ep] = t1;
+        r.corner[ep] = corner_of(&ft.tri_a, ft.p) as u8;
+        let inserted = inserted
+            & r.nb.insert(ep + 1, ft.m).is_ok()
+            & r.tri.insert(ep + 1, t2).is_ok()
+            & r.corner.insert(ep + 1, corner_of(&ft.tri_b, ft.p) as u8).is_ok();
+        r.rotate_canonical();
+        debug_assert!(inserted, "flip_build let a ring past MAX_DEGREE through");
         // The two old triangles hold all five edges of the quadrilateral
         // but the new one, so their edge ids name every bond the flip
         // touches; their opposite vertices are re-read from the new rings.
-        let (t1, t2) = (ft.t1 as usize, ft.t2 as usize);
+        let (t1, t2) = (t1 as usize, t2 as usize);
         let old_edges = [(m.tris[t1], m.tri_bonds[t1]), (m.tris[t2], m.tri_bonds[t2])];
         let bond_of = |x: u32, y: u32| -> u32 {
             for (c, ids) in &old_edges {

@@ -29,7 +29,7 @@ impl<T: EnergyTerm> Engine<T> {
             }
             let mut bad = None;
             self.cells
-                .for_each_within(p, c.min_distance * c.min_distance, i as u32, pos, |j| bad = Some(j));
+                .for_each_within(p, c.min_distance * c.min_distance, i as u32, |j| bad = Some(j));
             if let Some(j) = bad {
                 return Err(InvariantError::Overlap {
                     a: i,
@@ -107,9 +107,11 @@ impl<T: EnergyTerm> Engine<T> {
                     );
                 }
             }
+            // Updated incrementally (flip_patch): exact up to round-off.
+            let dev = m.vertex_deviation(v);
             assert!(
-                m.vertex_geometry_from_scratch(v) == m.vgeom[v],
-                "stale vertex cache at {v} after a flip"
+                dev <= 1e-12,
+                "stale vertex cache at {v} after a flip (deviation {dev:e})"
             );
         }
     }

@@ -43,7 +43,7 @@ use crate::cells::CellList;
 use crate::error::{InvariantError, ParamError};
 use crate::geometry::{tri_geom_pair, TriGeom, VertexAccumulator, VertexGeom};
 use crate::math::{dist2, uniform, uniform_index, vec3, Vec3};
-use crate::mesh::{canonical_triangle, corner_of, vertex_sum_with, Mesh, MeshData, Ring, MAX_DEGREE, MIN_DEGREE};
+use crate::mesh::{canonical_triangle, corner_of, Mesh, MeshData, Ring, MAX_DEGREE, MIN_DEGREE};
 use crate::term::{
     BondFlip, Change, Delta, EnergyTerm, GeometryLevel, PatchVertex, ProteinExchange, Requirements, VertexMove,
 };

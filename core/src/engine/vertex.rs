@@ -34,9 +34,9 @@ impl<T: EnergyTerm> Engine<T> {
 
     /// Self-avoidance (MODEL.md §3.2) of vertex `i` at `new`.
     #[inline]
-    fn vertex_move_avoids(mesh: &Mesh, cells: &CellList, c: &Constraints, i: usize, new: &Vec3) -> bool {
+    fn vertex_move_avoids(cells: &CellList, c: &Constraints, i: usize, new: &Vec3) -> bool {
         let r = c.min_distance;
-        !cells.any_within(new, r * r, i as u32, mesh.positions())
+        !cells.any_within(new, r * r, i as u32)
     }
 
     /// Trial triangles around `i` (into `sc.new_tri`); false if one is
@@ -170,7 +170,7 @@ impl<T: EnergyTerm> Engine<T> {
         if !Self::vertex_move_local_valid(mesh, c, i, new, &mut sc.nbpos) {
             return Err((Outcome::Invalid, Delta::ZERO));
         }
-        if avoid_first && !Self::vertex_move_avoids(mesh, cells, c, i, new) {
+        if avoid_first && !Self::vertex_move_avoids(cells, c, i, new) {
             return Err((Outcome::Invalid, Delta::ZERO));
         }
         sc.patch_len = 0;
@@ -267,7 +267,7 @@ impl<T: EnergyTerm> Engine<T> {
         if !Self::metropolis(delta.total(), rng) {
             return Outcome::Rejected;
         }
-        if !Self::vertex_move_avoids(&self.mesh, &self.cells, c, i, &new) {
+        if !Self::vertex_move_avoids(&self.cells, c, i, &new) {
             return Outcome::Invalid;
         }
         self.vertex_apply(i, new, delta, noise);
