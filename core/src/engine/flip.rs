@@ -287,21 +287,29 @@ impl<T: EnergyTerm> Engine<T> {
         r.tri.remove(a);
         r.corner.remove(a);
         r.corner[if ap < a { ap } else { ap - 1 }] = corner_of(&ft.tri_b, ft.i) as u8;
-        r.rotate_canonical();
+        // A ring starts at its smallest neighbour: only removing that one
+        // or inserting a smaller one moves the start.
+        if a == 0 {
+            r.rotate_canonical();
+        }
         let r = &mut m.rings[ft.k as usize];
         let bkm = before(bk, r.len());
         r.nb.remove(bk);
         r.tri.remove(bk);
         r.corner.remove(bk);
         r.corner[if bkm < bk { bkm } else { bkm - 1 }] = corner_of(&ft.tri_a, ft.k) as u8;
-        r.rotate_canonical();
+        if bk == 0 {
+            r.rotate_canonical();
+        }
         let r = &mut m.rings[ft.m as usize];
         r.tri[cm] = t2;
         r.corner[cm] = corner_of(&ft.tri_b, ft.m) as u8;
         let inserted = r.nb.insert(cm + 1, ft.p).is_ok()
             & r.tri.insert(cm + 1, t1).is_ok()
             & r.corner.insert(cm + 1, corner_of(&ft.tri_a, ft.m) as u8).is_ok();
-        r.rotate_canonical();
+        if ft.p < r.nb[0] {
+            r.rotate_slots(cm + 1);
+        }
         let r = &mut m.rings[ft.p as usize];
         r.tri[ep] = t1;
         r.corner[ep] = corner_of(&ft.tri_a, ft.p) as u8;
@@ -309,7 +317,9 @@ impl<T: EnergyTerm> Engine<T> {
             & r.nb.insert(ep + 1, ft.m).is_ok()
             & r.tri.insert(ep + 1, t2).is_ok()
             & r.corner.insert(ep + 1, corner_of(&ft.tri_b, ft.p) as u8).is_ok();
-        r.rotate_canonical();
+        if ft.m < r.nb[0] {
+            r.rotate_slots(ep + 1);
+        }
         debug_assert!(inserted, "flip_build let a ring past MAX_DEGREE through");
         // The two old triangles hold all five edges of the quadrilateral
         // but the new one, so their edge ids name every bond the flip
