@@ -321,24 +321,25 @@ impl<T: EnergyTerm> Engine<T> {
             r.rotate_slots(ep + 1);
         }
         debug_assert!(inserted, "flip_build let a ring past MAX_DEGREE through");
-        // The two old triangles hold all five edges of the quadrilateral
-        // but the new one, so their edge ids name every bond the flip
-        // touches; their opposite vertices are re-read from the new rings.
+        // The two old triangles hold the quadrilateral's four outer edges:
+        // t1 = (i, k, m) with i at corner q1 has edge q1 + 1 = k–m and
+        // q1 + 2 = m–i; t2 = (i, p, k) with i at q2 has edge q2 = i–p and
+        // q2 + 1 = p–k (edge e of a triangle runs from corner e to e + 1).
+        // The new triangles' edge ids follow their cycles (p, k, m) and
+        // (m, i, p), rotated as canonical_triangle rotated the corners;
+        // the bonds' opposite vertices are re-read from the new rings.
         let (t1, t2) = (t1 as usize, t2 as usize);
-        let old_edges = [(m.tris[t1], m.tri_bonds[t1]), (m.tris[t2], m.tri_bonds[t2])];
-        let bond_of = |x: u32, y: u32| -> u32 {
-            for (c, ids) in &old_edges {
-                for e in 0..3 {
-                    let (u, v) = (c[e], c[(e + 1) % 3]);
-                    if (u == x && v == y) || (u == y && v == x) {
-                        return ids[e];
-                    }
-                }
-            }
-            b as u32 // the new edge m–p
+        let (e1, e2) = (m.tri_bonds[t1], m.tri_bonds[t2]);
+        let (q1, q2) = (ft.q1, ft.q2);
+        let (km, mi) = (e1[corner_after(q1, 1)], e1[corner_after(q1, 2)]);
+        let (ip, pk) = (e2[corner_after(q2, 0)], e2[corner_after(q2, 1)]);
+        let b32 = b as u32;
+        let rotated = |cycle: [u32; 3], ids: [u32; 3], canonical: [u32; 3]| {
+            let r = corner_of(&cycle, canonical[0]);
+            [ids[r], ids[(r + 1) % 3], ids[(r + 2) % 3]]
         };
-        let ids = |t: [u32; 3]| [bond_of(t[0], t[1]), bond_of(t[1], t[2]), bond_of(t[2], t[0])];
-        let (ids_a, ids_b) = (ids(ft.tri_a), ids(ft.tri_b));
+        let ids_a = rotated([ft.p, ft.k, ft.m], [pk, km, b32], ft.tri_a);
+        let ids_b = rotated([ft.m, ft.i, ft.p], [mi, ip, b32], ft.tri_b);
         m.tri_bonds[t1] = ids_a;
         m.tri_bonds[t2] = ids_b;
         m.tris[t1] = ft.tri_a;
@@ -346,7 +347,7 @@ impl<T: EnergyTerm> Engine<T> {
         m.tri_geom[ft.t1 as usize] = ft.geom_a;
         m.tri_geom[ft.t2 as usize] = ft.geom_b;
         m.bonds[b] = [ft.m.min(ft.p), ft.m.max(ft.p)];
-        for id in ids_a.into_iter().chain(ids_b) {
+        for id in [b32, km, mi, ip, pk] {
             m.opp[id as usize] = m.opposite_from_rings(id as usize);
         }
         for (pv, acc) in sc.patch().iter().zip(&sc.sums) {
