@@ -147,6 +147,36 @@ fn vertex_caches_are_exact_after_every_re_sum_and_states_carry_the_sums_in_betwe
     assert_eq!(e.mesh().cache_deviation(), 0.0);
 }
 
+#[test]
+fn flips_alone_leave_a_state_that_carries_the_sums_and_continues_exactly() {
+    use minicell_core::REFRESH_SWEEPS;
+    let mut e = Engine::new(builder::dipyramid(9).unwrap(), term(), EngineConfig::default()).unwrap();
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(11);
+    e.run(REFRESH_SWEEPS, &mut rng);
+    assert!(e.state().vertex_sums.is_none(), "exact right after a re-sum");
+    // flips only: each updates its quadrilateral's sums incrementally
+    let mut flipped = 0;
+    for _ in 0..4 * e.mesh().n_bonds() {
+        let b = minicell_core::math::uniform_index(&mut rng, e.mesh().n_bonds());
+        flipped += e.apply_flip(b) as usize;
+    }
+    assert!(flipped > 20, "{flipped}");
+    let dev = e.mesh().cache_deviation();
+    assert!(dev > 0.0 && dev < 1e-13, "{dev:e}");
+    let saved = e.state();
+    assert_eq!(saved.unrefreshed_moves, flipped as u64);
+    assert!(
+        saved.vertex_sums.is_some(),
+        "a state after flips must carry the raw sums"
+    );
+    let mut b = Engine::from_state(saved, term()).unwrap();
+    let mut rng_b = rng.clone();
+    e.run(REFRESH_SWEEPS / 2, &mut rng);
+    b.run(REFRESH_SWEEPS / 2, &mut rng_b);
+    assert!(e.mesh().same_state(b.mesh()));
+    assert_eq!(e.energy_sum().to_bits(), b.energy_sum().to_bits());
+}
+
 fn config(renumber_every: u64, flip_order: FlipOrder) -> EngineConfig {
     EngineConfig {
         moves: MoveParams {

@@ -357,5 +357,6 @@ impl<T: EnergyTerm> Engine<T> {
         if cfg!(debug_assertions) || self.config.check_invariants {
             self.assert_local_flip(quad);
         }
+        self.count_incremental_update();
     }
 }

@@ -75,8 +75,8 @@ pub struct EngineState {
     /// [`REFRESH_SWEEPS`]): restoring them makes the continuation exact.
     #[cfg_attr(feature = "serde", serde(default, skip_serializing_if = "Option::is_none"))]
     pub vertex_sums: Option<alloc::vec::Vec<[f64; 7]>>,
-    /// Accepted vertex moves since the last re-sum (what schedules the next
-    /// one for a host that drives single trials).
+    /// Accepted vertex moves and flips since the last re-sum (what
+    /// schedules the next one for a host that drives single trials).
     #[cfg_attr(feature = "serde", serde(default, skip_serializing_if = "is_zero"))]
     pub unrefreshed_moves: u64,
 }
@@ -88,7 +88,7 @@ fn is_zero(x: &u64) -> bool {
 
 /// Sweeps between two exact re-sums of every vertex's cached geometry
 /// ([`Engine::refresh_caches`]). In between, vertex moves update their
-/// neighbours' sums by the changed triangles only, which collects round-off
+/// neighbours' sums, and flips their quadrilateral's, by the changed triangles only, which collects round-off
 /// of order 10⁻¹⁵ per hundred sweeps; a re-sum costs about a sweep's worth of
 /// vertex sums, so doing it every sweep would cost ~4 % at N = 1447 and
 /// ~15 % at N = 10⁵ (cache misses). A divisor of the 2000-sweep frame, so a
@@ -620,7 +620,21 @@ impl<T: EnergyTerm> Engine<T> {
         self.unrefreshed_moves = 0;
     }
 
-    /// Accepted vertex moves after which single trials re-sum the caches.
+    /// Counts an accepted move that updated cached sums incrementally (a
+    /// vertex move or a flip) and re-sums every cache once enough have
+    /// collected since the last re-sum. The count is part of the saved
+    /// state: a state saved while it is non-zero carries the raw sums, so
+    /// it continues bit for bit.
+    #[inline]
+    pub(super) fn count_incremental_update(&mut self) {
+        self.unrefreshed_moves += 1;
+        if self.unrefreshed_moves >= self.refresh_after() {
+            self.refresh_caches();
+        }
+    }
+
+    /// Accepted moves (vertex moves and flips) after which single trials
+    /// re-sum the caches.
     #[inline]
     fn refresh_after(&self) -> u64 {
         REFRESH_SWEEPS * self.mesh.n_vertices() as u64
@@ -631,7 +645,8 @@ impl<T: EnergyTerm> Engine<T> {
     /// update their neighbours' sums incrementally, which leaves round-off
     /// of order 10⁻¹⁵; [`Engine::sweep`] calls this after every
     /// [`REFRESH_SWEEPS`]-th sweep, and a host that drives single trials
-    /// gets it after every `REFRESH_SWEEPS · N` accepted vertex moves. A
+    /// gets it after every `REFRESH_SWEEPS · N` accepted vertex moves and
+    /// flips. A
     /// state saved in between carries the sums
     /// ([`EngineState::vertex_sums`]), so a saved run continues bit for bit
     /// wherever it was saved.

@@ -219,15 +219,12 @@ impl<T: EnergyTerm> Engine<T> {
             m.vsum[pv.index as usize] = *acc;
         }
         self.cells.relocate(i, &new);
-        self.unrefreshed_moves += 1;
         self.energy_sum += delta.energy;
         self.work_sum += delta.work;
         if cfg!(debug_assertions) || self.config.check_invariants {
             self.assert_local_vertex(i);
         }
-        if self.unrefreshed_moves >= self.refresh_after() {
-            self.refresh_caches();
-        }
+        self.count_incremental_update();
     }
 
     /// One vertex-move trial of vertex `i` by displacement `d`, with the
