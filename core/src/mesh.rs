@@ -100,6 +100,39 @@ impl Ring {
         }
     }
 
+    /// A flip's edit of a ring that loses a neighbour: removes slot `s`
+    /// (neighbour, triangle, corner) and gives the slot before it, whose
+    /// triangle the flip rewrote, the corner `q`. A ring starts at its
+    /// smallest neighbour, so only removing slot 0 moves the start.
+    #[inline]
+    pub(crate) fn remove_for_flip(&mut self, s: usize, q: u8) {
+        let d = self.len();
+        let prev = if s == 0 { d - 1 } else { s - 1 };
+        self.nb.remove(s);
+        self.tri.remove(s);
+        self.corner.remove(s);
+        self.corner[if prev < s { prev } else { prev - 1 }] = q;
+        if s == 0 {
+            self.rotate_canonical();
+        }
+    }
+
+    /// A flip's edit of a ring that gains a neighbour: slot `s`'s triangle
+    /// becomes `rewritten = (triangle, corner)` and `(neighbour, triangle,
+    /// corner)` is inserted after it; the start moves only if the new
+    /// neighbour is the smallest. False (with the ring partly edited) if
+    /// the ring is full, which the caller rules out first.
+    #[inline]
+    pub(crate) fn insert_for_flip(&mut self, s: usize, rewritten: (u32, u8), (j, t, q): (u32, u32, u8)) -> bool {
+        (self.tri[s], self.corner[s]) = rewritten;
+        let inserted =
+            self.nb.insert(s + 1, j).is_ok() & self.tri.insert(s + 1, t).is_ok() & self.corner.insert(s + 1, q).is_ok();
+        if inserted && j < self.nb[0] {
+            self.rotate_slots(s + 1);
+        }
+        inserted
+    }
+
     /// Rotates neighbours, triangles and corner indices together so that
     /// slot `k` comes first. An element-wise copy: `slice::rotate_left`'s
     /// general algorithm took ~400 instructions per ring of six.

@@ -281,45 +281,18 @@ impl<T: EnergyTerm> Engine<T> {
         // corner indices move with their slots; only the slots of the two
         // rewritten triangles get new ones (t1 becomes tri_a, t2 tri_b).
         // flip_build checked every slot and the degree cap, so no edit fails.
-        let r = &mut m.rings[ft.i as usize];
-        let ap = before(a, r.len());
-        r.nb.remove(a);
-        r.tri.remove(a);
-        r.corner.remove(a);
-        r.corner[if ap < a { ap } else { ap - 1 }] = corner_of(&ft.tri_b, ft.i) as u8;
-        // A ring starts at its smallest neighbour: only removing that one
-        // or inserting a smaller one moves the start.
-        if a == 0 {
-            r.rotate_canonical();
-        }
-        let r = &mut m.rings[ft.k as usize];
-        let bkm = before(bk, r.len());
-        r.nb.remove(bk);
-        r.tri.remove(bk);
-        r.corner.remove(bk);
-        r.corner[if bkm < bk { bkm } else { bkm - 1 }] = corner_of(&ft.tri_a, ft.k) as u8;
-        if bk == 0 {
-            r.rotate_canonical();
-        }
-        let r = &mut m.rings[ft.m as usize];
-        r.tri[cm] = t2;
-        r.corner[cm] = corner_of(&ft.tri_b, ft.m) as u8;
-        let inserted = r.nb.insert(cm + 1, ft.p).is_ok()
-            & r.tri.insert(cm + 1, t1).is_ok()
-            & r.corner.insert(cm + 1, corner_of(&ft.tri_a, ft.m) as u8).is_ok();
-        if ft.p < r.nb[0] {
-            r.rotate_slots(cm + 1);
-        }
-        let r = &mut m.rings[ft.p as usize];
-        r.tri[ep] = t1;
-        r.corner[ep] = corner_of(&ft.tri_a, ft.p) as u8;
-        let inserted = inserted
-            & r.nb.insert(ep + 1, ft.m).is_ok()
-            & r.tri.insert(ep + 1, t2).is_ok()
-            & r.corner.insert(ep + 1, corner_of(&ft.tri_b, ft.p) as u8).is_ok();
-        if ft.m < r.nb[0] {
-            r.rotate_slots(ep + 1);
-        }
+        let (ta, tb) = (&ft.tri_a, &ft.tri_b);
+        m.rings[ft.i as usize].remove_for_flip(a, corner_of(tb, ft.i) as u8);
+        m.rings[ft.k as usize].remove_for_flip(bk, corner_of(ta, ft.k) as u8);
+        let inserted = m.rings[ft.m as usize].insert_for_flip(
+            cm,
+            (t2, corner_of(tb, ft.m) as u8),
+            (ft.p, t1, corner_of(ta, ft.m) as u8),
+        ) & m.rings[ft.p as usize].insert_for_flip(
+            ep,
+            (t1, corner_of(ta, ft.p) as u8),
+            (ft.m, t2, corner_of(tb, ft.p) as u8),
+        );
         debug_assert!(inserted, "flip_build let a ring past MAX_DEGREE through");
         // The two old triangles hold the quadrilateral's four outer edges:
         // t1 = (i, k, m) with i at corner q1 has edge q1 + 1 = k–m and
