@@ -75,14 +75,15 @@ impl<T: EnergyTerm> Engine<T> {
     /// the runner's demo scene; +0.5 % left with both forced inline).
     #[inline(always)]
     fn flip_build(mesh: &Mesh, c: &Constraints, b: usize, ft: &mut FlipTrial) -> Result<(), bool> {
-        let [i, k] = mesh.bonds[b];
         // Most flips fail on the new bond's length: test it first, from the
-        // opposite-vertex table (no 1-ring is loaded for them).
+        // opposite-vertex table (neither the bond's ends nor a 1-ring is
+        // loaded for them).
         let [m, p] = mesh.opp[b];
         let d2 = dist2(&mesh.pos[m as usize], &mesh.pos[p as usize]);
         if !(d2 <= c.max_bond * c.max_bond && d2 >= c.min_bond * c.min_bond) {
             return Err(false);
         }
+        let [i, k] = mesh.bonds[b];
         let ri = &mesh.rings[i as usize];
         let di = ri.len();
         let a = ri.position(k).ok_or(false)?;
