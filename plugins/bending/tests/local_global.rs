@@ -223,7 +223,7 @@ proptest! {
     }
 
     /// A flip is an involution and has no work: flipping the new bond back
-    /// is priced at exactly minus the forward price (MODEL.md §10.1).
+    /// is priced at minus the forward price, to round-off (MODEL.md §10.1).
     #[test]
     fn flip_back_is_priced_at_minus_forward(s in scene(), start in 0usize..100_000) {
         let mut e = build(&s);
