@@ -70,6 +70,8 @@ impl CellList {
     /// Builds the list for `positions`, for queries of radius up to `radius`.
     pub fn new(positions: &[Vec3], radius: f64) -> CellList {
         let n = positions.len();
+        // Vertex ids are u32 and `NONE` must never be one.
+        assert!(n < NONE as usize, "more vertices than u32 ids");
         let size = (4 * n).next_power_of_two().max(64);
         let mut cl = CellList {
             radius,
@@ -199,8 +201,9 @@ impl CellList {
         debug_assert!(r2 <= self.radius * self.radius * (1.0 + 1e-12));
         for b in self.block(p) {
             let mut j = self.head[b];
-            while j != NONE {
-                let node = &self.nodes[j as usize];
+            // `NONE` is past the end of `nodes`: one test both ends the
+            // bucket and checks the index.
+            while let Some(node) = self.nodes.get(j as usize) {
                 // the distance first: it fails for almost every candidate
                 if dist2(p, &node.pos) <= r2 && j != exclude {
                     return true;

@@ -65,6 +65,16 @@ fn corner_after(q: u8, k: u8) -> usize {
 }
 
 impl<T: EnergyTerm> Engine<T> {
+    /// Whether the bond that flipping `b` would create has a length inside
+    /// the bond window. Read from the opposite-vertex table alone: neither
+    /// the bond's ends nor a 1-ring is loaded for it.
+    #[inline(always)]
+    fn flip_bond_in_window(mesh: &Mesh, c: &Constraints, b: usize) -> bool {
+        let [m, p] = mesh.opp[b];
+        let d2 = dist2(&mesh.pos[m as usize], &mesh.pos[p as usize]);
+        d2 <= c.max_bond * c.max_bond && d2 >= c.min_bond * c.min_bond
+    }
+
     /// Topological validity and trial state of flipping bond `b` (into
     /// `ft`): `Err(true)` when the flip fails only on the degree cap,
     /// `Err(false)` for any other reason.
@@ -75,14 +85,11 @@ impl<T: EnergyTerm> Engine<T> {
     /// the runner's demo scene; +0.5 % left with both forced inline).
     #[inline(always)]
     fn flip_build(mesh: &Mesh, c: &Constraints, b: usize, ft: &mut FlipTrial) -> Result<(), bool> {
-        // Most flips fail on the new bond's length: test it first, from the
-        // opposite-vertex table (neither the bond's ends nor a 1-ring is
-        // loaded for them).
-        let [m, p] = mesh.opp[b];
-        let d2 = dist2(&mesh.pos[m as usize], &mesh.pos[p as usize]);
-        if !(d2 <= c.max_bond * c.max_bond && d2 >= c.min_bond * c.min_bond) {
+        // Most flips fail on the new bond's length: test it first.
+        if !Self::flip_bond_in_window(mesh, c, b) {
             return Err(false);
         }
+        let [m, p] = mesh.opp[b];
         let [i, k] = mesh.bonds[b];
         let ri = &mesh.rings[i as usize];
         let di = ri.len();
@@ -207,7 +214,24 @@ impl<T: EnergyTerm> Engine<T> {
     }
 
     /// One flip trial of bond `b` (index into [`Mesh::bonds`]).
+    ///
+    /// The new bond's length test, which ~95 % of the trials fail, is
+    /// inlined into the caller's loop; the rest of the trial is one call.
+    /// As one function, every trial paid the prologue and epilogue that the
+    /// inlined pricing and commit need (six saved registers, a 470-byte
+    /// frame): −1.7 % instructions per sweep (polar, N = 1447).
+    #[inline(always)]
     pub fn try_flip<R: Rng + ?Sized>(&mut self, b: usize, rng: &mut R) -> Outcome {
+        if !Self::flip_bond_in_window(&self.mesh, &self.config.constraints, b) {
+            self.stats.flip.record(Outcome::Invalid);
+            return Outcome::Invalid;
+        }
+        self.try_flip_in_window(b, rng)
+    }
+
+    /// [`Engine::try_flip`] past the length test.
+    #[inline(never)]
+    fn try_flip_in_window<R: Rng + ?Sized>(&mut self, b: usize, rng: &mut R) -> Outcome {
         let mut capped = false;
         let o = match self.flip_price_here(b, &mut capped) {
             Err((o, _)) => o,

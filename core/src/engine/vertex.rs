@@ -50,17 +50,21 @@ impl<T: EnergyTerm> Engine<T> {
     /// triangle's corner list.
     #[inline]
     fn vertex_move_triangles(mesh: &Mesh, i: usize, new: &Vec3, sc: &mut Scratch) -> bool {
-        /// Corner k of a triangle whose cycle (i, nb[s], nb[s+1]) is rotated
-        /// so that i sits at corner q is element `ROT[q][k]` of that cycle.
-        const ROT: [[usize; 3]; 3] = [[0, 1, 2], [2, 0, 1], [1, 2, 0]];
         let ring = &mesh.rings[i];
         let d = ring.len();
         let nbpos = &sc.nbpos[..d];
         let corner = &ring.corner[..d];
+        // The cycle (i, a, b) = (i, nb[s], nb[s+1]) rotated so that i sits
+        // at corner q. A match, not a table of permutations: the table cost
+        // a load per corner and an array on the stack (−0.6 % instructions
+        // per sweep without it).
         let corners = |s: usize| {
-            let cycle = [new, &nbpos[s], &nbpos[if s + 1 == d { 0 } else { s + 1 }]];
-            let r = &ROT[corner[s] as usize];
-            [cycle[r[0]], cycle[r[1]], cycle[r[2]]]
+            let (a, b) = (&nbpos[s], &nbpos[if s + 1 == d { 0 } else { s + 1 }]);
+            match corner[s] {
+                0 => [new, a, b],
+                1 => [b, new, a],
+                _ => [a, b, new],
+            }
         };
         // Two triangles per evaluation (one per SSE2 lane), the last one of
         // an odd ring alone.
@@ -117,7 +121,8 @@ impl<T: EnergyTerm> Engine<T> {
         debug_assert_eq!(sc.patch_len, 1);
         let new_tri = &sc.new_tri[..d];
         let (patch, sums) = (&mut sc.patch[1..=d], &mut sc.sums[1..=d]);
-        let (mut tp, mut qp, mut gp) = (tri[d - 1], corner[d - 1], &new_tri[d - 1]);
+        let tri_geom = &mesh.tri_geom;
+        let (mut op, mut qp, mut gp) = (&tri_geom[tri[d - 1] as usize], corner[d - 1], &new_tri[d - 1]);
         let slots = nb
             .iter()
             .zip(tri)
@@ -131,16 +136,17 @@ impl<T: EnergyTerm> Engine<T> {
             // triangle s − 1 = (i, nb[s−1], nb[s]).
             let next = if q == 2 { 0 } else { q as usize + 1 };
             let prev = if qp == 0 { 2 } else { qp as usize - 1 };
+            let o = &tri_geom[t as usize];
             let mut acc = mesh.vsum[j];
-            acc.replace(&mesh.tri_geom[t as usize], g, next);
-            acc.replace(&mesh.tri_geom[tp as usize], gp, prev);
+            acc.replace(o, g, next);
+            acc.replace(op, gp, prev);
             *pv = PatchVertex {
                 index: j as u32,
                 old: mesh.vgeom[j],
                 new: acc.finish(),
             };
             *sum = acc;
-            (tp, qp, gp) = (t, q, g);
+            (op, qp, gp) = (o, q, g);
         }
         sc.patch_len = d + 1;
     }
