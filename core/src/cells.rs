@@ -59,12 +59,20 @@ pub struct CellList {
 }
 
 /// Per axis of a query: the two hashed super-cube parts of the block's two
-/// cubes along that axis and their sub-cube bits.
+/// cubes along that axis, their sub-cube bits, and which of the two holds
+/// the query point.
 #[derive(Clone, Copy)]
 struct AxisPair {
     part: [u64; 2],
     bit: [usize; 2],
+    own: usize,
 }
+
+/// Where a point is filed (its bucket), as a self-avoidance query finds it
+/// on the way ([`CellList::clear_filing`]): an accepted move then files its
+/// vertex without hashing the new position a second time.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Filing(u32);
 
 impl CellList {
     /// Builds the list for `positions`, for queries of radius up to `radius`.
@@ -132,7 +140,8 @@ impl CellList {
     fn axis_pair(&self, x: f64, axis: usize) -> AxisPair {
         let u = x * self.inv_side;
         let c = floor_i64(u);
-        let lo = if u - (c as f64) < 0.5 { c - 1 } else { c };
+        let lower = u - (c as f64) < 0.5;
+        let lo = if lower { c - 1 } else { c };
         let hi = lo + 1;
         AxisPair {
             part: [
@@ -140,12 +149,14 @@ impl CellList {
                 ((hi >> 1) as u64).wrapping_mul(Self::MUL[axis]),
             ],
             bit: [((lo & 1) as usize) << axis, ((hi & 1) as usize) << axis],
+            own: lower as usize,
         }
     }
 
-    /// The 8 buckets that hold every point within `radius` of `p`.
+    /// The 8 buckets that hold every point within `radius` of `p`, and
+    /// which of them `p` itself is filed under.
     #[inline(always)]
-    fn block(&self, p: &Vec3) -> [usize; 8] {
+    fn block(&self, p: &Vec3) -> ([usize; 8], usize) {
         let (x, y, z) = (self.axis_pair(p.x, 0), self.axis_pair(p.y, 1), self.axis_pair(p.z, 2));
         // x and y combined once (4 values), then each with z's two.
         let xy = [
@@ -160,7 +171,7 @@ impl CellList {
             let zk = k >> 2;
             *o = self.mix(h ^ z.part[zk], b | z.bit[zk]);
         }
-        out
+        (out, x.own | y.own << 1 | z.own << 2)
     }
 
     #[inline]
@@ -198,27 +209,42 @@ impl CellList {
     /// `r2` (inclusive, `r2 ≤ radius²`) of `p`, at the positions filed.
     #[inline]
     pub fn any_within(&self, p: &Vec3, r2: f64, exclude: u32) -> bool {
+        self.clear_filing(p, r2, exclude).is_none()
+    }
+
+    /// [`CellList::any_within`] negated, with where `p` is filed on a clear
+    /// answer: `None` if some vertex other than `exclude` lies within
+    /// distance² `r2` of `p`.
+    #[inline]
+    pub fn clear_filing(&self, p: &Vec3, r2: f64, exclude: u32) -> Option<Filing> {
         debug_assert!(r2 <= self.radius * self.radius * (1.0 + 1e-12));
-        for b in self.block(p) {
+        let (block, own) = self.block(p);
+        for &b in &block {
             let mut j = self.head[b];
             // `NONE` is past the end of `nodes`: one test both ends the
             // bucket and checks the index.
             while let Some(node) = self.nodes.get(j as usize) {
                 // the distance first: it fails for almost every candidate
                 if dist2(p, &node.pos) <= r2 && j != exclude {
-                    return true;
+                    return None;
                 }
                 j = node.next;
             }
         }
-        false
+        Some(Filing(block[own] as u32))
+    }
+
+    /// Where `p` is filed.
+    #[inline]
+    pub fn filing(&self, p: &Vec3) -> Filing {
+        Filing(self.bucket_of_point(p))
     }
 
     /// Calls `f(j)` for every vertex `j != exclude` within distance² `r2`
     /// (`r2 ≤ radius²`) of `p`, at the positions filed.
     pub fn for_each_within<F: FnMut(usize)>(&self, p: &Vec3, r2: f64, exclude: u32, mut f: F) {
         debug_assert!(r2 <= self.radius * self.radius * (1.0 + 1e-12));
-        let block = self.block(p);
+        let (block, _) = self.block(p);
         // Two cubes of the block can share a bucket; visit each bucket once.
         for (k, &b) in block.iter().enumerate() {
             if block[..k].contains(&b) {
@@ -238,7 +264,15 @@ impl CellList {
     /// Files vertex `i` under its new position `p`.
     #[inline(always)]
     pub fn relocate(&mut self, i: usize, p: &Vec3) {
-        let b = self.bucket_of_point(p);
+        self.relocate_to(i, p, self.filing(p));
+    }
+
+    /// [`CellList::relocate`] with the filing of `p` already known (from
+    /// [`CellList::clear_filing`] or [`CellList::filing`] of the same `p`).
+    #[inline(always)]
+    pub fn relocate_to(&mut self, i: usize, p: &Vec3, f: Filing) {
+        debug_assert_eq!(f, self.filing(p));
+        let b = f.0;
         if b != self.nodes[i].bucket {
             self.unlink(i as u32);
             self.link(i as u32, b);
@@ -315,6 +349,12 @@ mod tests {
             );
             let brute = pts.iter().enumerate().any(|(j, p)| j != i && dist2(&q, p) <= 1.0);
             assert_eq!(cl.any_within(&q, 1.0, i as u32), brute);
+            // A clear answer names the bucket a fresh hash of q gives.
+            let clear = cl.clear_filing(&q, 1.0, i as u32);
+            assert_eq!(clear.is_none(), brute);
+            if let Some(f) = clear {
+                assert_eq!(f, cl.filing(&q));
+            }
             let mut found = Vec::new();
             cl.for_each_within(&q, 1.0, i as u32, |j| found.push(j));
             let mut expect: Vec<usize> = (0..pts.len())
@@ -324,7 +364,10 @@ mod tests {
             expect.sort_unstable();
             assert_eq!(found, expect);
             pts[i] = q;
-            cl.relocate(i, &q);
+            match clear {
+                Some(f) => cl.relocate_to(i, &q, f),
+                None => cl.relocate(i, &q),
+            }
         }
         for (i, p) in pts.iter().enumerate() {
             assert!(cl.is_filed_at(i, p));

@@ -39,7 +39,7 @@ mod vertex;
 
 use rand_core::Rng;
 
-use crate::cells::CellList;
+use crate::cells::{CellList, Filing};
 use crate::error::{InvariantError, ParamError};
 use crate::geometry::{tri_geom_pair, TriGeom, VertexAccumulator, VertexGeom};
 use crate::math::{dist2, uniform, uniform_index, vec3, Vec3};

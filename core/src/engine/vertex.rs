@@ -32,11 +32,12 @@ impl<T: EnergyTerm> Engine<T> {
         true
     }
 
-    /// Self-avoidance (MODEL.md §3.2) of vertex `i` at `new`.
+    /// Self-avoidance (MODEL.md §3.2) of vertex `i` at `new`: where `new`
+    /// is filed if it avoids every other vertex.
     #[inline]
-    fn vertex_move_avoids(cells: &CellList, c: &Constraints, i: usize, new: &Vec3) -> bool {
+    fn vertex_move_avoids(cells: &CellList, c: &Constraints, i: usize, new: &Vec3) -> Option<Filing> {
         let r = c.min_distance;
-        !cells.any_within(new, r * r, i as u32)
+        cells.clear_filing(new, r * r, i as u32)
     }
 
     /// Trial triangles around `i` (into `sc.new_tri`); false if one is
@@ -176,7 +177,7 @@ impl<T: EnergyTerm> Engine<T> {
         if !Self::vertex_move_local_valid(mesh, c, i, new, &mut sc.nbpos) {
             return Err((Outcome::Invalid, Delta::ZERO));
         }
-        if avoid_first && !Self::vertex_move_avoids(cells, c, i, new) {
+        if avoid_first && Self::vertex_move_avoids(cells, c, i, new).is_none() {
             return Err((Outcome::Invalid, Delta::ZERO));
         }
         sc.patch_len = 0;
@@ -204,9 +205,11 @@ impl<T: EnergyTerm> Engine<T> {
     /// completes the patch, lets the terms commit, updates mesh, caches,
     /// cell list and energy sums.
     #[inline]
-    fn vertex_apply(&mut self, i: usize, new: Vec3, delta: Delta, noise: f64) {
+    fn vertex_apply(&mut self, i: usize, new: Vec3, delta: Delta, noise: f64, filing: Filing) {
         let sc = &mut self.scratch;
-        Self::vertex_move_patch(&self.mesh, i, sc, true);
+        if sc.patch_len <= 1 {
+            Self::vertex_move_patch(&self.mesh, i, sc, true);
+        }
         let mv = VertexMove {
             vertex: i,
             old_position: self.mesh.pos[i],
@@ -224,7 +227,7 @@ impl<T: EnergyTerm> Engine<T> {
             m.vgeom[pv.index as usize] = pv.new;
             m.vsum[pv.index as usize] = *acc;
         }
-        self.cells.relocate(i, &new);
+        self.cells.relocate_to(i, &new, filing);
         self.energy_sum += delta.energy;
         self.work_sum += delta.work;
         if cfg!(debug_assertions) || self.config.check_invariants {
@@ -270,10 +273,10 @@ impl<T: EnergyTerm> Engine<T> {
         if !Self::metropolis(delta.total(), rng) {
             return Outcome::Rejected;
         }
-        if !Self::vertex_move_avoids(&self.cells, c, i, &new) {
+        let Some(filing) = Self::vertex_move_avoids(&self.cells, c, i, &new) else {
             return Outcome::Invalid;
-        }
-        self.vertex_apply(i, new, delta, noise);
+        };
+        self.vertex_apply(i, new, delta, noise, filing);
         Outcome::Accepted
     }
 
@@ -298,7 +301,8 @@ impl<T: EnergyTerm> Engine<T> {
         );
         match priced {
             Ok(delta) => {
-                self.vertex_apply(i, new, delta, NO_NOISE);
+                let filing = self.cells.filing(&new);
+                self.vertex_apply(i, new, delta, NO_NOISE, filing);
                 true
             }
             Err(_) => false,
