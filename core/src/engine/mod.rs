@@ -38,6 +38,7 @@ mod stats;
 mod vertex;
 
 use rand_core::Rng;
+use wide::f64x2;
 
 use crate::cells::{CellList, Filing};
 use crate::error::{InvariantError, ParamError};
