@@ -109,6 +109,33 @@ fn scale2(u: &V2, s: f64x2) -> V2 {
     [u[0] * s, u[1] * s, u[2] * s]
 }
 
+/// The square roots of both lanes, each correctly rounded: one packed
+/// square root where the target has one (SSE2, WebAssembly SIMD, aarch64
+/// NEON; IEEE 754 rounds it exactly as the scalar one), libm's lane by
+/// lane elsewhere — not `wide`'s no_std fallback, whose software square
+/// root need not give the same bits. The packed one takes the
+/// square-root unit about as long as one scalar root.
+#[inline(always)]
+fn sqrt2(x: f64x2) -> f64x2 {
+    #[cfg(any(
+        target_feature = "sse2",
+        target_feature = "simd128",
+        all(target_feature = "neon", target_arch = "aarch64")
+    ))]
+    {
+        x.sqrt()
+    }
+    #[cfg(not(any(
+        target_feature = "sse2",
+        target_feature = "simd128",
+        all(target_feature = "neon", target_arch = "aarch64")
+    )))]
+    {
+        let [a, b] = x.to_array();
+        f64x2::new([libm::sqrt(a), libm::sqrt(b)])
+    }
+}
+
 impl PairEdges {
     /// The cotangent of a corner is `u·v / |u × v|`, the three sharing one
     /// `1/|u × v|` (no `sqrt(|u|²|v|² − (u·v)²)`, which cancels for small
@@ -131,10 +158,7 @@ impl PairEdges {
             ab[2] * ac[0] - ab[0] * ac[2],
             ab[0] * ac[1] - ab[1] * ac[0],
         ];
-        let [n0, n1] = dot2(&cross, &cross).to_array();
-        // libm's square root in each lane: the same bits on every target,
-        // whatever `wide` does for a vector square root there
-        let len = f64x2::new([libm::sqrt(n0), libm::sqrt(n1)]);
+        let len = sqrt2(dot2(&cross, &cross));
         let inv = f64x2::ONE / len;
         // (−1)·x is an exact negation, signed zeros included
         let cot = [
@@ -393,16 +417,20 @@ impl VertexAccumulator {
     pub(crate) fn finish(&self) -> VertexGeom {
         let [hx, hy, hz, area] = self.ha;
         let [nx, ny, nz] = self.n;
-        let nlen = libm::sqrt(nx * nx + ny * ny + nz * nz);
-        let hlen = libm::sqrt(hx * hx + hy * hy + hz * hz);
         // h points inward on convex regions; inward is −normal_sum.
         let sigma = if hx * nx + hy * ny + hz * nz <= 0.0 { 1.0 } else { -1.0 };
-        // One division for the three components: a division costs several
-        // multiplications, and seven vertices are finished per vertex trial.
-        let inv = 1.0 / nlen;
+        // Both lengths in one square root and both quotients in one
+        // division of a two-lane register: seven vertices are finished per
+        // vertex trial, and the square-root and division unit takes about
+        // as long for two lanes as for one. Each lane is correctly rounded,
+        // so the bits are those of the scalar operations. One division for
+        // the normal's three components: a division costs several
+        // multiplications.
+        let [nlen, hlen] = sqrt2(f64x2::new([nx * nx + ny * ny + nz * nz, hx * hx + hy * hy + hz * hz])).to_array();
+        let [inv, curvature] = (f64x2::new([1.0, sigma * hlen]) / f64x2::new([nlen, area])).to_array();
         VertexGeom {
             area,
-            curvature: sigma * hlen / area,
+            curvature,
             normal: Vec3::new(nx * inv, ny * inv, nz * inv),
         }
     }
