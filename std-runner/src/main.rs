@@ -425,6 +425,10 @@ struct ReproduceArgs {
     /// Phenotype stage: give up (phenotype "not formed") after this many sweeps (default 10000000).
     #[arg(long, value_name = "SWEEPS")]
     phenotype_max_sweeps: Option<u64>,
+    /// Phenotype stage, seeded pancake: sweeps of the protein-free spreading run (E_ad = 3) whose
+    /// contact line gets the proteins (default 150000; docs/REPRODUCTION.md).
+    #[arg(long, value_name = "SWEEPS")]
+    prespread_sweeps: Option<u64>,
     /// Shear stage: sweeps of every run (default: the group's full duration, see docs/REPRODUCTION.md).
     #[arg(long, value_name = "SWEEPS")]
     sweeps: Option<u64>,
@@ -473,6 +477,7 @@ impl ReproduceArgs {
             seed: self.seed,
             phenotype_min_sweeps: self.phenotype_min_sweeps,
             phenotype_max_sweeps: self.phenotype_max_sweeps,
+            prespread_sweeps: self.prespread_sweeps,
             sweeps: self.sweeps,
             frame_sweeps: self.frame_sweeps,
             exchange: self.exchange,

@@ -12,7 +12,8 @@ use std::path::{Path, PathBuf};
 use minicell::{builder, Mesh, Vec3};
 use minicell_runner::observables::{self, ClusterRow};
 use minicell_runner::reproduce::criteria::{
-    frame_test, ClusterData, FrameData, Phenotype, Tracker, POLAR_MIN_PERSISTENCE, STATIONARY_MAX_REL_CHANGE,
+    frame_test, ClusterData, FrameData, Phenotype, RimData, Tracker, PANCAKE_MAX_ASPECT, POLAR_MIN_PERSISTENCE,
+    RIM_MAX_GAP_DEG, RIM_MIN_FRACTION, STATIONARY_MAX_REL_CHANGE,
 };
 use minicell_runner::reproduce::phenotype;
 use minicell_runner::{analyze, vtu};
@@ -51,9 +52,14 @@ fn reproduce(group: &str, dir: &Path, extra: &[&str]) -> std::process::Output {
 /// `reproduce polar --stage phenotype` into `dir`: one seed, frames of 20
 /// sweeps, a phenotype budget of 100..=12000 sweeps, then `extra` and `-q`.
 fn polar_phenotype_stage<'a>(dir: &'a Path, extra: &[&'a str]) -> Vec<&'a str> {
+    phenotype_stage("polar", dir, extra)
+}
+
+/// [`polar_phenotype_stage`] of any group.
+fn phenotype_stage<'a>(group: &'a str, dir: &'a Path, extra: &[&'a str]) -> Vec<&'a str> {
     let mut args = vec![
         "reproduce",
-        "polar",
+        group,
         "-o",
         s(dir),
         "--stage",
@@ -207,7 +213,20 @@ fn check_unformed(dir: &Path, v: &Value) {
         match v["group"].as_str().unwrap() {
             "polar" => assert!(scene.contains("placement = \"patches\"\npatches = 1\n"), "{scene}"),
             "two-arc" => assert!(scene.contains("placement = \"patches\"\npatches = 2\n"), "{scene}"),
-            "pancake" => assert!(scene.contains("placement = \"ring\"\n"), "{scene}"),
+            // the seeded pancake starts from a spread vesicle with its proteins on the contact line
+            "pancake" => {
+                assert!(scene.contains(&format!("input = \"seed-{k}-start.vtu\"")), "{scene}");
+                assert!(
+                    rec["prespread"]["scene"].as_str().unwrap().contains("count = 0"),
+                    "{rec}"
+                );
+                let start = mesh_of(&dir.join(format!("phenotypes/seed-{k}-start.vtu")));
+                assert_eq!(start.n_proteins(), 6, "N_c = 100 scaled to 82 vertices");
+                let rim = fs::read_to_string(dir.join(format!("phenotypes/seed-{k}-rim.csv"))).unwrap();
+                // a measure at the end of each block of 5 frames of 20 sweeps
+                let sweeps: Vec<&str> = rim.lines().skip(1).map(|l| l.split(',').next().unwrap()).collect();
+                assert_eq!(sweeps, ["100", "200"], "{rim}");
+            }
             _ => assert!(!scene.contains("placement"), "{scene}"),
         }
     }
@@ -366,7 +385,15 @@ fn weakly_spread_and_pancake_end_to_end() {
         ),
     ] {
         let dir = t.path().join(g);
-        reproduce(g, &dir, &[]);
+        reproduce(
+            g,
+            &dir,
+            if g == "pancake" {
+                &["--prespread-sweeps", "60"]
+            } else {
+                &[]
+            },
+        );
         let v = check_outputs(
             &dir,
             g,
@@ -496,13 +523,10 @@ fn shipped_phenotypes_start_the_shear_stage() {
 }
 
 #[cfg(unix)]
-#[test]
-fn an_interrupted_phenotype_stage_continues_bit_for_bit() {
-    // random proteins: the seeded patch forms the crescent within a fraction
-    // of a second, before the interrupt could land
-    fn args(dir: &Path) -> Vec<&str> {
-        polar_phenotype_stage(dir, &["--placement", "random"])
-    }
+/// Interrupts `args` (SIGINT) once its phenotype run has written 40
+/// frames, runs it again to the end, and checks that `files` then equal
+/// those of an uninterrupted run of the same command.
+fn interrupted_phenotype_stage_equals_uninterrupted(args: fn(&Path) -> Vec<&str>, files: &[&str]) {
     let t = tempfile::tempdir().unwrap();
     let (a, b) = (t.path().join("a"), t.path().join("b"));
     let child = bin()
@@ -534,8 +558,6 @@ fn an_interrupted_phenotype_stage_continues_bit_for_bit() {
     // the same command continues; the result equals an uninterrupted stage
     ok(&args(&a));
     ok(&args(&b));
-    let f = "phenotypes/seed-0.vtu";
-    assert_eq!(fs::read(a.join(f)).unwrap(), fs::read(b.join(f)).unwrap());
     let strip = |p: &Path| {
         let mut v = json(p);
         v.as_object_mut().unwrap().remove("wall_time_s");
@@ -545,10 +567,66 @@ fn an_interrupted_phenotype_stage_continues_bit_for_bit() {
         strip(&a.join("phenotypes/seed-0.json")),
         strip(&b.join("phenotypes/seed-0.json"))
     );
-    assert_eq!(
-        fs::read(a.join("phenotypes/seed-0/observables.csv")).unwrap(),
-        fs::read(b.join("phenotypes/seed-0/observables.csv")).unwrap()
+    for f in files {
+        assert_eq!(fs::read(a.join(f)).unwrap(), fs::read(b.join(f)).unwrap(), "{f}");
+    }
+}
+
+#[test]
+fn an_interrupted_phenotype_stage_continues_bit_for_bit() {
+    // random proteins: the seeded patch forms the crescent within a fraction
+    // of a second, before the interrupt could land
+    interrupted_phenotype_stage_equals_uninterrupted(
+        |dir| polar_phenotype_stage(dir, &["--placement", "random"]),
+        &["phenotypes/seed-0.vtu", "phenotypes/seed-0/observables.csv"],
     );
+}
+
+#[test]
+fn an_interrupted_pancake_phenotype_stage_continues_bit_for_bit() {
+    // the seeded pancake: a spreading run, the start mesh, then the
+    // phenotype run whose frames wait for the rim measure of their block
+    interrupted_phenotype_stage_equals_uninterrupted(
+        |dir| phenotype_stage("pancake", dir, &["--prespread-sweeps", "100"]),
+        &[
+            "phenotypes/seed-0.vtu",
+            "phenotypes/seed-0-start.vtu",
+            "phenotypes/seed-0-rim.csv",
+            "phenotypes/seed-0/observables.csv",
+        ],
+    );
+}
+
+#[test]
+fn pancake_frames_wait_for_the_rim_measure_of_their_block() {
+    let t = tempfile::tempdir().unwrap();
+    let d = t.path().join("p");
+    // 12000 sweeps: frame 0 and 600 frames of 20 sweeps, in blocks of 5
+    ok(&phenotype_stage("pancake", &d, &["--prespread-sweeps", "100"]));
+    let plan = minicell_runner::reproduce::plan(&minicell_runner::reproduce::Options {
+        group: "pancake".into(),
+        dir: Some(d.clone()),
+        seeds: 1,
+        nshell: 4,
+        frame_sweeps: 20,
+        phenotype_min_sweeps: Some(100),
+        phenotype_max_sweeps: Some(12000),
+        prespread_sweeps: Some(100),
+        ..Default::default()
+    })
+    .unwrap();
+    let full = phenotype::series(&plan, 0).unwrap();
+    assert_eq!(full.time_tau.len(), 601);
+    assert!(full.metrics.iter().all(|m| m.rim_fraction.is_some()));
+    // with the measures up to sweep 400 only, the frames after it wait
+    let rim = d.join("phenotypes/seed-0-rim.csv");
+    let text = fs::read_to_string(&rim).unwrap();
+    let kept: Vec<&str> = text.lines().take(5).collect();
+    assert!(kept[4].starts_with("400,"), "{text}");
+    fs::write(&rim, kept.join("\n") + "\n").unwrap();
+    let part = phenotype::series(&plan, 0).unwrap();
+    assert_eq!(part.time_tau.len(), 21, "frames 0 ..= 20 (sweeps 0 ..= 400)");
+    assert_eq!(part.metrics[..], full.metrics[..21]);
 }
 
 #[test]
@@ -658,6 +736,7 @@ fn frame(fact: [f64; 2], clusters: &[Cl]) -> FrameData {
         axis: [1.0, 0.0],
         elongation: 1.0,
         w_ad: -100.0,
+        rim: None,
         clusters: clusters
             .iter()
             .map(|&(size, force, centroid, r, rms)| ClusterData {
@@ -720,23 +799,78 @@ fn two_arc_criterion_needs_opposite_outward_arcs_and_small_net_force() {
 }
 
 #[test]
-fn pancake_criterion_needs_a_closed_ring() {
-    let ring = |centroid_x: f64, r: f64, rms: f64, force: f64| {
-        let mut c = vec![(90, [force, 0.0], [centroid_x, 0.0], r, rms)];
-        c.extend(scattered(10));
-        frame([force, 0.0], &c)
+fn pancake_criterion_needs_a_flat_vesicle_with_proteins_along_its_rim() {
+    let rim = |rim_fraction: f64, max_gap_deg: f64, height: f64| RimData {
+        sweep: 0,
+        rim_fraction,
+        max_gap_deg,
+        radius: 17.0,
+        height,
     };
-    // 90 of 100 proteins on a ring of radius 10 about the CoM
-    let (ok, m) = frame_test(Phenotype::Pancake, &ring(0.3, 10.0, 0.6, 1.0));
+    let pancake = |r: Option<RimData>, force: f64| {
+        let mut f = frame([force, 0.0], &scattered(100));
+        f.rim = r;
+        f
+    };
+    // the rim of a pancake of radius 17 and height 10 lined by the proteins
+    let (ok, m) = frame_test(Phenotype::Pancake, &pancake(Some(rim(0.95, 12.0, 10.0)), 1.0));
     assert!(ok, "{m:?}");
-    // a half ring: centroid at 2R/π = 0.64 R from the centre
-    assert!(!frame_test(Phenotype::Pancake, &ring(6.4, 10.0, 0.6, 1.0)).0);
-    // a filled blob: large circle-fit residual
-    assert!(!frame_test(Phenotype::Pancake, &ring(0.0, 4.0, 1.5, 1.0)).0);
-    // a ring that pulls one way
-    assert!(!frame_test(Phenotype::Pancake, &ring(0.3, 10.0, 0.6, 100.0)).0);
-    // a ring is not a polar crescent
-    assert!(!frame_test(Phenotype::PolarCrescent, &ring(0.3, 10.0, 0.6, 1.0)).0);
+    assert_eq!(m.aspect, Some(10.0 / 34.0));
+    // each threshold on its own
+    let h = 2.0 * 17.0 * PANCAKE_MAX_ASPECT;
+    assert!(frame_test(Phenotype::Pancake, &pancake(Some(rim(0.95, 12.0, h)), 1.0)).0);
+    assert!(!frame_test(Phenotype::Pancake, &pancake(Some(rim(0.95, 12.0, h * 1.01)), 1.0)).0);
+    assert!(
+        !frame_test(
+            Phenotype::Pancake,
+            &pancake(Some(rim(RIM_MIN_FRACTION - 0.01, 12.0, 10.0)), 1.0)
+        )
+        .0
+    );
+    assert!(
+        !frame_test(
+            Phenotype::Pancake,
+            &pancake(Some(rim(0.95, RIM_MAX_GAP_DEG + 0.1, 10.0)), 1.0)
+        )
+        .0
+    );
+    // a lined rim that pulls one way
+    assert!(!frame_test(Phenotype::Pancake, &pancake(Some(rim(0.95, 12.0, 10.0)), 100.0)).0);
+    // without the rim measure there is no verdict but "not yet"
+    assert!(!frame_test(Phenotype::Pancake, &pancake(None, 1.0)).0);
+}
+
+#[test]
+fn rim_measures_tell_a_pancake_from_a_ring_on_a_round_vesicle() {
+    let base = builder::dipyramid(6).unwrap();
+    let equator: Vec<usize> = (0..base.n_vertices())
+        .filter(|&i| base.position(i).z.abs() < 1e-9)
+        .collect();
+    assert_eq!(equator.len(), 30);
+    let on = |i: usize| equator.contains(&i);
+    // the dipyramid itself: the equator is its rim, but it is as tall as wide
+    let round = RimData::measure(7, base.positions(), on);
+    // 30 vertices round the equator (a pentagon: 12° apart on average,
+    // wider near the corners' bisectors)
+    assert_eq!((round.sweep, round.rim_fraction), (7, 1.0));
+    assert!((12.0..15.0).contains(&round.max_gap_deg), "{round:?}");
+    assert!(round.aspect() > 0.6, "{round:?}");
+    // squashed to 0.3 of its height: a pancake
+    let flat: Vec<Vec3> = base
+        .positions()
+        .iter()
+        .map(|p| Vec3::new(p.x, p.y, 0.3 * p.z))
+        .collect();
+    let pancake = RimData::measure(0, &flat, on);
+    assert!(pancake.aspect() <= PANCAKE_MAX_ASPECT, "{pancake:?}");
+    assert_eq!(pancake.rim_fraction, 1.0);
+    assert!(pancake.max_gap_deg <= RIM_MAX_GAP_DEG, "{pancake:?}");
+    // proteins on the +x side of the rim leave a gap of about half a turn
+    let half = RimData::measure(0, &flat, |i| on(i) && flat[i].x > 1e-9);
+    assert!((150.0..=220.0).contains(&half.max_gap_deg), "{half:?}");
+    // proteins on the top face are not on the rim
+    let top = RimData::measure(0, &flat, |i| flat[i].z > 0.5);
+    assert!(top.rim_fraction < RIM_MIN_FRACTION, "{top:?}");
 }
 
 #[test]
@@ -861,13 +995,21 @@ fn criteria_recognise_hand_built_configurations() {
     let t = tempfile::tempdir().unwrap();
     let n = 6;
     let base = builder::dipyramid(n).unwrap();
-    let z0 = builder::dipyramid_z0();
-    // a ring: the 20 vertices of the level two layers below the equator
+    // a ring: the 30 vertices of the equator, with the rim measured on the
+    // vesicle squashed to 0.3 of its height (the clusters and forces come
+    // from the run loop on the unsquashed mesh, whose bonds are valid)
     let ring: Vec<usize> = (0..base.n_vertices())
-        .filter(|&i| (base.position(i).z + 2.0 * z0).abs() < 1e-9)
+        .filter(|&i| base.position(i).z.abs() < 1e-9)
         .collect();
-    assert_eq!(ring.len(), 20);
-    let ring = measured(t.path(), "ring", &with_proteins(base.clone(), ring));
+    assert_eq!(ring.len(), 30);
+    let flat: Vec<Vec3> = base
+        .positions()
+        .iter()
+        .map(|p| Vec3::new(p.x, p.y, 0.3 * p.z))
+        .collect();
+    let rim = RimData::measure(0, &flat, |i| ring.contains(&i));
+    let mut ring = measured(t.path(), "ring", &with_proteins(base.clone(), ring));
+    ring.rim = Some(rim);
     // a compact cap on the +x side
     let cap = top(&base, 14, |p| p.x);
     let cap = measured(t.path(), "cap", &with_proteins(base.clone(), cap));
@@ -963,6 +1105,16 @@ fn shipped_phenotypes_match_their_records() {
                 "two-arc" => {
                     let axis = observables::body_axis(mesh.positions()).axis;
                     assert!(axis[1].abs() < 1e-6, "{}: body axis {axis:?}, not x", file.display());
+                }
+                "pancake" if formed => {
+                    let r = RimData::measure(0, mesh.positions(), |i| mesh.is_protein(i));
+                    assert!(
+                        r.aspect() <= PANCAKE_MAX_ASPECT
+                            && r.rim_fraction >= RIM_MIN_FRACTION
+                            && r.max_gap_deg <= RIM_MAX_GAP_DEG,
+                        "{}: {r:?}",
+                        file.display()
+                    );
                 }
                 _ => {}
             }

@@ -19,13 +19,21 @@
 //! |---|---|
 //! | polar crescent | largest cluster ≥ [`DOMINANT_FRACTION`]·N_c and \|F_act,xy\| ≥ [`POLAR_MIN_FORCE_FRACTION`]·N_c F |
 //! | two-arc | two largest clusters each ≥ [`TWO_ARC_MIN_ARC_FRACTION`]·N_c, together ≥ [`TWO_ARC_MIN_PAIR_FRACTION`]·N_c, on opposite ends of the body axis, each pulling outward along it with \|F_k·ê\| ≥ [`TWO_ARC_MIN_AXIAL_FORCE`]·N_k F; net \|F_act,xy\| ≤ [`MAX_NET_FORCE_FRACTION`]·N_c F; elongation √(λ_max/λ_min) ≥ [`TWO_ARC_MIN_ELONGATION`] |
-//! | pancake | largest cluster ≥ [`DOMINANT_FRACTION`]·N_c and ring-like: its circle fit has RMS ≤ [`RING_MAX_RMS`]·R, its centroid lies within [`RING_MAX_OFFSET`]·R of the CoM (x–y), its own \|F_k,xy\| ≤ [`RING_MAX_FORCE_FRACTION`]·N_k F; net \|F_act,xy\| ≤ [`MAX_NET_FORCE_FRACTION`]·N_c F |
+//! | pancake | a flat vesicle (height ≤ [`PANCAKE_MAX_ASPECT`] × its diameter) whose rim the proteins line: ≥ [`RIM_MIN_FRACTION`] of them on the rim, no gap of more than [`RIM_MAX_GAP_DEG`]° in azimuth between the rim's proteins (see [`RimData`]); net \|F_act,xy\| ≤ [`MAX_NET_FORCE_FRACTION`]·N_c F |
 //! | weakly spread | largest cluster < [`WEAK_MAX_LARGEST_FRACTION`]·N_c (scattered proteins: no large cluster, hence neither a crescent, nor two arcs, nor a ring) |
 //!
-//! A ring's centroid is its centre; an arc spanning an angle α has its
-//! centroid at `R·sin(α/2)/(α/2)` from the centre, so `RING_MAX_OFFSET =
-//! 0.3` accepts rings closed over ≳ 300°. A filled blob has a circle-fit RMS
-//! of ~0.3 R or more, a ring of two or three vertex rows ≲ 0.1 R.
+//! **Why the pancake's ring is measured on the mesh, not as one cluster.**
+//! The paper's pancake is a closed protein ring along the rim of a flat
+//! vesicle. Around the rim of a pancake of the 1447-vertex vesicle there is
+//! room for the 100 proteins in about one file, and at a binding energy of
+//! 1 k_BT such a file breaks and rejoins all the time: in the runs that
+//! formed the shipped pancakes (docs/REPRODUCTION.md) the rim stayed lined
+//! with proteins while the largest cluster went from 81 to 33 proteins
+//! within 8 000 sweeps. A one-cluster test would therefore count the same
+//! state as formed in one frame and not in the next. The rim measures
+//! ([`RimData`]) need the positions of every protein, which the frame files
+//! do not hold; the phenotype stage takes them from the run's checkpoint at
+//! the end of every block and passes them with the block's frames.
 
 use serde::{Deserialize, Serialize};
 
@@ -52,12 +60,19 @@ pub const TWO_ARC_MIN_AXIAL_FORCE: f64 = 0.2;
 pub const TWO_ARC_MIN_ELONGATION: f64 = 1.3;
 /// Two-arc and pancake: largest net |F_act,xy| / (N_c F).
 pub const MAX_NET_FORCE_FRACTION: f64 = 0.25;
-/// Pancake: largest distance of the ring's centroid from the CoM (x–y), / R.
-pub const RING_MAX_OFFSET: f64 = 0.3;
-/// Pancake: largest RMS residual of the ring's circle fit, / R.
-pub const RING_MAX_RMS: f64 = 0.2;
-/// Pancake: largest |F_k,xy| / (N_k F) of the ring itself.
-pub const RING_MAX_FORCE_FRACTION: f64 = 0.3;
+/// Pancake: the azimuth sectors about the CoM (x–y) of the rim measures.
+pub const RIM_SECTORS: usize = 36;
+/// Pancake: a vertex is on the rim if its distance from the CoM axis is at
+/// least this fraction of the largest one in its sector.
+pub const RIM_RADIUS_FRACTION: f64 = 0.85;
+/// Pancake: least fraction of the proteins on the rim.
+pub const RIM_MIN_FRACTION: f64 = 0.8;
+/// Pancake: largest gap in azimuth (about the CoM axis) between two
+/// neighbouring proteins on the rim, in degrees (30° of a rim of radius 17
+/// is ~9 l_min: seven or eight empty vertices in a row).
+pub const RIM_MAX_GAP_DEG: f64 = 30.0;
+/// Pancake: largest height / diameter (a hemisphere has 0.5).
+pub const PANCAKE_MAX_ASPECT: f64 = 0.35;
 /// Weakly spread: largest cluster / N_c (below the two-arc's
 /// [`TWO_ARC_MIN_ARC_FRACTION`], so the two phenotypes exclude each other).
 pub const WEAK_MAX_LARGEST_FRACTION: f64 = 0.25;
@@ -101,7 +116,8 @@ impl Phenotype {
                 "largest cluster < {WEAK_MAX_LARGEST_FRACTION}·N_c {common}, and |mean F_act,xy| over them ≤ {WEAK_MAX_MEAN_FORCE_FRACTION}·N_c·F"
             ),
             Phenotype::Pancake => format!(
-                "largest cluster ≥ {DOMINANT_FRACTION}·N_c and ring-like (circle-fit RMS ≤ {RING_MAX_RMS}·R, centroid within {RING_MAX_OFFSET}·R of the CoM, own |F_k,xy| ≤ {RING_MAX_FORCE_FRACTION}·N_k·F), net |F_act,xy| ≤ {MAX_NET_FORCE_FRACTION}·N_c·F, {common}"
+                "height ≤ {PANCAKE_MAX_ASPECT}·diameter, ≥ {RIM_MIN_FRACTION} of the proteins on the rim (≥ {RIM_RADIUS_FRACTION} of the largest distance from the CoM axis in their {}° sector), no gap in azimuth of more than {RIM_MAX_GAP_DEG}° between the rim's proteins, net |F_act,xy| ≤ {MAX_NET_FORCE_FRACTION}·N_c·F, {common}",
+                360 / RIM_SECTORS
             ),
         }
     }
@@ -119,9 +135,11 @@ pub fn thresholds() -> serde_json::Value {
         "TWO_ARC_MIN_AXIAL_FORCE": TWO_ARC_MIN_AXIAL_FORCE,
         "TWO_ARC_MIN_ELONGATION": TWO_ARC_MIN_ELONGATION,
         "MAX_NET_FORCE_FRACTION": MAX_NET_FORCE_FRACTION,
-        "RING_MAX_OFFSET": RING_MAX_OFFSET,
-        "RING_MAX_RMS": RING_MAX_RMS,
-        "RING_MAX_FORCE_FRACTION": RING_MAX_FORCE_FRACTION,
+        "RIM_SECTORS": RIM_SECTORS,
+        "RIM_RADIUS_FRACTION": RIM_RADIUS_FRACTION,
+        "RIM_MIN_FRACTION": RIM_MIN_FRACTION,
+        "RIM_MAX_GAP_DEG": RIM_MAX_GAP_DEG,
+        "PANCAKE_MAX_ASPECT": PANCAKE_MAX_ASPECT,
         "WEAK_MAX_LARGEST_FRACTION": WEAK_MAX_LARGEST_FRACTION,
         "WEAK_MAX_MEAN_FORCE_FRACTION": WEAK_MAX_MEAN_FORCE_FRACTION,
         "STATIONARY_MAX_REL_CHANGE": STATIONARY_MAX_REL_CHANGE,
@@ -144,6 +162,83 @@ pub struct ClusterData {
     pub rms: Option<f64>,
 }
 
+/// The rim of a vesicle and the proteins on it, from the positions of all
+/// vertices (the pancake's per-frame test).
+///
+/// About the vertical axis through the CoM, the x–y plane is cut into
+/// [`RIM_SECTORS`] sectors; a sector's rim radius is the largest distance
+/// of a vertex in it from that axis, and a vertex is on the rim if it lies
+/// at least [`RIM_RADIUS_FRACTION`] of that radius out.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct RimData {
+    /// The sweep of the state measured.
+    pub sweep: u64,
+    /// Fraction of the proteins on the rim.
+    pub rim_fraction: f64,
+    /// The largest gap in azimuth between neighbouring proteins on the rim,
+    /// in degrees (360 with fewer than two of them).
+    pub max_gap_deg: f64,
+    /// Mean rim radius over the sectors (sectors without a vertex count 0).
+    pub radius: f64,
+    /// Height (highest minus lowest z).
+    pub height: f64,
+}
+
+impl RimData {
+    /// The rim measures of the vertices at `pos`; `protein(i)` says whether
+    /// vertex i carries a protein.
+    pub fn measure(sweep: u64, pos: &[minicell::Vec3], protein: impl Fn(usize) -> bool) -> RimData {
+        let n = pos.len();
+        if n == 0 {
+            return RimData {
+                sweep,
+                ..RimData::default()
+            };
+        }
+        let (cx, cy) = (
+            pos.iter().map(|p| p.x).sum::<f64>() / n as f64,
+            pos.iter().map(|p| p.y).sum::<f64>() / n as f64,
+        );
+        // azimuth in turns, [0, 1), and its sector
+        let turn = |p: &minicell::Vec3| (p.y - cy).atan2(p.x - cx) / std::f64::consts::TAU + 0.5;
+        let sector = |t: f64| ((t * RIM_SECTORS as f64) as usize).min(RIM_SECTORS - 1);
+        let mut rmax = [0.0f64; RIM_SECTORS];
+        for p in pos {
+            let k = sector(turn(p));
+            rmax[k] = rmax[k].max((p.x - cx).hypot(p.y - cy));
+        }
+        let mut proteins = 0usize;
+        let mut rim = Vec::new();
+        for (_, p) in pos.iter().enumerate().filter(|&(i, _)| protein(i)) {
+            proteins += 1;
+            let t = turn(p);
+            if (p.x - cx).hypot(p.y - cy) >= RIM_RADIUS_FRACTION * rmax[sector(t)] {
+                rim.push(t);
+            }
+        }
+        rim.sort_by(f64::total_cmp);
+        let max_gap = match (rim.first(), rim.last()) {
+            (Some(&a), Some(&b)) if rim.len() >= 2 => rim.windows(2).map(|w| w[1] - w[0]).fold(a + 1.0 - b, f64::max),
+            _ => 1.0,
+        };
+        let (lo, hi) = pos.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+            (lo.min(p.z), hi.max(p.z))
+        });
+        RimData {
+            sweep,
+            rim_fraction: ratio(rim.len() as f64, proteins as f64),
+            max_gap_deg: 360.0 * max_gap,
+            radius: rmax.iter().sum::<f64>() / RIM_SECTORS as f64,
+            height: hi - lo,
+        }
+    }
+
+    /// Height / diameter.
+    pub fn aspect(&self) -> f64 {
+        ratio(self.height, 2.0 * self.radius)
+    }
+}
+
 /// What the criteria need of one frame.
 #[derive(Clone, Debug, PartialEq)]
 pub struct FrameData {
@@ -163,6 +258,9 @@ pub struct FrameData {
     pub w_ad: f64,
     /// Clusters, largest first.
     pub clusters: Vec<ClusterData>,
+    /// Pancake: the rim measures of the state at the end of the frame's
+    /// block (`None` elsewhere, and where they are not known).
+    pub rim: Option<RimData>,
 }
 
 impl FrameData {
@@ -189,6 +287,7 @@ impl FrameData {
             elongation: obs.elongation,
             w_ad: obs.w_ad,
             clusters: cl,
+            rim: None,
         }
     }
 
@@ -233,12 +332,12 @@ pub struct FrameMetrics {
     /// Two-arc: min over the two arcs of the outward axial force |F_k·ê|/(N_k F)
     /// (negative if an arc pulls inward or both sit at one end).
     pub arc_axial_force: Option<f64>,
-    /// Pancake: RMS of the largest cluster's circle fit / R.
-    pub ring_rms: Option<f64>,
-    /// Pancake: distance of its centroid from the CoM / R.
-    pub ring_offset: Option<f64>,
-    /// Pancake: its own |F_k,xy| / (N_k F).
-    pub ring_force: Option<f64>,
+    /// Pancake: fraction of the proteins on the rim ([`RimData`]).
+    pub rim_fraction: Option<f64>,
+    /// Pancake: the largest gap between the rim's proteins, degrees.
+    pub rim_max_gap_deg: Option<f64>,
+    /// Pancake: height / diameter.
+    pub aspect: Option<f64>,
 }
 
 /// The per-frame test of `kind` on `f`, with its quantities.
@@ -287,22 +386,19 @@ pub fn frame_test(kind: Phenotype, f: &FrameData) -> (bool, FrameMetrics) {
                 && m.force_fraction <= MAX_NET_FORCE_FRACTION
                 && f.elongation >= TWO_ARC_MIN_ELONGATION
         }
-        Phenotype::Pancake => {
-            let c = &f.clusters[0];
-            let ring = match (c.radius, c.rms) {
-                (Some(r), Some(rms)) if r > 0.0 => {
-                    let off = norm([c.centroid[0] - f.com[0], c.centroid[1] - f.com[1]]);
-                    m.ring_rms = Some(rms / r);
-                    m.ring_offset = Some(off / r);
-                    m.ring_force = Some(ratio(norm(c.force), c.size as f64 * f.force_per_protein));
-                    rms / r <= RING_MAX_RMS
-                        && off / r <= RING_MAX_OFFSET
-                        && m.ring_force.unwrap_or(0.0) <= RING_MAX_FORCE_FRACTION
-                }
-                _ => false,
-            };
-            m.largest_fraction >= DOMINANT_FRACTION && ring && m.force_fraction <= MAX_NET_FORCE_FRACTION
-        }
+        Phenotype::Pancake => match &f.rim {
+            Some(r) => {
+                m.rim_fraction = Some(r.rim_fraction);
+                m.rim_max_gap_deg = Some(r.max_gap_deg);
+                m.aspect = Some(r.aspect());
+                r.radius > 0.0
+                    && r.aspect() <= PANCAKE_MAX_ASPECT
+                    && r.rim_fraction >= RIM_MIN_FRACTION
+                    && r.max_gap_deg <= RIM_MAX_GAP_DEG
+                    && m.force_fraction <= MAX_NET_FORCE_FRACTION
+            }
+            None => false,
+        },
     };
     (ok, m)
 }

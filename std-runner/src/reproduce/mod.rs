@@ -130,6 +130,9 @@ pub struct Options {
     pub phenotype_min_sweeps: Option<u64>,
     /// Most sweeps of a phenotype run.
     pub phenotype_max_sweeps: Option<u64>,
+    /// Seeded pancake: sweeps of the protein-free spreading run before the
+    /// phenotype run (default [`phenotype::PRESPREAD_SWEEPS`]).
+    pub prespread_sweeps: Option<u64>,
     /// Sweeps of each shear run.
     pub sweeps: Option<u64>,
     /// Sweeps per frame.
@@ -165,6 +168,7 @@ impl Default for Options {
             seed: None,
             phenotype_min_sweeps: None,
             phenotype_max_sweeps: None,
+            prespread_sweeps: None,
             sweeps: None,
             frame_sweeps: crate::scene::SWEEPS_PER_TAU,
             exchange: DEFAULT_EXCHANGE,
@@ -202,6 +206,8 @@ pub struct Plan {
     pub phenotype_min_sweeps: u64,
     /// Most phenotype sweeps.
     pub phenotype_max_sweeps: u64,
+    /// Seeded pancake: sweeps of the spreading run before the phenotype run.
+    pub prespread_sweeps: u64,
     /// Sweeps per shear run.
     pub sweeps: u64,
     /// Exchange rate of the phenotype stage.
@@ -259,7 +265,10 @@ impl Plan {
                         self.phenotype_max_sweeps,
                         self.exchange,
                         if self.seeded { "seeded" } else { "random" }
-                    )
+                    );
+                    if self.seeded && self.group == Group::Pancake {
+                        s += &format!(" --prespread-sweeps {}", self.prespread_sweeps);
+                    }
                 }
             }
         }
@@ -317,6 +326,10 @@ pub fn plan(o: &Options) -> Result<Plan> {
             "reproduce: --phenotype-min-sweeps = {min} exceeds --phenotype-max-sweeps = {max} (allowed: min ≤ max)"
         )));
     }
+    let prespread_sweeps = o.prespread_sweeps.unwrap_or(phenotype::PRESPREAD_SWEEPS);
+    if prespread_sweeps == 0 {
+        return Err(bad("--prespread-sweeps", "0".into(), "≥ 1"));
+    }
     if !group.has_phenotype() {
         if stage == Stage::Phenotype {
             return Err(Error::input(
@@ -354,6 +367,7 @@ pub fn plan(o: &Options) -> Result<Plan> {
         frame_sweeps: o.frame_sweeps,
         phenotype_min_sweeps: min,
         phenotype_max_sweeps: max,
+        prespread_sweeps,
         sweeps,
         exchange: o.exchange,
         seeded: match o.placement.as_str() {

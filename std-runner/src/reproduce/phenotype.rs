@@ -10,6 +10,22 @@
 //! (scene `phenotypes/seed-K.toml`), driven with `--stop-after` block by
 //! block and continued with `resume`, so an interrupted phenotype stage
 //! continues where it stopped, bit for bit.
+//!
+//! **The seeded pancake starts from a spread vesicle** (a stated deviation
+//! from the paper's protocol, docs/REPRODUCTION.md). A ring of proteins on
+//! the dipyramid broke up within ~30 τ, and from random proteins the
+//! vesicle was still a dome with ~45 small clusters after 8.5 × 10⁵
+//! sweeps. So the seeded pancake is made in two runs: a protein-free
+//! vesicle spreads for [`PRESPREAD_SWEEPS`] sweeps at E_ad =
+//! [`PRESPREAD_ADHESION`] (`phenotypes/seed-K-prespread/`), the N_c
+//! vertices nearest to the plane [`RIM_RING_HEIGHT`] above its lowest
+//! vertex — its contact line — get the proteins (`seed-K-start.vtu`), and
+//! the phenotype run continues from there at the group's own E_ad and F.
+//! Its criterion needs every protein's position ([`criteria::RimData`]),
+//! which the frame files do not hold: at the end of every block it is
+//! measured on the checkpoint and appended to `seed-K-rim.csv`, and a
+//! block's frames are judged only once its measure is there, so that an
+//! interrupted stage decides as the uninterrupted one does.
 
 use std::collections::HashMap;
 use std::fmt::Write as _;
@@ -19,7 +35,7 @@ use indicatif::ProgressBar;
 use minicell::{builder, Mesh, Vec3};
 use serde::{Deserialize, Serialize};
 
-use super::criteria::{self, Evaluation, FrameData, FrameMetrics, Phenotype, Tracker, CHECK_EVERY_FRAMES};
+use super::criteria::{self, Evaluation, FrameData, FrameMetrics, Phenotype, RimData, Tracker, CHECK_EVERY_FRAMES};
 use super::csvtail::CsvTail;
 use super::groups::{self, Group};
 use super::Plan;
@@ -27,9 +43,26 @@ use crate::checkpoint;
 use crate::error::{Error, Result};
 use crate::observables::{self, ClusterRow, Observables};
 use crate::run::{self, RunEnd, RunOptions};
+use crate::sweep::derive_seed;
+use minicell_scene::placement::{self, Placement};
 
 /// Snapshot cadence of the phenotype run, in frames.
 pub const PHENOTYPE_SNAPSHOT_EVERY: u64 = 100;
+
+/// Seeded pancake: the default sweeps (`--prespread-sweeps`) of the
+/// protein-free spreading run before the proteins are placed (75 τ; the adhered area had reached ~570 l_min² of
+/// the vesicle's ~2190 and was still growing slowly).
+pub const PRESPREAD_SWEEPS: u64 = 150_000;
+
+/// Seeded pancake: the adhesion strength of that run (the polar group's
+/// E_ad, under which a vesicle spreads within 10⁵ sweeps; at the pancake's
+/// own 0.5 it hardly spreads).
+pub const PRESPREAD_ADHESION: f64 = 3.0;
+
+/// Seeded pancake: the proteins go to the vertices nearest the plane this
+/// high above the lowest vertex of the spread vesicle (the adhered layer
+/// lies within the adhesion cutoff of 1; this is the row just above it).
+pub const RIM_RING_HEIGHT: f64 = 1.5;
 
 /// How a phenotype is oriented before it is saved (MODEL.md §2.4 step 3).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -120,6 +153,23 @@ pub struct PhenotypeRecord {
     pub minicell_version: String,
     /// Git commit of that build.
     pub git_hash: String,
+    /// The protein-free spreading run before the phenotype run, if the
+    /// phenotype started from one (the seeded pancake).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub prespread: Option<Prespread>,
+}
+
+/// The spreading run a seeded pancake starts from.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Prespread {
+    /// Its sweeps.
+    pub sweeps: u64,
+    /// Its E_ad (no proteins, no active force).
+    pub adhesion_strength: f64,
+    /// The proteins' plane above the lowest vertex of its final state.
+    pub ring_height: f64,
+    /// Its scene (TOML).
+    pub scene: String,
 }
 
 impl PhenotypeRecord {
@@ -133,6 +183,148 @@ impl PhenotypeRecord {
             ))
         })
     }
+}
+
+/// Whether seed K's phenotype run starts from a spread vesicle (the seeded
+/// pancake, module docs).
+fn prespread(plan: &Plan) -> bool {
+    plan.seeded && plan.group == Group::Pancake
+}
+
+/// `phenotypes/seed-K-prespread.toml`, its run directory, the start mesh
+/// `seed-K-start.vtu` and the rim measures `seed-K-rim.csv`.
+fn prespread_paths(dir: &Path, k: usize) -> (PathBuf, PathBuf, PathBuf, PathBuf) {
+    let p = dir.join("phenotypes");
+    (
+        p.join(format!("seed-{k}-prespread.toml")),
+        p.join(format!("seed-{k}-prespread")),
+        p.join(format!("seed-{k}-start.vtu")),
+        p.join(format!("seed-{k}-rim.csv")),
+    )
+}
+
+/// The scene of seed K's spreading run (seeded pancake).
+fn prespread_text(plan: &Plan, k: usize) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "# minicell reproduce {}: spreading run before the phenotype stage, seed index {k} (no proteins, no shear)",
+        plan.group.name()
+    );
+    let _ = writeln!(
+        s,
+        "description = \"{}: protein-free spreading at E_ad = {PRESPREAD_ADHESION}, the start of the seeded phenotype\"",
+        plan.group.title()
+    );
+    let _ = writeln!(s, "seed = {}\n", derive_seed(plan.phenotype_seed(k), 1));
+    let _ = writeln!(s, "[mesh]\nnshell = {}\n", plan.nshell);
+    let _ = writeln!(s, "[proteins]\ncount = 0\n");
+    let _ = writeln!(s, "[substrate]\nheight = {:?}\n", plan.substrate_height());
+    physics(&mut s, 0.0, PRESPREAD_ADHESION);
+    moves(&mut s, 0.0);
+    let _ = writeln!(
+        s,
+        "[run]\nsweeps = {}\nframe_sweeps = {}\nsnapshot_every = {PHENOTYPE_SNAPSHOT_EVERY}",
+        plan.prespread_sweeps, plan.frame_sweeps
+    );
+    s
+}
+
+/// Runs (or finishes) seed K's spreading run and writes the start mesh
+/// with the proteins on its contact line; `Ok(false)` if interrupted.
+fn form_start(plan: &Plan, k: usize, bar: &ProgressBar) -> Result<bool> {
+    let (scene_path, run_dir, start, _) = prespread_paths(&plan.dir, k);
+    let text = prespread_text(plan, k);
+    if start.exists() {
+        let have = std::fs::read_to_string(run_dir.join("scene.toml")).unwrap_or_default();
+        if have != text {
+            return Err(Error::input(format!(
+                "{}: made from a spreading run of other options (allowed: the same options, a new -o DIR, or --force)",
+                start.display()
+            )));
+        }
+        return Ok(true);
+    }
+    let opts = RunOptions {
+        force: true,
+        check_invariants: false,
+        stop_after: None,
+        quiet: true,
+        progress: Some(bar.clone()),
+        label: Some(format!("{} spreading seed-{k}", plan.group.name())),
+        threads: None,
+    };
+    let ck = run_dir.join("checkpoint");
+    let end = if ck.exists() {
+        let have = std::fs::read_to_string(run_dir.join("scene.toml")).unwrap_or_default();
+        if have != text {
+            return Err(Error::input(format!(
+                "{}: holds a spreading run of other options (allowed: the same options, a new -o DIR, or --force)",
+                run_dir.display()
+            )));
+        }
+        run::resume(&run_dir, &opts)?
+    } else {
+        checkpoint::write_atomic(&scene_path, text.as_bytes())?;
+        run::run_text(&scene_path, &text, &run_dir, &opts)?
+    };
+    match end {
+        RunEnd::Finished => {}
+        RunEnd::Interrupted(_) => return Ok(false),
+        RunEnd::Stopped(s) => {
+            return Err(Error::runtime(format!(
+                "{}: the spreading run stopped at sweep {s} before its end",
+                run_dir.display()
+            )))
+        }
+    }
+    let st = checkpoint::read(&ck)?;
+    let mut mesh = Mesh::from_data(st.engine.mesh.clone())
+        .map_err(|e| Error::runtime(format!("{}: cannot rebuild the mesh: {e}", ck.display())))?;
+    let nc = groups::scaled_proteins(plan.group.proteins(), plan.n_vertices);
+    let ring = Placement::Ring {
+        height: RIM_RING_HEIGHT,
+    };
+    for v in placement::seeded_vertices(&mesh, nc, &ring).unwrap_or_default() {
+        mesh.set_protein(v, Some(groups::C0));
+    }
+    checkpoint::write_atomic(
+        &start,
+        phenotype_vtu(&mesh, st.engine.sweeps, plan.phenotype_seed(k)).as_bytes(),
+    )?;
+    Ok(true)
+}
+
+/// Measures the rim of the state in `ck` and appends it to `rim_csv`
+/// (header first) unless its sweep is there already.
+fn record_rim(ck: &Path, rim_csv: &Path, last: Option<u64>) -> Result<Option<u64>> {
+    let st = checkpoint::read(ck)?;
+    let sweep = st.engine.sweeps;
+    if last.is_some_and(|l| l >= sweep) {
+        return Ok(last);
+    }
+    let mesh = Mesh::from_data(st.engine.mesh.clone())
+        .map_err(|e| Error::runtime(format!("{}: cannot rebuild the mesh: {e}", ck.display())))?;
+    let r = RimData::measure(sweep, mesh.positions(), |i| mesh.is_protein(i));
+    let mut line = String::new();
+    if !rim_csv.exists() {
+        line.push_str("sweep,rim_fraction,max_gap_deg,radius,height\n");
+    }
+    // shortest round-trip text: a value read back has the same bits
+    let _ = writeln!(
+        line,
+        "{},{},{},{},{}",
+        r.sweep, r.rim_fraction, r.max_gap_deg, r.radius, r.height
+    );
+    use std::io::Write as _;
+    let mut f = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(rim_csv)
+        .map_err(|e| Error::io(rim_csv, "open", &e))?;
+    f.write_all(line.as_bytes())
+        .map_err(|e| Error::io(rim_csv, "append to", &e))?;
+    Ok(Some(sweep))
 }
 
 /// `phenotypes/seed-K.vtu`, `.json`, `.toml` and the run directory `seed-K/`.
@@ -164,13 +356,20 @@ pub fn scene_text(plan: &Plan, k: usize) -> String {
         g.active_force()
     );
     let _ = writeln!(s, "seed = {}\n", plan.phenotype_seed(k));
-    let _ = writeln!(s, "[mesh]\nnshell = {}\n", plan.nshell);
-    let placement = if plan.seeded { g.seeded_placement() } else { "" };
-    let _ = writeln!(
-        s,
-        "[proteins]\ncount = {nc}\nspontaneous_curvature = {:?}\n{placement}",
-        groups::C0
-    );
+    if prespread(plan) {
+        let _ = writeln!(
+            s,
+            "[mesh]\n# the spread vesicle of seed-{k}-prespread/ with {nc} proteins on its contact line\ninput = \"seed-{k}-start.vtu\"\n"
+        );
+    } else {
+        let _ = writeln!(s, "[mesh]\nnshell = {}\n", plan.nshell);
+        let placement = if plan.seeded { g.seeded_placement() } else { "" };
+        let _ = writeln!(
+            s,
+            "[proteins]\ncount = {nc}\nspontaneous_curvature = {:?}\n{placement}",
+            groups::C0
+        );
+    }
     let _ = writeln!(s, "[substrate]\nheight = {:?}\n", plan.substrate_height());
     physics(&mut s, g.active_force(), g.adhesion());
     moves(&mut s, plan.exchange);
@@ -313,34 +512,56 @@ pub fn phenotype_vtu(mesh: &Mesh, sweep: u64, seed: u64) -> String {
 struct FrameReader {
     obs: CsvTail,
     clusters: CsvTail,
+    /// The rim measures, for a phenotype that needs them.
+    rim: Option<CsvTail>,
+    rims: Vec<RimData>,
     pending: HashMap<u64, Vec<ClusterRow>>,
-    pending_obs: Vec<Observables>,
+    pending_obs: std::collections::VecDeque<Observables>,
     force: f64,
 }
 
 impl FrameReader {
-    fn new(run_dir: &Path, force: f64) -> FrameReader {
+    /// `rim`: the run's rim measures (pancake), without which its frames
+    /// are held back.
+    fn new(run_dir: &Path, force: f64, rim: Option<&Path>) -> FrameReader {
         FrameReader {
             obs: CsvTail::new(&run_dir.join("observables.csv")),
             clusters: CsvTail::new(&run_dir.join("clusters.csv")),
+            rim: rim.map(CsvTail::new),
+            rims: Vec::new(),
             pending: HashMap::new(),
-            pending_obs: Vec::new(),
+            pending_obs: Default::default(),
             force,
         }
     }
 
-    /// Feeds every frame whose observables and cluster rows are both on disk.
+    /// Feeds every frame whose observables and cluster rows are both on
+    /// disk (and, where rim measures are needed, that of its block).
     fn feed(&mut self, t: &mut Tracker) -> Result<()> {
         self.pending_obs.extend(self.obs.read_new::<Observables>()?);
         for r in self.clusters.read_new::<ClusterRow>()? {
             self.pending.entry(r.frame).or_default().push(r);
         }
+        if let Some(tail) = &mut self.rim {
+            self.rims.extend(tail.read_new::<RimData>()?);
+        }
         // a frame's rows are written before the next frame's; everything but
         // possibly the very last frame is complete once the next one appears,
         // and a block ends with a checkpoint written after both files.
-        for o in self.pending_obs.drain(..) {
+        while let Some(o) = self.pending_obs.front() {
+            // the first measure at or after the frame: its block's end
+            let rim = match &self.rim {
+                None => None,
+                Some(_) => match self.rims.iter().find(|r| r.sweep >= o.sweep) {
+                    Some(r) => Some(*r),
+                    None => break,
+                },
+            };
+            let o = self.pending_obs.pop_front().expect("a front element");
             let cl = self.pending.remove(&o.frame).unwrap_or_default();
-            t.push(FrameData::from_rows(&o, &cl, self.force));
+            let mut f = FrameData::from_rows(&o, &cl, self.force);
+            f.rim = rim;
+            t.push(f);
         }
         Ok(())
     }
@@ -365,13 +586,19 @@ pub fn series(plan: &Plan, k: usize) -> Result<PhenotypeSeries> {
     };
     let (_, _, _, run_dir) = paths(&plan.dir, k);
     let mut t = Tracker::new(kind, plan.phenotype_min_sweeps, criteria::STREAK_FRAMES);
-    FrameReader::new(&run_dir, plan.group.active_force()).feed(&mut t)?;
+    let rim = rim_path(plan, k);
+    FrameReader::new(&run_dir, plan.group.active_force(), rim.as_deref()).feed(&mut t)?;
     let tau = crate::scene::SWEEPS_PER_TAU as f64;
     Ok(PhenotypeSeries {
         time_tau: t.frames().iter().map(|f| f.sweep as f64 / tau).collect(),
         metrics: t.metrics().to_vec(),
         passed: t.passed().to_vec(),
     })
+}
+
+/// Where seed K's rim measures go (`None`: its phenotype needs none).
+fn rim_path(plan: &Plan, k: usize) -> Option<PathBuf> {
+    (phenotype_of(plan.group) == Some(Phenotype::Pancake)).then(|| prespread_paths(&plan.dir, k).3)
 }
 
 fn wall_time(run_dir: &Path) -> f64 {
@@ -402,12 +629,34 @@ pub fn form(plan: &Plan, k: usize, bar: &ProgressBar) -> Result<Option<Phenotype
     }
     std::fs::create_dir_all(plan.dir.join("phenotypes"))
         .map_err(|e| Error::io(&plan.dir.join("phenotypes"), "create", &e))?;
+    if prespread(plan) && !form_start(plan, k, bar)? {
+        return Ok(None);
+    }
     checkpoint::write_atomic(&scene_path, text.as_bytes())?;
     let force = plan.group.active_force();
     let mut tracker = Tracker::new(kind, plan.phenotype_min_sweeps, criteria::STREAK_FRAMES);
-    let mut reader = FrameReader::new(&run_dir, force);
+    let rim_csv = rim_path(plan, k);
+    let mut reader = FrameReader::new(&run_dir, force, rim_csv.as_deref());
     let ck = run_dir.join("checkpoint");
     let mut fresh = !ck.exists();
+    let block = CHECK_EVERY_FRAMES * plan.frame_sweeps;
+    // the last sweep measured: rim rows of an earlier attempt without a
+    // checkpoint are stale
+    let mut rim_last = None;
+    if let Some(p) = &rim_csv {
+        if fresh {
+            if p.exists() {
+                std::fs::remove_file(p).map_err(|e| Error::io(p, "remove", &e))?;
+            }
+        } else {
+            rim_last = CsvTail::new(p).read_new::<RimData>()?.last().map(|r| r.sweep);
+            // killed between a block's checkpoint and its measure
+            let sweeps = checkpoint::read(&ck)?.engine.sweeps;
+            if sweeps % block == 0 && rim_last.is_none_or(|l| l < sweeps) {
+                rim_last = record_rim(&ck, p, rim_last)?;
+            }
+        }
+    }
     if !fresh {
         let have = std::fs::read_to_string(run_dir.join("scene.toml")).unwrap_or_default();
         if have != text {
@@ -418,7 +667,6 @@ pub fn form(plan: &Plan, k: usize, bar: &ProgressBar) -> Result<Option<Phenotype
         }
         reader.feed(&mut tracker)?;
     }
-    let block = CHECK_EVERY_FRAMES * plan.frame_sweeps;
     let opts = |stop: u64| RunOptions {
         force: true,
         check_invariants: false,
@@ -456,6 +704,9 @@ pub fn form(plan: &Plan, k: usize, bar: &ProgressBar) -> Result<Option<Phenotype
         } else {
             run::resume(&run_dir, &opts(stop))?
         };
+        if let (Some(p), RunEnd::Stopped(_) | RunEnd::Finished) = (&rim_csv, &end) {
+            rim_last = record_rim(&ck, p, rim_last)?;
+        }
         reader.feed(&mut tracker)?;
         match end {
             RunEnd::Interrupted(_) => return Ok(None),
@@ -506,6 +757,12 @@ pub fn form(plan: &Plan, k: usize, bar: &ProgressBar) -> Result<Option<Phenotype
         wall_time_s: wall_time(&run_dir),
         minicell_version: env!("CARGO_PKG_VERSION").into(),
         git_hash: crate::GIT_HASH.into(),
+        prespread: prespread(plan).then(|| Prespread {
+            sweeps: plan.prespread_sweeps,
+            adhesion_strength: PRESPREAD_ADHESION,
+            ring_height: RIM_RING_HEIGHT,
+            scene: prespread_text(plan, k),
+        }),
     };
     let json = serde_json::to_string_pretty(&rec).map_err(|e| Error::runtime(format!("phenotype JSON: {e}")))?;
     checkpoint::write_atomic(&json_path, json.as_bytes())?;
