@@ -440,8 +440,8 @@ struct ReproduceArgs {
     #[arg(long, default_value_t = reproduce::DEFAULT_EXCHANGE, value_name = "RATE")]
     exchange: f64,
     /// Phenotype stage: `seeded` places the proteins as the group's aggregate (polar: one
-    /// patch facing +x; two-arc: two opposite patches; pancake: a ring; weakly-spread:
-    /// random), `random` as MODEL.md §2.2.
+    /// patch facing +x; two-arc: two opposite patches; pancake: on the contact line of a
+    /// vesicle spread without proteins first; weakly-spread: random), `random` as MODEL.md §2.2.
     #[arg(long, default_value = "seeded", value_name = "HOW")]
     placement: String,
     /// Start the shear stage from the phenotypes in DIR (seed-K.vtu + seed-K.json, e.g.

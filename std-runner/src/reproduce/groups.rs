@@ -92,7 +92,7 @@ impl Group {
         match self {
             Group::Polar => "the proteins seeded as one compact patch facing +x (`--placement seeded`)",
             Group::TwoArc => "the proteins seeded as two opposite patches at ±x (`--placement seeded`)",
-            Group::Pancake => "the proteins seeded as a horizontal ring (`--placement seeded`)",
+            Group::Pancake => "a protein-free vesicle spread at E_ad = 3 with the proteins then placed on its contact line (`--placement seeded`)",
             Group::WeaklySpread | Group::FigS1 => "random proteins (MODEL.md §2.2; the seeded start of this group)",
         }
     }
@@ -100,13 +100,14 @@ impl Group {
     /// The `[proteins]` lines of the seeded phenotype start (see
     /// [`crate::placement`]): the aggregate where the phenotype has it.
     /// Empty (random proteins) for the weakly-spread vesicle, whose proteins
-    /// are scattered, and for Fig. S1, which has no phenotype stage.
+    /// are scattered, and for Fig. S1, which has no phenotype stage; empty
+    /// for the pancake too, whose seeded start is a spread vesicle with the
+    /// proteins already on it (`reproduce::phenotype`).
     pub fn seeded_placement(self) -> &'static str {
         match self {
             Group::Polar => "placement = \"patches\"\npatches = 1\n",
             Group::TwoArc => "placement = \"patches\"\npatches = 2\n",
-            Group::Pancake => "placement = \"ring\"\n",
-            Group::WeaklySpread | Group::FigS1 => "",
+            Group::Pancake | Group::WeaklySpread | Group::FigS1 => "",
         }
     }
 
