@@ -80,7 +80,7 @@ pub fn draw(path: &Path, panels: &[Panel], cols: usize) -> Result<()> {
             // the criterion's threshold, named by its value
             chart
                 .draw_series(std::iter::once(Text::new(
-                    format!("threshold {h}"),
+                    format!("threshold {}", short(h)),
                     (x0, h),
                     ("sans-serif", 12).into_font().color(&BLACK.mix(0.7)),
                 )))
@@ -97,6 +97,13 @@ pub fn draw(path: &Path, panels: &[Panel], cols: usize) -> Result<()> {
     }
     root.present().map_err(perr(path))?;
     Ok(())
+}
+
+/// `x` with at most three decimals, trailing zeros dropped (0.6, 0.083, 120).
+fn short(x: f64) -> String {
+    let s = format!("{x:.3}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    s.to_string()
 }
 
 fn time_lines(l: &Loaded, cond: &str, f: &dyn Fn(&Observables) -> Option<f64>) -> Vec<Line> {
@@ -173,6 +180,24 @@ pub fn group_plots(dir: &Path, l: &Loaded, phenos: &[(usize, PhenotypeSeries)]) 
                     points: pts(&|m| m.force_fraction),
                 },
             ];
+            if l.group == Group::Pancake {
+                // its criterion is on the rim measures, not on the clusters
+                lines.truncate(1);
+                lines.extend([
+                    Line {
+                        label: "height / diameter".into(),
+                        points: pts(&|m| m.aspect.unwrap_or(f64::NAN)),
+                    },
+                    Line {
+                        label: "proteins on the rim / N_c".into(),
+                        points: pts(&|m| m.rim_fraction.unwrap_or(f64::NAN)),
+                    },
+                    Line {
+                        label: "largest gap on the rim / 360°".into(),
+                        points: pts(&|m| m.rim_max_gap_deg.map_or(f64::NAN, |g| g / 360.0)),
+                    },
+                ]);
+            }
             lines.push(Line {
                 label: "per-frame test passed".into(),
                 points: s
@@ -190,7 +215,11 @@ pub fn group_plots(dir: &Path, l: &Loaded, phenos: &[(usize, PhenotypeSeries)]) 
                 hlines: match l.group {
                     Group::Polar => vec![criteria::DOMINANT_FRACTION, criteria::POLAR_MIN_FORCE_FRACTION],
                     Group::TwoArc => vec![criteria::TWO_ARC_MIN_ARC_FRACTION, criteria::MAX_NET_FORCE_FRACTION],
-                    Group::Pancake => vec![criteria::DOMINANT_FRACTION, criteria::MAX_NET_FORCE_FRACTION],
+                    Group::Pancake => vec![
+                        criteria::PANCAKE_MAX_ASPECT,
+                        criteria::RIM_MIN_FRACTION,
+                        criteria::RIM_MAX_GAP_DEG / 360.0,
+                    ],
                     _ => vec![criteria::WEAK_MAX_LARGEST_FRACTION],
                 },
                 equal: false,
