@@ -295,8 +295,10 @@ fn form_start(plan: &Plan, k: usize, bar: &ProgressBar) -> Result<bool> {
     Ok(true)
 }
 
-/// Measures the rim of the state in `ck` and appends it to `rim_csv`
-/// (header first) unless its sweep is there already.
+/// Measures the rim of the state in `ck` and adds it to `rim_csv` (header
+/// first) unless its sweep is there already. The file is rewritten whole
+/// and atomically: a process killed while writing leaves the old file, not
+/// a torn last line.
 fn record_rim(ck: &Path, rim_csv: &Path, last: Option<u64>) -> Result<Option<u64>> {
     let st = checkpoint::read(ck)?;
     let sweep = st.engine.sweeps;
@@ -306,24 +308,18 @@ fn record_rim(ck: &Path, rim_csv: &Path, last: Option<u64>) -> Result<Option<u64
     let mesh = Mesh::from_data(st.engine.mesh.clone())
         .map_err(|e| Error::runtime(format!("{}: cannot rebuild the mesh: {e}", ck.display())))?;
     let r = RimData::measure(sweep, mesh.positions(), |i| mesh.is_protein(i));
-    let mut line = String::new();
-    if !rim_csv.exists() {
-        line.push_str("sweep,rim_fraction,max_gap_deg,radius,height\n");
-    }
+    let mut text = match std::fs::read_to_string(rim_csv) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => "sweep,rim_fraction,max_gap_deg,radius,height\n".into(),
+        Err(e) => return Err(Error::io(rim_csv, "read", &e)),
+    };
     // shortest round-trip text: a value read back has the same bits
     let _ = writeln!(
-        line,
+        text,
         "{},{},{},{},{}",
         r.sweep, r.rim_fraction, r.max_gap_deg, r.radius, r.height
     );
-    use std::io::Write as _;
-    let mut f = std::fs::OpenOptions::new()
-        .create(true)
-        .append(true)
-        .open(rim_csv)
-        .map_err(|e| Error::io(rim_csv, "open", &e))?;
-    f.write_all(line.as_bytes())
-        .map_err(|e| Error::io(rim_csv, "append to", &e))?;
+    checkpoint::write_atomic(rim_csv, text.as_bytes())?;
     Ok(Some(sweep))
 }
 
