@@ -117,20 +117,13 @@ fn scale2(u: &V2, s: f64x2) -> V2 {
 /// square-root unit about as long as one scalar root.
 #[inline(always)]
 fn sqrt2(x: f64x2) -> f64x2 {
-    #[cfg(any(
+    if cfg!(any(
         target_feature = "sse2",
         target_feature = "simd128",
         all(target_feature = "neon", target_arch = "aarch64")
-    ))]
-    {
+    )) {
         x.sqrt()
-    }
-    #[cfg(not(any(
-        target_feature = "sse2",
-        target_feature = "simd128",
-        all(target_feature = "neon", target_arch = "aarch64")
-    )))]
-    {
+    } else {
         let [a, b] = x.to_array();
         f64x2::new([libm::sqrt(a), libm::sqrt(b)])
     }
