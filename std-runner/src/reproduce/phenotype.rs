@@ -235,14 +235,17 @@ fn prespread_text(plan: &Plan, k: usize) -> String {
 fn form_start(plan: &Plan, k: usize, bar: &ProgressBar) -> Result<bool> {
     let (scene_path, run_dir, start, _) = prespread_paths(&plan.dir, k);
     let text = prespread_text(plan, k);
-    if start.exists() {
+    let ck = run_dir.join("checkpoint");
+    if start.exists() || ck.exists() {
         let have = std::fs::read_to_string(run_dir.join("scene.toml")).unwrap_or_default();
         if have != text {
             return Err(Error::input(format!(
-                "{}: made from a spreading run of other options (allowed: the same options, a new -o DIR, or --force)",
-                start.display()
+                "{}: holds a spreading run of other options (allowed: the same options, a new -o DIR, or --force)",
+                run_dir.display()
             )));
         }
+    }
+    if start.exists() {
         return Ok(true);
     }
     let opts = RunOptions {
@@ -254,15 +257,7 @@ fn form_start(plan: &Plan, k: usize, bar: &ProgressBar) -> Result<bool> {
         label: Some(format!("{} spreading seed-{k}", plan.group.name())),
         threads: None,
     };
-    let ck = run_dir.join("checkpoint");
     let end = if ck.exists() {
-        let have = std::fs::read_to_string(run_dir.join("scene.toml")).unwrap_or_default();
-        if have != text {
-            return Err(Error::input(format!(
-                "{}: holds a spreading run of other options (allowed: the same options, a new -o DIR, or --force)",
-                run_dir.display()
-            )));
-        }
         run::resume(&run_dir, &opts)?
     } else {
         checkpoint::write_atomic(&scene_path, text.as_bytes())?;
@@ -278,9 +273,7 @@ fn form_start(plan: &Plan, k: usize, bar: &ProgressBar) -> Result<bool> {
             )))
         }
     }
-    let st = checkpoint::read(&ck)?;
-    let mut mesh = Mesh::from_data(st.engine.mesh.clone())
-        .map_err(|e| Error::runtime(format!("{}: cannot rebuild the mesh: {e}", ck.display())))?;
+    let (mut mesh, sweeps) = checkpoint_mesh(&ck)?;
     let nc = groups::scaled_proteins(plan.group.proteins(), plan.n_vertices);
     let ring = Placement::Ring {
         height: RIM_RING_HEIGHT,
@@ -288,11 +281,16 @@ fn form_start(plan: &Plan, k: usize, bar: &ProgressBar) -> Result<bool> {
     for v in placement::seeded_vertices(&mesh, nc, &ring).unwrap_or_default() {
         mesh.set_protein(v, Some(groups::C0));
     }
-    checkpoint::write_atomic(
-        &start,
-        phenotype_vtu(&mesh, st.engine.sweeps, plan.phenotype_seed(k)).as_bytes(),
-    )?;
+    checkpoint::write_atomic(&start, phenotype_vtu(&mesh, sweeps, plan.phenotype_seed(k)).as_bytes())?;
     Ok(true)
+}
+
+/// The mesh of the run state in `ck` and its sweep count.
+fn checkpoint_mesh(ck: &Path) -> Result<(Mesh, u64)> {
+    let st = checkpoint::read(ck)?;
+    let mesh = Mesh::from_data(st.engine.mesh)
+        .map_err(|e| Error::runtime(format!("{}: cannot rebuild the mesh: {e}", ck.display())))?;
+    Ok((mesh, st.engine.sweeps))
 }
 
 /// Measures the rim of the state in `ck` and adds it to `rim_csv` (header
@@ -300,13 +298,10 @@ fn form_start(plan: &Plan, k: usize, bar: &ProgressBar) -> Result<bool> {
 /// and atomically: a process killed while writing leaves the old file, not
 /// a torn last line.
 fn record_rim(ck: &Path, rim_csv: &Path, last: Option<u64>) -> Result<Option<u64>> {
-    let st = checkpoint::read(ck)?;
-    let sweep = st.engine.sweeps;
+    let (mesh, sweep) = checkpoint_mesh(ck)?;
     if last.is_some_and(|l| l >= sweep) {
         return Ok(last);
     }
-    let mesh = Mesh::from_data(st.engine.mesh.clone())
-        .map_err(|e| Error::runtime(format!("{}: cannot rebuild the mesh: {e}", ck.display())))?;
     let r = RimData::measure(sweep, mesh.positions(), |i| mesh.is_protein(i));
     let mut text = match std::fs::read_to_string(rim_csv) {
         Ok(t) => t,
@@ -711,10 +706,7 @@ pub fn form(plan: &Plan, k: usize, bar: &ProgressBar) -> Result<Option<Phenotype
         }
     };
     bar.finish_and_clear();
-    let st = checkpoint::read(&ck)?;
-    let sweeps = st.engine.sweeps;
-    let mut mesh = Mesh::from_data(st.engine.mesh.clone())
-        .map_err(|e| Error::runtime(format!("{}: cannot rebuild the mesh: {e}", ck.display())))?;
+    let (mut mesh, sweeps) = checkpoint_mesh(&ck)?;
     let how = orientation_of(plan.group);
     let angle = orient(&mut mesh, how);
     let seed = plan.phenotype_seed(k);
