@@ -518,26 +518,7 @@ fn speed(args: &[String]) {
     let repeats: usize = args[2].parse().unwrap();
     let mut cases = Vec::new();
     for c in &args[3..] {
-        let mut parts = c.split(':');
-        let scene = parts.next().unwrap();
-        let nshell: usize = parts.next().map_or(17, |s| s.parse().unwrap());
-        let relax: u64 = parts.next().map_or(300, |s| s.parse().unwrap());
-        let coherent = match parts.next() {
-            None | Some("reference") => None,
-            Some("coherent") => Some(minicell::FlipOrder::Sequential),
-            Some("interleaved") => Some(minicell::FlipOrder::Interleaved),
-            Some(x) => panic!("unknown schedule {x} (reference | coherent | interleaved)"),
-        };
-        // As benches/kernel.rs: seed 12345.
-        let (mut e, mut rng, _) = scene_engine_with(scene, nshell, 12345, coherent);
-        e.run(relax, &mut rng);
-        e.reset_stats();
-        // Calibrate the batch size to about `secs` of CPU time.
-        // (wall clock: schedstat is only updated at scheduler ticks)
-        let t = Instant::now();
-        e.run(2, &mut rng);
-        let per = t.elapsed().as_secs_f64() / 2.0;
-        let batch = ((secs / per).ceil() as u64).max(3);
+        let (e, rng, batch) = timing_case(c, secs);
         cases.push((c.clone(), e, rng, batch, Vec::new(), Vec::new()));
     }
     for rep in 0..repeats {
@@ -576,6 +557,85 @@ fn speed(args: &[String]) {
     }
     print!("{csv}");
     eprintln!("loadavg at end: {load}");
+    write(out, &csv);
+}
+
+/// One case of `speed` or `hints`, `SCENE[:NSHELL[:RELAX[:SCHEDULE]]]`:
+/// its engine after RELAX untimed sweeps (default 300) from the dipyramid,
+/// the stream, and the number of sweeps that take about `secs` of CPU time.
+fn timing_case(case: &str, secs: f64) -> (Engine<Terms>, Xoshiro256PlusPlus, u64) {
+    let mut parts = case.split(':');
+    let scene = parts.next().unwrap();
+    let nshell: usize = parts.next().map_or(17, |s| s.parse().unwrap());
+    let relax: u64 = parts.next().map_or(300, |s| s.parse().unwrap());
+    let coherent = match parts.next() {
+        None | Some("reference") => None,
+        Some("coherent") => Some(minicell::FlipOrder::Sequential),
+        Some("interleaved") => Some(minicell::FlipOrder::Interleaved),
+        Some(x) => panic!("unknown schedule {x} (reference | coherent | interleaved)"),
+    };
+    // As benches/kernel.rs: seed 12345.
+    let (mut e, mut rng, _) = scene_engine_with(scene, nshell, 12345, coherent);
+    e.run(relax, &mut rng);
+    e.reset_stats();
+    // Calibrate the batch size (wall clock: schedstat is only updated at
+    // scheduler ticks).
+    let t = Instant::now();
+    e.run(2, &mut rng);
+    let per = t.elapsed().as_secs_f64() / 2.0;
+    (e, rng, ((secs / per).ceil() as u64).max(3))
+}
+
+/// `hints OUT.csv SECONDS REPEATS CASE...` (cases as for `speed`): thread
+/// CPU ms per sweep of each case with the cache hints off and on
+/// ([`Engine::set_cache_hints`]), in pairs of batches of about SECONDS on
+/// the same engine, the order within a pair alternating from repeat to
+/// repeat. Both halves of a pair run on the same trajectory (a hint changes
+/// no bit) within seconds of each other, so a pair's ratio cancels most of
+/// the host's drift; the CSV gives per case the minimum of each and the
+/// median and range of the pairs' ratios off/on.
+fn hints(args: &[String]) {
+    let out = &args[0];
+    let secs: f64 = args[1].parse().unwrap();
+    let repeats: usize = args[2].parse().unwrap();
+    let mut csv = String::from("case,N,sweeps_per_batch,pairs,cpu_ms_min_off,cpu_ms_min_on,ratio_off_on_median,ratio_min,ratio_max,ratio_of_minima\n");
+    for c in &args[3..] {
+        let (mut e, mut rng, batch) = timing_case(c, secs);
+        let mut times = [Vec::new(), Vec::new()];
+        for rep in 0..repeats {
+            for k in 0..2 {
+                let on = (k + rep) % 2 == 1;
+                e.set_cache_hints(on);
+                let c0 = thread_cpu_ns();
+                e.run(batch, &mut rng);
+                let ms = (thread_cpu_ns() - c0) as f64 * 1e-6 / batch as f64;
+                times[on as usize].push(ms);
+                eprintln!(
+                    "rep {rep} {c} hints {}: cpu {ms:.4} ms/sweep ({batch} sweeps)",
+                    if on { "on " } else { "off" }
+                );
+            }
+        }
+        let mut ratios: Vec<f64> = times[0].iter().zip(&times[1]).map(|(a, b)| a / b).collect();
+        ratios.sort_by(|a, b| a.partial_cmp(b).unwrap());
+        let min = |v: &[f64]| v.iter().copied().fold(f64::INFINITY, f64::min);
+        let (off, on) = (min(&times[0]), min(&times[1]));
+        writeln!(
+            csv,
+            "{c},{},{batch},{repeats},{off:.5},{on:.5},{:.4},{:.4},{:.4},{:.4}",
+            e.mesh().n_vertices(),
+            ratios[ratios.len() / 2],
+            ratios[0],
+            ratios[ratios.len() - 1],
+            off / on
+        )
+        .unwrap();
+    }
+    print!("{csv}");
+    eprintln!(
+        "loadavg at end: {}",
+        std::fs::read_to_string("/proc/loadavg").unwrap_or_default()
+    );
     write(out, &csv);
 }
 
@@ -824,9 +884,10 @@ fn main() {
         Some("trials") if args.len() == 5 || args.len() == 6 => trials(&args[1..]),
         Some("analyse") if args.len() == 6 => analyse_file(&args[1..]),
         Some("speed") if args.len() >= 5 => speed(&args[1..]),
+        Some("hints") if args.len() >= 5 => hints(&args[1..]),
         Some("schedules") if args.len() == 8 || args.len() == 9 => schedules(&args[1..]),
         _ => {
-            eprintln!("usage: error_vs_time stat SCENE EQUIL SWEEPS EVERY OUTDIR [NSHELL] | disc OUTDIR | drift SCENE NSHELL SWEEPS OUTDIR | speed OUT.csv SECONDS REPEATS SCENE[:NSHELL[:RELAX[:SCHEDULE]]]... | termcost OUT.csv REPEATS | analyse SERIES.csv SCENE DISCARD OUTDIR N | trials SCENE RELAX NV NF [NSHELL] | schedules OUT.csv SCENE NSHELL EQUIL SWEEPS EVERY SEEDS [coherent|interleaved|checkerboard]");
+            eprintln!("usage: error_vs_time stat SCENE EQUIL SWEEPS EVERY OUTDIR [NSHELL] | disc OUTDIR | drift SCENE NSHELL SWEEPS OUTDIR | speed OUT.csv SECONDS REPEATS SCENE[:NSHELL[:RELAX[:SCHEDULE]]]... | hints OUT.csv SECONDS REPEATS SCENE[:NSHELL[:RELAX[:SCHEDULE]]]... | termcost OUT.csv REPEATS | analyse SERIES.csv SCENE DISCARD OUTDIR N | trials SCENE RELAX NV NF [NSHELL] | schedules OUT.csv SCENE NSHELL EQUIL SWEEPS EVERY SEEDS [coherent|interleaved|checkerboard]");
             std::process::exit(2);
         }
     }

@@ -1,10 +1,12 @@
 //! Runs sweeps of a chosen scene for profiling:
-//! `cargo run --release --example profile_sweeps -- polar 200 [NSHELL] [coherent]`.
+//! `cargo run --release --example profile_sweeps -- polar 200 [NSHELL] [coherent|interleaved]`.
 //!
 //! With `coherent` the mesh is renumbered along a Hilbert curve first and
 //! every 100 sweeps, and flips visit bonds in storage order (the
 //! cache-friendly schedule, `moves.flip_order = "sequential"`,
-//! `moves.renumber_every = 100`).
+//! `moves.renumber_every = 100`); `interleaved` renumbers the same way and
+//! makes the flips between the vertex trials (`moves.flip_order =
+//! "interleaved"`).
 use minicell::active_force::ActiveForce;
 use minicell::adhesion::Adhesion;
 use minicell::bending::Bending;
@@ -18,7 +20,9 @@ fn main() {
     let scene = args.get(1).map(String::as_str).unwrap_or("polar");
     let sweeps: u64 = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(200);
     let nshell: usize = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(17);
-    let coherent = args.get(4).map(String::as_str) == Some("coherent");
+    let order = args.get(4).map(String::as_str);
+    let interleaved = order == Some("interleaved");
+    let coherent = interleaved || order == Some("coherent");
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(1);
     let mut mesh = builder::dipyramid(nshell).unwrap();
     let z_ad = builder::dipyramid_bottom(nshell);
@@ -38,7 +42,9 @@ fn main() {
             ..Constraints::default()
         },
         moves: MoveParams {
-            flip_order: if coherent {
+            flip_order: if interleaved {
+                FlipOrder::Interleaved
+            } else if coherent {
                 FlipOrder::Sequential
             } else {
                 FlipOrder::Random

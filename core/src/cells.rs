@@ -234,6 +234,13 @@ impl CellList {
         Some(Filing(block[own] as u32))
     }
 
+    /// One record per vertex (its filed position and link), which a
+    /// self-avoidance query near the vertex reads: for cache hints.
+    #[inline(always)]
+    pub(crate) fn records(&self) -> &[impl Sized] {
+        &self.nodes
+    }
+
     /// Where `p` is filed.
     #[inline]
     pub fn filing(&self, p: &Vec3) -> Filing {

@@ -60,7 +60,8 @@ pub mod term;
 
 pub use engine::{
     CellPlan, CellTally, ChangeLog, Constraints, Displacement, Engine, EngineConfig, EngineError, EngineState,
-    FlipOrder, MoveParams, MoveStats, Outcome, PlanCell, Proposal, Schedule, Stats, VertexOrder, REFRESH_SWEEPS,
+    FlipOrder, MoveParams, MoveStats, Outcome, PlanCell, Proposal, Schedule, Stats, VertexOrder, PREFETCH_MIN_VERTICES,
+    REFRESH_SWEEPS,
 };
 pub use error::{InvariantError, MeshError, ParamError};
 pub use geometry::{TriGeom, VertexGeom};

@@ -56,6 +56,18 @@ pub fn uniform_index<R: Rng + ?Sized>(rng: &mut R, n: usize) -> usize {
     (m >> 64) as usize
 }
 
+/// Asks the caches to start loading the line that holds `r`, without
+/// waiting for it. Only a hint: it reads and changes nothing, so results
+/// are the same bits with or without it. SSE's `prefetcht0` on x86 (through
+/// `safe_arch`, which keeps this crate free of `unsafe`), nothing elsewhere.
+#[inline(always)]
+pub fn prefetch<T>(r: &T) {
+    #[cfg(all(any(target_arch = "x86", target_arch = "x86_64"), target_feature = "sse"))]
+    safe_arch::prefetch_t0(r);
+    #[cfg(not(all(any(target_arch = "x86", target_arch = "x86_64"), target_feature = "sse")))]
+    let _ = r;
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

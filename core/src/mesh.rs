@@ -15,7 +15,7 @@ use alloc::vec::Vec;
 
 use crate::error::MeshError;
 use crate::geometry::{TriGeom, VertexAccumulator, VertexGeom};
-use crate::math::{dist2, norm2, Vec3};
+use crate::math::{dist2, norm2, prefetch, Vec3};
 
 /// Maximal vertex degree. A bond flip that would give a vertex more
 /// neighbours is rejected (and counted, see
@@ -613,6 +613,50 @@ impl Mesh {
         // A permutation of a valid mesh is valid: rings are re-rotated and
         // every table rebuilt by the loader.
         Mesh::from_data(data).expect("a renumbered valid mesh is valid")
+    }
+
+    /// Cache hint: start loading vertex `i`'s 1-ring (its neighbour,
+    /// triangle and corner lists), so that a later
+    /// [`Mesh::prefetch_patch`] of `i` finds them in the cache. Reads
+    /// nothing; out-of-range `i` is ignored.
+    #[inline]
+    pub(crate) fn prefetch_ring(&self, i: usize) {
+        if let Some(r) = self.rings.get(i) {
+            prefetch(&r.nb);
+            prefetch(&r.tri);
+            prefetch(&r.corner);
+        }
+    }
+
+    /// Cache hint: start loading what a vertex trial of `i` reads beyond
+    /// its ring: its neighbours' positions, sums and geometry, their
+    /// records in `per_vertex` (the cell list's, for the self-avoidance
+    /// query), and its triangles' geometry (two lines each). Reads `i`'s
+    /// ring, so it pays off when [`Mesh::prefetch_ring`] ran a trial
+    /// earlier.
+    #[inline]
+    pub(crate) fn prefetch_patch<R>(&self, i: usize, per_vertex: &[R]) {
+        let Some(r) = self.rings.get(i) else {
+            return;
+        };
+        // Cut to one length, so that one comparison checks an index for
+        // all four arrays.
+        let n = self.pos.len();
+        let (pos, vsum, vgeom, other) = (&self.pos[..n], &self.vsum[..n], &self.vgeom[..n], &per_vertex[..n]);
+        let tri_geom = &self.tri_geom[..];
+        for (&j, &t) in r.nb.iter().zip(r.tri.iter()) {
+            let (j, t) = (j as usize, t as usize);
+            if j < n && t < tri_geom.len() {
+                prefetch(&pos[j]);
+                prefetch(&vsum[j]);
+                prefetch(&vgeom[j]);
+                prefetch(&other[j]);
+                // Two aligned lines: the corner shares begin the second.
+                let g = &tri_geom[t];
+                prefetch(g);
+                prefetch(&g.corner[2]);
+            }
+        }
     }
 
     /// Number of vertices `N`.

@@ -1,11 +1,15 @@
 //! Spatial renumbering and the sequential flip order: a renumbered mesh is
 //! the same surface, original ids survive renumbering and checkpoints, the
-//! incremental vertex sums are exact again at every sweep boundary, and
-//! runs that renumber or flip sequentially resume bit for bit.
+//! incremental vertex sums are exact again at every sweep boundary, runs
+//! that renumber or flip sequentially resume bit for bit, and the cache
+//! hints of sequential sweeps change no bit.
 
 use minicell_core::math::norm;
 use minicell_core::order::hilbert_order;
-use minicell_core::{builder, Delta, Engine, EngineConfig, FlipOrder, FnTerm, GeometryLevel, Mesh, MoveParams};
+use minicell_core::{
+    builder, Delta, Engine, EngineConfig, FlipOrder, FnTerm, GeometryLevel, Mesh, MoveParams, VertexOrder,
+    PREFETCH_MIN_VERTICES,
+};
 use rand_core::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 
@@ -243,4 +247,66 @@ fn interleaved_flips_run_another_trajectory() {
         e.mesh().positions().to_vec()
     };
     assert_ne!(run(FlipOrder::Sequential), run(FlipOrder::Interleaved));
+}
+
+/// A cache hint reads nothing and writes nothing: the same run with the
+/// hints on and off is the same state, bit for bit, on every flip order and
+/// with renumbering (the hints follow the renumbered rings), and the last
+/// trials of a sweep, whose look-ahead runs past the last vertex, are safe.
+#[test]
+fn cache_hints_change_no_bit() {
+    for (every, order) in [
+        (0, FlipOrder::Random),
+        (4, FlipOrder::Sequential),
+        (4, FlipOrder::Interleaved),
+    ] {
+        let run = |on: bool| {
+            let mut e = Engine::new(builder::dipyramid(9).unwrap(), term(), config(every, order)).unwrap();
+            e.set_cache_hints(on);
+            assert_eq!(e.cache_hints(), on);
+            let mut rng = Xoshiro256PlusPlus::seed_from_u64(21);
+            e.run(13, &mut rng);
+            e
+        };
+        let (a, b) = (run(true), run(false));
+        assert!(a.mesh().same_state(b.mesh()), "every {every}, {order:?}");
+        assert_eq!(a.stats(), b.stats());
+        assert_eq!(a.energy_sum().to_bits(), b.energy_sum().to_bits());
+        assert_eq!(a.mesh().vertex_sums(), b.mesh().vertex_sums());
+        a.check_invariants().unwrap();
+    }
+}
+
+/// The hints are on by default only where they paid in the measurements
+/// (docs/PERFORMANCE.md §1.13): meshes of at least `PREFETCH_MIN_VERTICES`
+/// vertices; a saved and restored engine decides again from its mesh.
+#[test]
+fn cache_hints_default_by_mesh_size() {
+    let small = Engine::new(builder::dipyramid(17).unwrap(), (), EngineConfig::default()).unwrap();
+    assert_eq!(small.mesh().n_vertices(), 1447);
+    assert!(!small.cache_hints());
+    let big = Engine::new(builder::dipyramid(35).unwrap(), (), EngineConfig::default()).unwrap();
+    assert!(big.mesh().n_vertices() >= PREFETCH_MIN_VERTICES);
+    assert!(big.cache_hints());
+    let mut off = big;
+    off.set_cache_hints(false);
+    let restored = Engine::from_state(off.state(), ()).unwrap();
+    assert!(restored.cache_hints());
+    // A random vertex order gives nothing to look ahead to: the switch
+    // stays, the sweep simply sends no hints (and changes no bit).
+    let cfg = EngineConfig {
+        moves: MoveParams {
+            vertex_order: VertexOrder::Random,
+            ..MoveParams::default()
+        },
+        ..EngineConfig::default()
+    };
+    let run = |on: bool| {
+        let mut e = Engine::new(builder::dipyramid(9).unwrap(), term(), cfg).unwrap();
+        e.set_cache_hints(on);
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(8);
+        e.run(5, &mut rng);
+        e.mesh().positions().to_vec()
+    };
+    assert_eq!(run(true), run(false));
 }

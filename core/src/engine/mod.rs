@@ -96,6 +96,11 @@ fn is_zero(x: &u64) -> bool {
 /// runner's frame checkpoints need no stored sums.
 pub const REFRESH_SWEEPS: u64 = 100;
 
+/// Meshes of at least this many vertices get cache hints ahead of each
+/// vertex trial of a sequential sweep by default
+/// ([`Engine::set_cache_hints`]; a hint changes no result).
+pub const PREFETCH_MIN_VERTICES: usize = 6000;
+
 /// An error building an engine.
 #[derive(Clone, Debug, PartialEq)]
 #[non_exhaustive]
@@ -219,6 +224,9 @@ pub struct Engine<T> {
     unrefreshed_moves: u64,
     /// The checkerboard schedule's filing, reused from sweep to sweep.
     plan: CellPlan,
+    /// Whether a sequential sweep sends cache hints ahead of its vertex
+    /// trials ([`Engine::set_cache_hints`]); never part of the state.
+    cache_hints: bool,
 }
 
 impl<T: EnergyTerm> Engine<T> {
@@ -233,6 +241,7 @@ impl<T: EnergyTerm> Engine<T> {
         let req = terms.requirements();
         let mut terms = terms;
         terms.sync(&mesh);
+        let n = mesh.n_vertices();
         let e = Engine {
             mesh,
             cells,
@@ -247,6 +256,7 @@ impl<T: EnergyTerm> Engine<T> {
             flip: FlipTrial::new(),
             unrefreshed_moves: 0,
             plan: CellPlan::new(),
+            cache_hints: n >= PREFETCH_MIN_VERTICES,
         };
         e.check_schedule()?;
         e.check_invariants()?;
@@ -332,6 +342,7 @@ impl<T: EnergyTerm> Engine<T> {
             flip: self.flip,
             unrefreshed_moves: self.unrefreshed_moves,
             plan: self.plan,
+            cache_hints: self.cache_hints,
         }
         .schedule_checked()
     }
@@ -507,6 +518,26 @@ impl<T: EnergyTerm> Engine<T> {
         }
     }
 
+    /// Whether sequential sweeps send cache hints ahead of their vertex
+    /// trials (see [`Engine::set_cache_hints`]).
+    #[inline]
+    pub fn cache_hints(&self) -> bool {
+        self.cache_hints
+    }
+
+    /// Switches the cache hints of sequential sweeps on or off. Under the
+    /// sequential vertex order a sweep can ask the caches for the next
+    /// trials' data (the next vertex's ring, neighbours and triangles)
+    /// while it works on the current one, which pays on meshes that
+    /// outgrow the L2 cache and costs ~5 % more instructions on those that
+    /// fit. A hint reads and changes nothing, so the trajectory is the same
+    /// bits either way. On by default from [`PREFETCH_MIN_VERTICES`]
+    /// vertices; the switch is for measurements and for hosts that know
+    /// their caches.
+    pub fn set_cache_hints(&mut self, on: bool) {
+        self.cache_hints = on;
+    }
+
     /// Number of flip trials per sweep.
     #[inline]
     pub fn flips_per_sweep(&self) -> usize {
@@ -529,6 +560,7 @@ impl<T: EnergyTerm> Engine<T> {
         }
         let n = self.mesh.n_vertices();
         let nb = self.mesh.n_bonds();
+        let hint = self.cache_hints && self.config.moves.vertex_order == VertexOrder::Sequential;
         if self.config.moves.flip_order == FlipOrder::Interleaved {
             // Bond k of the sweep after vertex trial t, for k up to
             // ⌊(t + 1)·F/N⌋: the flips follow the vertex trials through
@@ -537,6 +569,9 @@ impl<T: EnergyTerm> Engine<T> {
             let per = self.flips_per_sweep();
             let (mut done, mut b) = (0usize, 0usize);
             for t in 0..n {
+                if hint {
+                    self.prefetch_ahead(t);
+                }
                 self.vertex_trial_at(t, n, rng);
                 let upto = (t + 1) * per / n;
                 while done < upto {
@@ -547,6 +582,9 @@ impl<T: EnergyTerm> Engine<T> {
             }
         } else {
             for t in 0..n {
+                if hint {
+                    self.prefetch_ahead(t);
+                }
                 self.vertex_trial_at(t, n, rng);
             }
         }
@@ -593,6 +631,16 @@ impl<T: EnergyTerm> Engine<T> {
         if every > 0 && self.sweeps % every == 0 {
             self.renumber_spatially();
         }
+    }
+
+    /// Cache hints before the `t`-th vertex trial of a sequential sweep:
+    /// the ring of the trial after next, the patch of the next one (whose
+    /// ring the previous call asked for). One trial (~1 µs) is longer than
+    /// a load from memory, so one trial ahead is enough.
+    #[inline(always)]
+    fn prefetch_ahead(&self, t: usize) {
+        self.mesh.prefetch_ring(t + 2);
+        self.mesh.prefetch_patch(t + 1, self.cells.records());
     }
 
     /// The `t`-th of the sweep's `n` vertex trials.
