@@ -617,8 +617,8 @@ impl Mesh {
 
     /// Cache hint: start loading vertex `i`'s 1-ring (its neighbour,
     /// triangle and corner lists), so that a later
-    /// [`Mesh::prefetch_patch`] of `i` finds them in the cache. Reads
-    /// nothing; out-of-range `i` is ignored.
+    /// [`Mesh::prefetch_patch`] of `i` finds them in the cache. Loads no
+    /// ring; out-of-range `i` is ignored.
     #[inline]
     pub(crate) fn prefetch_ring(&self, i: usize) {
         if let Some(r) = self.rings.get(i) {
@@ -642,7 +642,11 @@ impl Mesh {
         // Cut to one length, so that one comparison checks an index for
         // all four arrays.
         let n = self.pos.len();
-        let (pos, vsum, vgeom, other) = (&self.pos[..n], &self.vsum[..n], &self.vgeom[..n], &per_vertex[..n]);
+        let (Some(vsum), Some(vgeom), Some(other)) = (self.vsum.get(..n), self.vgeom.get(..n), per_vertex.get(..n))
+        else {
+            return;
+        };
+        let pos = &self.pos[..];
         let tri_geom = &self.tri_geom[..];
         for (&j, &t) in r.nb.iter().zip(r.tri.iter()) {
             let (j, t) = (j as usize, t as usize);

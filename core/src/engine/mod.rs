@@ -529,8 +529,8 @@ impl<T: EnergyTerm> Engine<T> {
     /// sequential vertex order a sweep can ask the caches for the next
     /// trials' data (the next vertex's ring, neighbours and triangles)
     /// while it works on the current one, which pays on meshes that
-    /// outgrow the L2 cache and costs ~5 % more instructions on those that
-    /// fit. A hint reads and changes nothing, so the trajectory is the same
+    /// outgrow the L2 cache (8 – 18 % faster from 8 000 vertices) and costs
+    /// ~6 % more instructions on those that fit (docs/PERFORMANCE.md §1.13). A hint reads and changes nothing, so the trajectory is the same
     /// bits either way. On by default from [`PREFETCH_MIN_VERTICES`]
     /// vertices; the switch is for measurements and for hosts that know
     /// their caches.
