@@ -166,23 +166,12 @@ pub fn group_plots(dir: &Path, l: &Loaded, phenos: &[(usize, PhenotypeSeries)]) 
                     .map(|(&t, m)| (t, f(m)))
                     .collect::<Vec<_>>()
             };
-            let mut lines = vec![
-                Line {
-                    label: "largest cluster / N_c".into(),
-                    points: pts(&|m| m.largest_fraction),
-                },
-                Line {
-                    label: "second cluster / N_c".into(),
-                    points: pts(&|m| m.second_fraction),
-                },
-                Line {
-                    label: "|F_act,xy| / (N_c F)".into(),
-                    points: pts(&|m| m.force_fraction),
-                },
-            ];
+            let mut lines = vec![Line {
+                label: "largest cluster / N_c".into(),
+                points: pts(&|m| m.largest_fraction),
+            }];
             if l.group == Group::Pancake {
                 // its criterion is on the rim measures, not on the clusters
-                lines.truncate(1);
                 lines.extend([
                     Line {
                         label: "height / diameter".into(),
@@ -195,6 +184,17 @@ pub fn group_plots(dir: &Path, l: &Loaded, phenos: &[(usize, PhenotypeSeries)]) 
                     Line {
                         label: "largest gap on the rim / 360°".into(),
                         points: pts(&|m| m.rim_max_gap_deg.map_or(f64::NAN, |g| g / 360.0)),
+                    },
+                ]);
+            } else {
+                lines.extend([
+                    Line {
+                        label: "second cluster / N_c".into(),
+                        points: pts(&|m| m.second_fraction),
+                    },
+                    Line {
+                        label: "|F_act,xy| / (N_c F)".into(),
+                        points: pts(&|m| m.force_fraction),
                     },
                 ]);
             }
