@@ -194,6 +194,10 @@ struct CampaignArgs {
     /// Stop (as at the end of the budget) after this many rounds of one chunk per unfinished run.
     #[arg(long, value_name = "N")]
     rounds: Option<u64>,
+    /// Advance only the runs of these conditions, comma-separated (e.g. along,perpendicular,none);
+    /// the others keep their state. Status and analysis still cover every run.
+    #[arg(long, value_name = "LIST", value_delimiter = ',')]
+    conditions: Option<Vec<String>>,
     /// No per-chunk progress lines.
     #[arg(short, long)]
     quiet: bool,
@@ -220,6 +224,7 @@ fn campaign_command(a: CampaignArgs) -> Result<ExitCode, Error> {
         nshell: a.nshell,
         rounds: a.rounds,
         quiet: a.quiet,
+        conditions: a.conditions,
     };
     match a.stage.as_str() {
         "run" => {
@@ -230,7 +235,14 @@ fn campaign_command(a: CampaignArgs) -> Result<ExitCode, Error> {
             }
             Ok(match end {
                 CampaignEnd::Finished => {
-                    eprintln!("minicell: campaign {}: every run is at its cap", o.group);
+                    match &o.conditions {
+                        Some(c) => eprintln!(
+                            "minicell: campaign {}: every run of {} is at its cap",
+                            o.group,
+                            c.join(", ")
+                        ),
+                        None => eprintln!("minicell: campaign {}: every run is at its cap", o.group),
+                    }
                     ExitCode::SUCCESS
                 }
                 CampaignEnd::Budget => {

@@ -176,3 +176,72 @@ fn every_committed_campaign_checkpoint_is_readable_by_this_build() {
     }
     assert!(n > 0, "no committed campaign state under {}", root.display());
 }
+
+/// `--conditions` advances only the runs asked for, each exactly as the
+/// whole group's campaign would; a name that is not a condition of the group
+/// is refused before anything is written.
+#[test]
+fn a_campaign_limited_to_some_conditions_runs_only_those_and_the_same_bits() {
+    let t = tempfile::tempdir().unwrap();
+    let p = phenotypes();
+    let args = |work: &Path, state: &Path, extra: &[&str]| -> Vec<String> {
+        let mut v: Vec<String> = [
+            "campaign",
+            "polar",
+            "-o",
+            s(work),
+            "--state",
+            s(state),
+            "--from-phenotypes",
+            s(&p),
+            "--cap",
+            "120",
+            "--chunk",
+            "120",
+            "--frame-sweeps",
+            "60",
+            "--seeds",
+            "1",
+            "--jobs",
+            "2",
+            "-q",
+        ]
+        .iter()
+        .map(|x| x.to_string())
+        .collect();
+        v.extend(extra.iter().map(|x| x.to_string()));
+        v
+    };
+    let (wa, sa) = (t.path().join("wa"), t.path().join("sa"));
+    let o = run(&strs(&args(&wa, &sa, &["--conditions", "along,sideways"])));
+    assert_eq!(o.status.code(), Some(2), "{}", stderr_of(&o));
+    let err = stderr_of(&o);
+    assert!(
+        err.contains("--conditions sideways") && err.contains("none, along, against, perpendicular"),
+        "{err}"
+    );
+    assert!(!sa.exists() && !wa.exists(), "a refused call wrote something");
+    let o = ok(&strs(&args(&wa, &sa, &["--conditions", "along,none"])));
+    assert!(
+        stderr_of(&o).contains("every run of along, none is at its cap"),
+        "{}",
+        stderr_of(&o)
+    );
+    for run in ["along_seed-0", "none_seed-0"] {
+        assert!(sa.join(run).join("checkpoint.gz").exists(), "{run} did not run");
+    }
+    for run in ["perpendicular_seed-0", "against_seed-0"] {
+        assert!(!sa.join(run).join("run.json").exists(), "{run} ran");
+    }
+    // the whole group afterwards: the two runs already at their cap stay as
+    // they are, and they equal those of a campaign of the whole group
+    let (wb, sb) = (t.path().join("wb"), t.path().join("sb"));
+    ok(&strs(&args(&wb, &sb, &[])));
+    let before = series(&sa, "along_seed-0");
+    ok(&strs(&args(&wa, &sa, &[])));
+    assert_eq!(series(&sa, "along_seed-0"), before);
+    for run in ["along_seed-0", "perpendicular_seed-0", "none_seed-0", "against_seed-0"] {
+        assert_eq!(series(&sa, run), series(&sb, run), "{run}: the time series differ");
+        assert_eq!(state_of(&sa, run), state_of(&sb, run), "{run}: the final states differ");
+    }
+}

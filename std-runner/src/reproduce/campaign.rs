@@ -97,6 +97,9 @@ pub struct CampaignOptions {
     pub rounds: Option<u64>,
     /// No per-chunk lines.
     pub quiet: bool,
+    /// Advance only the runs of these conditions (`None`: every run);
+    /// status and analysis still cover the whole group.
+    pub conditions: Option<Vec<String>>,
 }
 
 /// Parses a duration such as `2h30m`, `90m`, `45s` or `1h`.
@@ -249,10 +252,7 @@ fn setup(o: &CampaignOptions) -> Result<Campaign> {
             .collect();
     }
     let mut runs = shear::entries(&plan, &seeds)?;
-    runs.sort_by_key(|r| {
-        let cond = r.name.rsplit_once("_seed-").map_or("", |x| x.0).to_string();
-        (priority(group, &cond), r.replica)
-    });
+    runs.sort_by_key(|r| (priority(group, condition_of(r)), r.replica));
     shear::write_points(&plan, &runs)?;
     Ok(Campaign {
         plan,
@@ -260,6 +260,34 @@ fn setup(o: &CampaignOptions) -> Result<Campaign> {
         runs,
         seeds,
     })
+}
+
+/// A run's condition: its name less the `_seed-K` suffix.
+fn condition_of(r: &RunEntry) -> &str {
+    r.name.rsplit_once("_seed-").map_or(r.name.as_str(), |x| x.0)
+}
+
+/// Checks `--conditions` against the group's conditions, before anything
+/// is written.
+fn check_conditions(group: Group, want: Option<&[String]>) -> Result<()> {
+    let Some(want) = want else { return Ok(()) };
+    let known: Vec<String> = group.conditions().into_iter().map(|c| c.name).collect();
+    if want.is_empty() {
+        return Err(Error::input(format!(
+            "--conditions: an empty list (allowed: one or more of {}, comma-separated)",
+            known.join(", ")
+        )));
+    }
+    for w in want {
+        if !known.contains(w) {
+            return Err(Error::input(format!(
+                "--conditions {w}: not a condition of the {} group (allowed: {})",
+                group.name(),
+                known.join(", ")
+            )));
+        }
+    }
+    Ok(())
 }
 
 fn run_dir(c: &Campaign, r: &RunEntry) -> PathBuf {
@@ -470,7 +498,17 @@ pub enum CampaignEnd {
 /// budget ends or a signal arrives; saves the state at the end (and after
 /// every round, so that a killed process loses at most one round).
 pub fn run(o: &CampaignOptions) -> Result<(CampaignEnd, Vec<String>)> {
+    check_conditions(Group::from_name(&o.group)?, o.conditions.as_deref())?;
     let c = setup(o)?;
+    let chosen: Vec<bool> = c
+        .runs
+        .iter()
+        .map(|r| {
+            o.conditions
+                .as_ref()
+                .is_none_or(|w| w.iter().any(|w| w == condition_of(r)))
+        })
+        .collect();
     let mut lines = Vec::new();
     let mut restored = 0;
     for r in &c.runs {
@@ -513,7 +551,19 @@ pub fn run(o: &CampaignOptions) -> Result<(CampaignEnd, Vec<String>)> {
         // run still advances evenly, and the order does not depend on how
         // the thread pool splits work (each run is independent, so it never
         // changes a result either).
-        let progress: Vec<Option<(u64, bool)>> = c.runs.iter().map(|r| sweeps_of(&run_dir(&c, r))).collect();
+        // A run left out by `--conditions` counts as finished for this call.
+        let progress: Vec<Option<(u64, bool)>> = c
+            .runs
+            .iter()
+            .zip(&chosen)
+            .map(|(r, &on)| {
+                if on {
+                    sweeps_of(&run_dir(&c, r))
+                } else {
+                    Some((0, true))
+                }
+            })
+            .collect();
         let todo: Vec<(u64, usize, &RunEntry)> = chunk_order(&progress)
             .into_iter()
             .map(|k| (progress[k].map_or(0, |x| x.0), k, &c.runs[k]))
