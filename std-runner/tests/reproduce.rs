@@ -276,6 +276,7 @@ fn polar_end_to_end() {
             "polar.against.stays_upstream",
             "polar.against.slower",
             "polar.perpendicular.adhesion",
+            "polar.perpendicular.bending",
             "polar.along.c_avg_drop",
             "polar.along.c_avg_recovery",
         ],

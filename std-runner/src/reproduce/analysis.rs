@@ -586,6 +586,26 @@ fn polar(c: &Ctx<'_>) -> Vec<Criterion> {
         judge(&[&wp, &w0, &ap, &a0], |v| v[0] < v[1] && v[2] > v[3]),
         false,
     ));
+    // --- the membrane energies in the same late window
+    let wb = |cond: &'static str| c.per_seed(move |_, k| c.late_mean(cond, k, |r| Some(r.w_b)));
+    let wd = |cond: &'static str| c.per_seed(move |_, k| c.late_mean(cond, k, |r| Some(r.w_d)));
+    let (b0, bp) = (wb("none"), wb("perpendicular"));
+    out.push(criterion(
+        "polar.perpendicular.bending",
+        &["perpendicular", "none"],
+        "Long times, shear perpendicular to the polarity: the bending energy higher with shear, the direct interaction energy W_d about unchanged (P Fig. 2 inset, frame 8000).",
+        "late W_b(perpendicular) > W_b(none) (paired by seed); W_d of both and W_b of along and against reported",
+        vec![
+            m("late W_b, none", "k_BT", &b0),
+            m("late W_b, perpendicular", "k_BT", &bp),
+            m("late W_b, along", "k_BT", &wb("along")),
+            m("late W_b, against", "k_BT", &wb("against")),
+            m("late W_d, none", "k_BT", &wd("none")),
+            m("late W_d, perpendicular", "k_BT", &wd("perpendicular")),
+        ],
+        judge(&[&bp, &b0], |v| v[0] > v[1]),
+        false,
+    ));
     // --- c_avg^pro after switching on a parallel shear
     let c0 = |cond: &'static str| c.per_seed(move |_, k| l.rows(cond, k).first().and_then(|r| r.c_avg_pro));
     let early = |cond: &'static str| c.per_seed(move |_, k| mean_in(l.rows(cond, k), Window::Early, |r| r.c_avg_pro));
