@@ -478,6 +478,10 @@ fn polar(c: &Ctx<'_>) -> Vec<Criterion> {
     let phi_start = |cond: &'static str| c.per_seed(move |_, k| mean_in(l.rows(cond, k), Window::Start, |r| r.phi));
     let phi_end = |cond: &'static str| c.per_seed(move |_, k| c.late_mean(cond, k, |r| r.phi));
     let t_face = |cond: &'static str| c.per_seed(move |_, k| time_above(l.rows(cond, k), PHI_FACING));
+    let t_held = |cond: &'static str| c.per_seed(move |_, k| time_above(l.rows(cond, k), PHI_UPSTREAM));
+    let late_held = |cond: &'static str| {
+        c.per_seed(move |_, k| c.late_mean(cond, k, |r| r.phi.map(|p| f64::from(u8::from(p > PHI_UPSTREAM)))))
+    };
     let never = |cond: &'static str| {
         c.per_seed(move |_, k| {
             let r = l.rows(cond, k);
@@ -495,6 +499,8 @@ fn polar(c: &Ctx<'_>) -> Vec<Criterion> {
             m("φ late mean", "deg", &e),
             m(&format!("time to exceed {PHI_FACING}° (seeds that turned)"), "τ", &t),
             m("seeds that never exceeded it (1 = never)", "1", &never("along")),
+            m(&format!("time to exceed {PHI_UPSTREAM}° (seeds that got there)"), "τ", &t_held("along")),
+            m(&format!("fraction of the late window with φ > {PHI_UPSTREAM}°"), "1", &late_held("along")),
         ],
         judge(&[&s, &e], |v| v[0] < PHI_ALONG_START_MAX && v[1] > PHI_FACING),
         false,
@@ -517,6 +523,16 @@ fn polar(c: &Ctx<'_>) -> Vec<Criterion> {
             m("φ late mean", "deg", &e),
             m(&format!("time to exceed {PHI_FACING}° (seeds that turned)"), "τ", &t),
             m("seeds that never exceeded it (1 = never)", "1", &never("perpendicular")),
+            m(
+                &format!("time to exceed {PHI_UPSTREAM}° (seeds that got there)"),
+                "τ",
+                &t_held("perpendicular"),
+            ),
+            m(
+                &format!("fraction of the late window with φ > {PHI_UPSTREAM}°"),
+                "1",
+                &late_held("perpendicular"),
+            ),
         ],
         judge(&[&s, &e], |v| {
             (PHI_PERP_START.0..=PHI_PERP_START.1).contains(&v[0]) && v[1] > PHI_FACING
