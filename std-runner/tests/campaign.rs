@@ -61,36 +61,43 @@ fn strs(v: &[String]) -> Vec<&str> {
     v.iter().map(String::as_str).collect()
 }
 
+/// A small polar campaign of one seed in `work` with its state in `state`,
+/// to `cap` sweeps in chunks of 120, frames of 60 sweeps, on 2 threads.
+fn polar_campaign(work: &Path, state: &Path, cap: &str, extra: &[&str]) -> Vec<String> {
+    let p = phenotypes();
+    let mut v: Vec<String> = [
+        "campaign",
+        "polar",
+        "-o",
+        s(work),
+        "--state",
+        s(state),
+        "--from-phenotypes",
+        s(&p),
+        "--cap",
+        cap,
+        "--chunk",
+        "120",
+        "--frame-sweeps",
+        "60",
+        "--seeds",
+        "1",
+        "--jobs",
+        "2",
+        "-q",
+    ]
+    .iter()
+    .map(|x| x.to_string())
+    .collect();
+    v.extend(extra.iter().map(|x| x.to_string()));
+    v
+}
+
 #[test]
 fn a_campaign_continued_from_its_committed_state_equals_an_uninterrupted_one() {
     let t = tempfile::tempdir().unwrap();
     let p = phenotypes();
-    let args = |work: &Path, state: &Path| -> Vec<String> {
-        [
-            "campaign",
-            "polar",
-            "-o",
-            s(work),
-            "--state",
-            s(state),
-            "--from-phenotypes",
-            s(&p),
-            "--cap",
-            "300",
-            "--chunk",
-            "120",
-            "--frame-sweeps",
-            "60",
-            "--seeds",
-            "1",
-            "--jobs",
-            "2",
-            "-q",
-        ]
-        .iter()
-        .map(|x| x.to_string())
-        .collect()
-    };
+    let args = |work: &Path, state: &Path| polar_campaign(work, state, "300", &[]);
     let (wa, sa) = (t.path().join("wa"), t.path().join("sa"));
     let a = args(&wa, &sa);
     ok(&strs(&a));
@@ -183,35 +190,7 @@ fn every_committed_campaign_checkpoint_is_readable_by_this_build() {
 #[test]
 fn a_campaign_limited_to_some_conditions_runs_only_those_and_the_same_bits() {
     let t = tempfile::tempdir().unwrap();
-    let p = phenotypes();
-    let args = |work: &Path, state: &Path, extra: &[&str]| -> Vec<String> {
-        let mut v: Vec<String> = [
-            "campaign",
-            "polar",
-            "-o",
-            s(work),
-            "--state",
-            s(state),
-            "--from-phenotypes",
-            s(&p),
-            "--cap",
-            "120",
-            "--chunk",
-            "120",
-            "--frame-sweeps",
-            "60",
-            "--seeds",
-            "1",
-            "--jobs",
-            "2",
-            "-q",
-        ]
-        .iter()
-        .map(|x| x.to_string())
-        .collect();
-        v.extend(extra.iter().map(|x| x.to_string()));
-        v
-    };
+    let args = |work: &Path, state: &Path, extra: &[&str]| polar_campaign(work, state, "120", extra);
     let (wa, sa) = (t.path().join("wa"), t.path().join("sa"));
     let o = run(&strs(&args(&wa, &sa, &["--conditions", "along,sideways"])));
     assert_eq!(o.status.code(), Some(2), "{}", stderr_of(&o));
