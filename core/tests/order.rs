@@ -7,7 +7,7 @@
 use minicell_core::math::norm;
 use minicell_core::order::hilbert_order;
 use minicell_core::{
-    builder, Delta, Engine, EngineConfig, FlipOrder, FnTerm, GeometryLevel, Mesh, MoveParams, VertexOrder,
+    builder, Delta, Engine, EngineConfig, FlipOrder, FnTerm, GeometryLevel, Mesh, MoveParams, Schedule, VertexOrder,
     PREFETCH_MIN_VERTICES,
 };
 use rand_core::SeedableRng;
@@ -275,6 +275,33 @@ fn cache_hints_change_no_bit() {
         assert_eq!(a.mesh().vertex_sums(), b.mesh().vertex_sums());
         a.check_invariants().unwrap();
     }
+}
+
+/// The checkerboard's cubes send the same hints along their vertex lists
+/// (the last trials of a cube look past its end): still no bit changes.
+#[test]
+fn cache_hints_change_no_bit_in_checkerboard_cubes() {
+    let cfg = EngineConfig {
+        moves: MoveParams {
+            schedule: Schedule::Checkerboard,
+            ..MoveParams::default()
+        },
+        ..EngineConfig::default()
+    };
+    let run = |on: bool| {
+        let mut e = Engine::new(builder::dipyramid(12).unwrap(), term(), cfg).unwrap();
+        e.set_cache_hints(on);
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(5);
+        e.run(9, &mut rng);
+        e
+    };
+    let (a, b) = (run(true), run(false));
+    assert!(a.stats().vertex.accepted > 0);
+    assert!(a.mesh().same_state(b.mesh()));
+    assert_eq!(a.stats(), b.stats());
+    assert_eq!(a.energy_sum().to_bits(), b.energy_sum().to_bits());
+    assert_eq!(a.mesh().vertex_sums(), b.mesh().vertex_sums());
+    a.check_invariants().unwrap();
 }
 
 /// The hints are on by default only where they paid in the measurements

@@ -2,7 +2,7 @@
 //! checks that both give the same state:
 //!
 //! ```text
-//! cargo run --release -p minicell-scene --example parallel_sweeps -- T SWEEPS NSHELL [ROUNDS] [coherent]
+//! cargo run --release -p minicell-scene --example parallel_sweeps -- T SWEEPS NSHELL [ROUNDS] [coherent] [nohints]
 //! ```
 //!
 //! The scene is the polar one of `examples/profile_sweeps.rs` (bending,
@@ -12,7 +12,9 @@
 //! a Hilbert curve first and every 100 sweeps. Each round runs `SWEEPS`
 //! sweeps from the same state and seed: under the serial schedule, then
 //! under the checkerboard schedule on 1 thread and on `T`; the line per
-//! round gives the three times in ms per sweep and the speed-ups.
+//! round gives the three times in ms per sweep and the speed-ups. With
+//! `nohints` the checkerboard runs without cache hints (the serial schedule
+//! keeps its default), for measuring what the hints give a cube's trials.
 use std::time::Instant;
 
 use minicell::active_force::ActiveForce;
@@ -52,6 +54,7 @@ fn main() {
     let nshell: usize = arg(3, 17);
     let rounds: usize = arg(4, 3);
     let coherent = std::env::args().any(|a| a == "coherent");
+    let nohints = std::env::args().any(|a| a == "nohints");
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(1);
     let mut mesh = builder::dipyramid(nshell).unwrap();
     let z_ad = builder::dipyramid_bottom(nshell);
@@ -76,17 +79,21 @@ fn main() {
         start.renumber_spatially();
     }
     start.run(20, &mut rng);
+    let mut serial = start.clone();
+    if nohints {
+        start.set_cache_hints(false);
+    }
     let mut plan = minicell::CellPlan::new();
     start.plan_cell_sweep(&mut plan, &mut rng);
     println!(
-        "N = {}, {} cubes of side {:.2}, {threads} threads{}",
+        "N = {}, {} cubes of side {:.2}, {threads} threads{}, cache hints {} in the cubes",
         start.mesh().n_vertices(),
         plan.n_cells(),
         plan.width(),
-        if coherent { ", Hilbert order" } else { "" }
+        if coherent { ", Hilbert order" } else { "" },
+        if start.cache_hints() { "on" } else { "off" }
     );
     let (mut one, mut many) = (Threads::new(1), Threads::new(threads));
-    let mut serial = start.clone();
     let mut m = serial.config().moves;
     m.schedule = Schedule::Serial;
     serial.set_moves(m).unwrap();

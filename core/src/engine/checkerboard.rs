@@ -405,8 +405,13 @@ impl<T: EnergyTerm> Engine<T> {
         if let Some(l) = log.as_deref_mut() {
             l.fit(&self.mesh);
         }
-        for &v in members {
+        let hint = self.cache_hints;
+        for (k, &v) in members.iter().enumerate() {
             let i = v as usize;
+            if hint {
+                let at = |k: usize| members.get(k).map_or(usize::MAX, |&v| v as usize);
+                self.prefetch_for(at(k + 1), at(k + 2));
+            }
             let d = self.propose_displacement(&mut rng);
             let o = if plan.coords_of(&(self.mesh.pos[i] + d)) != coords {
                 self.stats.cell_exits += 1;

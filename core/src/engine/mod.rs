@@ -518,15 +518,16 @@ impl<T: EnergyTerm> Engine<T> {
         }
     }
 
-    /// Whether sequential sweeps send cache hints ahead of their vertex
-    /// trials (see [`Engine::set_cache_hints`]).
+    /// Whether sequential sweeps and checkerboard cubes send cache hints
+    /// ahead of their vertex trials (see [`Engine::set_cache_hints`]).
     #[inline]
     pub fn cache_hints(&self) -> bool {
         self.cache_hints
     }
 
-    /// Switches the cache hints of sequential sweeps on or off. Under the
-    /// sequential vertex order a sweep can ask the caches for the next
+    /// Switches the cache hints of sequential sweeps (and of the
+    /// checkerboard's cubes, which visit their vertices in a list) on or
+    /// off. Under the sequential vertex order a sweep can ask the caches for the next
     /// trials' data (the next vertex's ring, neighbours and triangles)
     /// while it works on the current one, which pays on meshes that
     /// outgrow the L2 cache (8 – 18 % faster from 8 000 vertices) and costs
@@ -633,14 +634,22 @@ impl<T: EnergyTerm> Engine<T> {
         }
     }
 
-    /// Cache hints before the `t`-th vertex trial of a sequential sweep:
-    /// the ring of the trial after next, the patch of the next one (whose
-    /// ring the previous call asked for). One trial (~1 µs) is longer than
-    /// a load from memory, so one trial ahead is enough.
+    /// Cache hints before the `t`-th vertex trial of a sequential sweep
+    /// (see [`Engine::prefetch_for`]).
     #[inline(always)]
     fn prefetch_ahead(&self, t: usize) {
-        self.mesh.prefetch_ring(t + 2);
-        self.mesh.prefetch_patch(t + 1, self.cells.records());
+        self.prefetch_for(t + 1, t + 2);
+    }
+
+    /// Cache hints before a vertex trial whose next two trials move
+    /// vertices `next` and `after`: the ring of `after`, the patch of
+    /// `next` (whose ring the previous call asked for). One trial (~1 µs)
+    /// is longer than a load from memory, so one trial ahead is enough.
+    /// Indices past the mesh are ignored.
+    #[inline(always)]
+    pub(super) fn prefetch_for(&self, next: usize, after: usize) {
+        self.mesh.prefetch_ring(after);
+        self.mesh.prefetch_patch(next, self.cells.records());
     }
 
     /// The `t`-th of the sweep's `n` vertex trials.
