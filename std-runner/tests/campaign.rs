@@ -190,7 +190,7 @@ fn every_committed_campaign_checkpoint_is_readable_by_this_build() {
 #[test]
 fn a_campaign_limited_to_some_conditions_runs_only_those_and_the_same_bits() {
     let t = tempfile::tempdir().unwrap();
-    let args = |work: &Path, state: &Path, extra: &[&str]| polar_campaign(work, state, "120", extra);
+    let args = |work: &Path, state: &Path, extra: &[&str]| polar_campaign(work, state, "240", extra);
     let (wa, sa) = (t.path().join("wa"), t.path().join("sa"));
     let o = run(&strs(&args(&wa, &sa, &["--conditions", "along,sideways"])));
     assert_eq!(o.status.code(), Some(2), "{}", stderr_of(&o));
@@ -200,25 +200,38 @@ fn a_campaign_limited_to_some_conditions_runs_only_those_and_the_same_bits() {
         "{err}"
     );
     assert!(!sa.exists() && !wa.exists(), "a refused call wrote something");
-    let o = ok(&strs(&args(&wa, &sa, &["--conditions", "along,none"])));
+    // one round of two conditions: the others never start
+    ok(&strs(&args(&wa, &sa, &["--conditions", "along,none", "--rounds", "1"])));
+    for run in ["perpendicular_seed-0", "against_seed-0"] {
+        assert!(!sa.join(run).join("run.json").exists(), "{run} ran");
+    }
+    // one round of the whole group, then the same two conditions on another
+    // machine (a new work directory): the two left out keep their saved
+    // files byte for byte, the two asked for reach their cap
+    ok(&strs(&args(&wa, &sa, &["--rounds", "1"])));
+    let saved = |run: &str| {
+        let d = sa.join(run);
+        (
+            fs::read(d.join("checkpoint.gz")).unwrap(),
+            fs::read(d.join("run.json")).unwrap(),
+        )
+    };
+    let before = (saved("perpendicular_seed-0"), saved("against_seed-0"));
+    let wa2 = t.path().join("wa2");
+    let o = ok(&strs(&args(&wa2, &sa, &["--conditions", "along,none"])));
     assert!(
         stderr_of(&o).contains("every run of along, none is at its cap"),
         "{}",
         stderr_of(&o)
     );
-    for run in ["along_seed-0", "none_seed-0"] {
-        assert!(sa.join(run).join("checkpoint.gz").exists(), "{run} did not run");
-    }
-    for run in ["perpendicular_seed-0", "against_seed-0"] {
-        assert!(!sa.join(run).join("run.json").exists(), "{run} ran");
-    }
-    // the whole group afterwards: the two runs already at their cap stay as
-    // they are, and they equal those of a campaign of the whole group
+    assert!(
+        before == (saved("perpendicular_seed-0"), saved("against_seed-0")),
+        "a run left out was rewritten"
+    );
+    // the whole group afterwards equals a campaign of the whole group in one go
+    ok(&strs(&args(&wa2, &sa, &[])));
     let (wb, sb) = (t.path().join("wb"), t.path().join("sb"));
     ok(&strs(&args(&wb, &sb, &[])));
-    let before = series(&sa, "along_seed-0");
-    ok(&strs(&args(&wa, &sa, &[])));
-    assert_eq!(series(&sa, "along_seed-0"), before);
     for run in ["along_seed-0", "perpendicular_seed-0", "none_seed-0", "against_seed-0"] {
         assert_eq!(series(&sa, run), series(&sb, run), "{run}: the time series differ");
         assert_eq!(state_of(&sa, run), state_of(&sb, run), "{run}: the final states differ");

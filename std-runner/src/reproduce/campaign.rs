@@ -370,6 +370,13 @@ fn save(c: &Campaign, base: &[Base]) -> Result<()> {
             cap: c.plan.sweeps,
             ..RunRecord::default()
         });
+        // A run that has not advanced since its last save keeps its saved
+        // files byte for byte: its local checkpoint differs from the saved
+        // one only in what ties it to this machine's work directory, and
+        // rewriting it would grow the committed history for nothing.
+        if rec.sweeps_done == st.engine.sweeps && sd.join("checkpoint.gz").exists() {
+            continue;
+        }
         let b = base.iter().find(|b| b.name == r.name).cloned().unwrap_or(Base {
             name: r.name.clone(),
             saved_sweep: None,
