@@ -249,6 +249,33 @@ fn interleaved_flips_run_another_trajectory() {
     assert_ne!(run(FlipOrder::Sequential), run(FlipOrder::Interleaved));
 }
 
+/// Runs `sweeps` sweeps of a dipyramid of `nshell` with cache hints on and
+/// off, the same seed for both, and checks that the two end in the same
+/// state, counters and sums, bit for bit; returns the run with hints.
+fn same_bits_with_and_without_hints(
+    nshell: usize,
+    cfg: EngineConfig,
+    seed: u64,
+    sweeps: u64,
+    what: &str,
+) -> Engine<impl minicell_core::EnergyTerm> {
+    let run = |on: bool| {
+        let mut e = Engine::new(builder::dipyramid(nshell).unwrap(), term(), cfg).unwrap();
+        e.set_cache_hints(on);
+        assert_eq!(e.cache_hints(), on);
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+        e.run(sweeps, &mut rng);
+        e
+    };
+    let (a, b) = (run(true), run(false));
+    assert!(a.mesh().same_state(b.mesh()), "{what}");
+    assert_eq!(a.stats(), b.stats(), "{what}");
+    assert_eq!(a.energy_sum().to_bits(), b.energy_sum().to_bits(), "{what}");
+    assert_eq!(a.mesh().vertex_sums(), b.mesh().vertex_sums(), "{what}");
+    a.check_invariants().unwrap();
+    a
+}
+
 /// A cache hint reads nothing and writes nothing: the same run with the
 /// hints on and off is the same state, bit for bit, on every flip order and
 /// with renumbering (the hints follow the renumbered rings), and the last
@@ -260,20 +287,7 @@ fn cache_hints_change_no_bit() {
         (4, FlipOrder::Sequential),
         (4, FlipOrder::Interleaved),
     ] {
-        let run = |on: bool| {
-            let mut e = Engine::new(builder::dipyramid(9).unwrap(), term(), config(every, order)).unwrap();
-            e.set_cache_hints(on);
-            assert_eq!(e.cache_hints(), on);
-            let mut rng = Xoshiro256PlusPlus::seed_from_u64(21);
-            e.run(13, &mut rng);
-            e
-        };
-        let (a, b) = (run(true), run(false));
-        assert!(a.mesh().same_state(b.mesh()), "every {every}, {order:?}");
-        assert_eq!(a.stats(), b.stats());
-        assert_eq!(a.energy_sum().to_bits(), b.energy_sum().to_bits());
-        assert_eq!(a.mesh().vertex_sums(), b.mesh().vertex_sums());
-        a.check_invariants().unwrap();
+        same_bits_with_and_without_hints(9, config(every, order), 21, 13, &format!("every {every}, {order:?}"));
     }
 }
 
@@ -288,20 +302,8 @@ fn cache_hints_change_no_bit_in_checkerboard_cubes() {
         },
         ..EngineConfig::default()
     };
-    let run = |on: bool| {
-        let mut e = Engine::new(builder::dipyramid(12).unwrap(), term(), cfg).unwrap();
-        e.set_cache_hints(on);
-        let mut rng = Xoshiro256PlusPlus::seed_from_u64(5);
-        e.run(9, &mut rng);
-        e
-    };
-    let (a, b) = (run(true), run(false));
+    let a = same_bits_with_and_without_hints(12, cfg, 5, 9, "checkerboard");
     assert!(a.stats().vertex.accepted > 0);
-    assert!(a.mesh().same_state(b.mesh()));
-    assert_eq!(a.stats(), b.stats());
-    assert_eq!(a.energy_sum().to_bits(), b.energy_sum().to_bits());
-    assert_eq!(a.mesh().vertex_sums(), b.mesh().vertex_sums());
-    a.check_invariants().unwrap();
 }
 
 /// The hints are on by default only where they paid in the measurements
@@ -328,12 +330,5 @@ fn cache_hints_default_by_mesh_size() {
         },
         ..EngineConfig::default()
     };
-    let run = |on: bool| {
-        let mut e = Engine::new(builder::dipyramid(9).unwrap(), term(), cfg).unwrap();
-        e.set_cache_hints(on);
-        let mut rng = Xoshiro256PlusPlus::seed_from_u64(8);
-        e.run(5, &mut rng);
-        e.mesh().positions().to_vec()
-    };
-    assert_eq!(run(true), run(false));
+    same_bits_with_and_without_hints(9, cfg, 8, 5, "random vertex order");
 }
