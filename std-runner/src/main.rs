@@ -235,14 +235,11 @@ fn campaign_command(a: CampaignArgs) -> Result<ExitCode, Error> {
             }
             Ok(match end {
                 CampaignEnd::Finished => {
-                    match &o.conditions {
-                        Some(c) => eprintln!(
-                            "minicell: campaign {}: every run of {} is at its cap",
-                            o.group,
-                            c.join(", ")
-                        ),
-                        None => eprintln!("minicell: campaign {}: every run is at its cap", o.group),
-                    }
+                    let which = o
+                        .conditions
+                        .as_ref()
+                        .map_or("every run".into(), |c| format!("every run of {}", c.join(", ")));
+                    eprintln!("minicell: campaign {}: {which} is at its cap", o.group);
                     ExitCode::SUCCESS
                 }
                 CampaignEnd::Budget => {

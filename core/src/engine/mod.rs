@@ -527,12 +527,13 @@ impl<T: EnergyTerm> Engine<T> {
 
     /// Switches the cache hints of sequential sweeps (and of the
     /// checkerboard's cubes, which visit their vertices in a list) on or
-    /// off. Under the sequential vertex order a sweep can ask the caches for the next
-    /// trials' data (the next vertex's ring, neighbours and triangles)
-    /// while it works on the current one, which pays on meshes that
-    /// outgrow the L2 cache (8 – 18 % faster from 8 000 vertices) and costs
-    /// ~6 % more instructions on those that fit (docs/PERFORMANCE.md §1.13). A hint reads and changes nothing, so the trajectory is the same
-    /// bits either way. On by default from [`PREFETCH_MIN_VERTICES`]
+    /// off. Under the sequential vertex order a sweep can ask the caches
+    /// for the next trials' data (the next vertex's ring, neighbours and
+    /// triangles) while it works on the current one, which pays on meshes
+    /// that outgrow the L2 cache (8 – 18 % faster from 8 000 vertices) and
+    /// costs ~6 % more instructions on those that fit (docs/PERFORMANCE.md
+    /// §1.13). A hint reads and changes nothing, so the trajectory is the
+    /// same bits either way. On by default from [`PREFETCH_MIN_VERTICES`]
     /// vertices; the switch is for measurements and for hosts that know
     /// their caches.
     pub fn set_cache_hints(&mut self, on: bool) {

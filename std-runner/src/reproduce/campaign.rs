@@ -262,9 +262,12 @@ fn setup(o: &CampaignOptions) -> Result<Campaign> {
     })
 }
 
-/// A run's condition: its name less the `_seed-K` suffix.
+/// A run's condition, as its entry labels it.
 fn condition_of(r: &RunEntry) -> &str {
-    r.name.rsplit_once("_seed-").map_or(r.name.as_str(), |x| x.0)
+    r.labels
+        .iter()
+        .find(|[axis, _]| axis == "condition")
+        .map_or("", |[_, c]| c.as_str())
 }
 
 /// Checks `--conditions` against the group's conditions, before anything
