@@ -158,7 +158,8 @@ struct CampaignArgs {
     /// The scene group: polar, two-arc, weakly-spread, pancake or fig-s1.
     name: String,
     /// run (continue every unfinished run, then save the state), analyze (verdicts, plots and
-    /// report from the state alone) or status (sweeps done per run).
+    /// report from the state alone), status (sweeps done per run) or compact (rewrite the time
+    /// series segments of older builds as this build keeps them; nothing is run).
     #[arg(long, default_value = "run", value_name = "STAGE")]
     stage: String,
     /// Stop every run with a checkpoint after this wall-clock time (e.g. 2h30m) and save the state.
@@ -268,8 +269,20 @@ fn campaign_command(a: CampaignArgs) -> Result<ExitCode, Error> {
             reproduce_end(&Outcome::Finished(s));
             Ok(ExitCode::SUCCESS)
         }
+        "compact" => {
+            let (dir, c) = campaign::compact(&o)?;
+            println!(
+                "{}: {} segments rewritten as this build keeps them, {} already so; {} → {} bytes",
+                dir.display(),
+                c.rewritten,
+                c.unchanged,
+                c.bytes_before,
+                c.bytes_after
+            );
+            Ok(ExitCode::SUCCESS)
+        }
         other => Err(Error::input(format!(
-            "campaign: --stage {other} is not a stage (allowed: run, analyze, status)"
+            "campaign: --stage {other} is not a stage (allowed: run, analyze, status, compact)"
         ))),
     }
 }

@@ -391,7 +391,7 @@ pub struct FrameContext {
 
 /// One row of `observables.csv` (MODEL.md §8). `None` is written as an
 /// empty field (undefined: e.g. the velocity of the first frame).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Observables {
     /// Frame index.
     pub frame: u64,
@@ -500,7 +500,7 @@ pub struct Observables {
 }
 
 /// Per-cluster data (rows of `clusters.csv`).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct ClusterRow {
     /// Frame index.
     pub frame: u64,

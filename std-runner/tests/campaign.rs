@@ -8,6 +8,8 @@ use std::path::{Path, PathBuf};
 
 mod common;
 use common::{ok, run, s, stderr_of};
+use minicell_runner::observables::Observables;
+use minicell_runner::reproduce::state;
 
 fn phenotypes() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../data/phenotypes/polar")
@@ -55,6 +57,48 @@ fn state_of(state: &Path, run: &str) -> serde_json::Value {
         m.remove(k);
     }
     v
+}
+
+/// Two `verdict.json` files give every criterion the same verdict and the
+/// same measured values to single precision's few parts in 10⁴ (a
+/// displacement of 10⁻³ l_min read from positions of magnitude 2 loses about
+/// that much; at the campaign's lengths it is 10⁻⁷).
+fn same_verdicts(full: &Path, thinned: &Path, log: &str) {
+    let read = |p: &Path| -> serde_json::Value {
+        serde_json::from_str(&fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}\n{log}", p.display()))).unwrap()
+    };
+    let (a, b) = (read(full), read(thinned));
+    let (ca, cb) = (a["criteria"].as_array().unwrap(), b["criteria"].as_array().unwrap());
+    assert_eq!(ca.len(), cb.len());
+    assert!(!ca.is_empty());
+    let mut compared = 0;
+    for (x, y) in ca.iter().zip(cb) {
+        assert_eq!(x["id"], y["id"]);
+        assert_eq!(x["reproduced"], y["reproduced"], "{}", x["id"]);
+        for (m, n) in x["measured"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .zip(y["measured"].as_array().unwrap())
+        {
+            let values = |m: &serde_json::Value| m["stat"]["values"].as_array().cloned().unwrap_or_default();
+            assert_eq!(values(m).len(), values(n).len(), "{} {}", x["id"], m["name"]);
+            for (u, v) in values(m).iter().zip(&values(n)) {
+                let (Some(u), Some(v)) = (u.as_f64(), v.as_f64()) else {
+                    assert_eq!(u, v, "{} {}", x["id"], m["name"]);
+                    continue;
+                };
+                assert!(
+                    (u - v).abs() <= 3e-4 * u.abs().max(v.abs()) + 1e-9,
+                    "{} {}: {u} from every row at full precision, {v} from the state",
+                    x["id"],
+                    m["name"]
+                );
+                compared += 1;
+            }
+        }
+    }
+    assert!(compared > 20, "only {compared} values compared");
 }
 
 fn strs(v: &[String]) -> Vec<&str> {
@@ -150,6 +194,85 @@ fn a_campaign_continued_from_its_committed_state_equals_an_uninterrupted_one() {
     ]);
     assert!(wc.join("from-state/verdict.json").exists(), "{}", stderr_of(&o));
     assert!(wc.join("from-state/report.md").exists());
+    // the uninterrupted campaign's work directory holds every row at full
+    // precision: its analysis gives the same verdicts as the thinned state's
+    let o = ok(&[
+        "reproduce",
+        "polar",
+        "-o",
+        s(&wa),
+        "--from-phenotypes",
+        s(&p),
+        "--sweeps",
+        "300",
+        "--frame-sweeps",
+        "60",
+        "--seeds",
+        "1",
+        "--stage",
+        "analyze",
+        "-q",
+    ]);
+    same_verdicts(
+        &wa.join("verdict.json"),
+        &wc.join("from-state/verdict.json"),
+        &stderr_of(&o),
+    );
+    // a state as an older build wrote it (every column at full precision,
+    // no `format`): read the same, and compacted in place into what this
+    // build writes, checkpoints untouched; a second compaction changes nothing
+    let old = t.path().join("old");
+    for run in ["along_seed-0", "perpendicular_seed-0", "none_seed-0", "against_seed-0"] {
+        let (from, to) = (sa.join(run), old.join(run));
+        fs::create_dir_all(to.join("observables")).unwrap();
+        fs::copy(from.join("checkpoint.gz"), to.join("checkpoint.gz")).unwrap();
+        let rec = fs::read_to_string(from.join("run.json"))
+            .unwrap()
+            .replace(",\n  \"format\": 2", "");
+        assert!(!rec.contains("format"), "{rec}");
+        fs::write(to.join("run.json"), rec).unwrap();
+        let full = fs::read(wa.join("shear/runs").join(run).join("observables.csv")).unwrap();
+        let mut e = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::fast());
+        std::io::Write::write_all(&mut e, &full).unwrap();
+        fs::write(to.join("observables/0001.csv.gz"), e.finish().unwrap()).unwrap();
+    }
+    let analyze_old = |work: &Path| {
+        ok(&strs(&polar_campaign(work, &old, "300", &["--stage", "analyze"])));
+        work.join("from-state/verdict.json")
+    };
+    let before = analyze_old(&t.path().join("we"));
+    same_verdicts(&wc.join("from-state/verdict.json"), &before, "");
+    let compact = |state: &Path| {
+        let o = ok(&["campaign", "polar", "--state", s(state), "--stage", "compact"]);
+        String::from_utf8_lossy(&o.stdout).into_owned()
+    };
+    let checkpoint_before = fs::read(old.join("along_seed-0/checkpoint.gz")).unwrap();
+    let said = compact(&old);
+    assert!(
+        said.contains("4 segments rewritten") && said.contains("0 already so"),
+        "{said}"
+    );
+    for run in ["along_seed-0", "perpendicular_seed-0", "none_seed-0", "against_seed-0"] {
+        assert_eq!(
+            series(&old, run),
+            series(&sa, run),
+            "{run}: compacted ≠ written by this build"
+        );
+    }
+    assert_eq!(
+        fs::read(old.join("along_seed-0/checkpoint.gz")).unwrap(),
+        checkpoint_before
+    );
+    let bytes = |p: &Path| fs::read(p.join("along_seed-0/observables/0001.csv.gz")).unwrap();
+    let once = bytes(&old);
+    let said = compact(&old);
+    assert!(
+        said.contains("0 segments rewritten") && said.contains("4 already so"),
+        "{said}"
+    );
+    assert_eq!(bytes(&old), once, "a second compaction rewrote a segment");
+    // and the state written by this build needs none
+    assert!(compact(&sa).contains("0 segments rewritten"));
     // a state of other options is refused, nothing changed
     let before = series(&sb, "along_seed-0");
     let mut other = args(&t.path().join("wd"), &sb);
@@ -161,7 +284,8 @@ fn a_campaign_continued_from_its_committed_state_equals_an_uninterrupted_one() {
 }
 
 /// The campaign state committed under `data/campaign/` must stay readable:
-/// a build that cannot decode it would silently restart the long runs.
+/// a build that cannot decode it would silently restart the long runs, and
+/// one that cannot read its segments could not analyse them.
 #[test]
 fn every_committed_campaign_checkpoint_is_readable_by_this_build() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../data/campaign");
@@ -178,6 +302,24 @@ fn every_committed_campaign_checkpoint_is_readable_by_this_build() {
             let rec: serde_json::Value =
                 serde_json::from_str(&fs::read_to_string(dir.join("run.json")).unwrap()).unwrap();
             assert_eq!(rec["sweeps_done"], st.engine.sweeps, "{}", dir.display());
+            // and its time series, whichever build wrote which segment,
+            // rebuilds into rows this build reads, in order, to the last saved
+            let segs: Vec<String> = (1..=rec["segments"].as_u64().unwrap())
+                .map(|k| String::from_utf8(gunzip(&dir.join(format!("observables/{k:04}.csv.gz")))).unwrap())
+                .collect();
+            let cols = state::columns_of::<Observables>().unwrap();
+            let csv = state::join_segments(&cols, &segs, state::DROPPED_COLUMNS);
+            let rows: Vec<Observables> = csv::Reader::from_reader(csv.as_bytes())
+                .deserialize()
+                .collect::<Result<_, _>>()
+                .unwrap_or_else(|e| panic!("{}: {e}", dir.display()));
+            assert!(rows.windows(2).all(|w| w[1].sweep > w[0].sweep), "{}", dir.display());
+            assert_eq!(
+                rows.last().map(|r| r.sweep),
+                rec["saved_sweep"].as_u64(),
+                "{}",
+                dir.display()
+            );
             n += 1;
         }
     }
@@ -236,4 +378,58 @@ fn a_campaign_limited_to_some_conditions_runs_only_those_and_the_same_bits() {
         assert_eq!(series(&sa, run), series(&sb, run), "{run}: the time series differ");
         assert_eq!(state_of(&sa, run), state_of(&sb, run), "{run}: the final states differ");
     }
+}
+
+/// The two-arc analysis reads the arcs from `clusters.csv` of the runs along
+/// the body axis: the state keeps those rows too (thinned like the
+/// observables), so the analysis from the state alone finds them, over two
+/// stretches, row for row.
+#[test]
+fn a_two_arc_campaign_keeps_the_arcs_its_analysis_reads() {
+    let t = tempfile::tempdir().unwrap();
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../data/phenotypes/two-arc");
+    let (w, st) = (t.path().join("w"), t.path().join("s"));
+    let args = |work: &Path, extra: &[&str]| -> Vec<String> {
+        let mut v: Vec<String> = [
+            "campaign",
+            "two-arc",
+            "-o",
+            s(work),
+            "--state",
+            s(&st),
+            "--from-phenotypes",
+            s(&p),
+            "--cap",
+            "240",
+            "--chunk",
+            "120",
+            "--frame-sweeps",
+            "60",
+            "--seeds",
+            "1",
+            "--jobs",
+            "1",
+            "-q",
+        ]
+        .iter()
+        .map(|x| x.to_string())
+        .collect();
+        v.extend(extra.iter().map(|x| x.to_string()));
+        v
+    };
+    ok(&strs(&args(&w, &["--rounds", "1"])));
+    ok(&strs(&args(&w, &[])));
+    let along = st.join("along_seed-0");
+    assert!(along.join("clusters/0001.csv.gz").exists() && along.join("clusters/0002.csv.gz").exists());
+    assert!(
+        !st.join("none_seed-0/clusters").exists(),
+        "clusters kept where no analysis reads them"
+    );
+    let w2 = t.path().join("w2");
+    let o = ok(&strs(&args(&w2, &["--stage", "analyze"])));
+    assert!(w2.join("from-state/verdict.json").exists(), "{}", stderr_of(&o));
+    let rebuilt = fs::read_to_string(w2.join("from-state/shear/runs/along_seed-0/clusters.csv")).unwrap();
+    let full = fs::read_to_string(w.join("shear/runs/along_seed-0/clusters.csv")).unwrap();
+    assert!(full.lines().count() > 10, "{full}");
+    assert_eq!(rebuilt, minicell_runner::reproduce::state::thin_csv(&full, &[]));
 }

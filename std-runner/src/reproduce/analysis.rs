@@ -171,6 +171,12 @@ fn status(dir: &Path) -> Option<String> {
     v.get("status")?.as_str().map(str::to_string)
 }
 
+/// Whether the analysis reads a condition's `clusters.csv` (the arcs of the
+/// two-arc runs along the body axis); the campaign keeps those rows too.
+pub fn reads_clusters(group: Group, condition: &str) -> bool {
+    group == Group::TwoArc && condition == "along"
+}
+
 /// Reads the runs of `seeds` (with their phenotype records).
 pub fn load(plan: &Plan, seeds: &[usize], phenotypes: Vec<Option<PhenotypeRecord>>) -> Result<Loaded> {
     let conditions = plan.group.conditions();
@@ -183,7 +189,7 @@ pub fn load(plan: &Plan, seeds: &[usize], phenotypes: Vec<Option<PhenotypeRecord
                 continue;
             }
             let obs = read_observables(&p)?;
-            let clusters = if plan.group == Group::TwoArc && c.name == "along" {
+            let clusters = if reads_clusters(plan.group, &c.name) {
                 let cp = d.join("clusters.csv");
                 let mut r =
                     csv::Reader::from_path(&cp).map_err(|e| Error::runtime(format!("{}: {e}", cp.display())))?;

@@ -12,15 +12,17 @@
 //! - the **state** directory (default `data/campaign/GROUP`, meant to be
 //!   committed), written at the end of every stretch: per run its
 //!   checkpoint (gzip), its rows of `observables.csv` as one gzip segment
-//!   per stretch, a reduced snapshot every [`STATE_SNAPSHOT_FRAMES`] frames,
-//!   and `run.json` (sweeps done, the cap, which build ran which sweep
-//!   range).
+//!   per stretch (thinned: [`state`]), the rows of `clusters.csv` the same
+//!   way where the group's analysis reads them, a reduced snapshot every
+//!   [`STATE_SNAPSHOT_FRAMES`] frames, and `run.json` (sweeps done, the cap,
+//!   which build ran which sweep range, the state's layout).
 //!
 //! A fresh clone continues from the state alone: a run without a local
 //! checkpoint is restored from `checkpoint.gz` (its CSV history stays in
 //! the state's segments) and continues bit for bit. `--stage analyze`
 //! rebuilds the runs' time series from the segments and writes the
-//! verdicts, plots and report without running anything.
+//! verdicts, plots and report without running anything; `--stage compact`
+//! rewrites the segments of older builds as this one writes them.
 
 use std::io::{Read as _, Write as _};
 use std::path::{Path, PathBuf};
@@ -32,7 +34,7 @@ use serde::{Deserialize, Serialize};
 
 use super::groups::Group;
 use super::phenotype::PhenotypeRecord;
-use super::{shear, Options, Plan, Summary};
+use super::{analysis, shear, state, Options, Plan, Summary};
 use crate::checkpoint::{self, RunState};
 use crate::error::{Error, Result};
 use crate::run::{RunOptions, INTERRUPTED};
@@ -148,6 +150,14 @@ pub struct RunRecord {
     pub segments: u32,
     /// Which build ran which sweep range, in order.
     pub stretches: Vec<Stretch>,
+    /// The state layout of its files ([`state::STATE_FORMAT`]; absent in
+    /// the files of builds before it existed, which wrote layout 1).
+    #[serde(default = "format_1")]
+    pub format: u32,
+}
+
+fn format_1() -> u32 {
+    1
 }
 
 /// One stretch of a run.
@@ -166,23 +176,33 @@ pub struct Stretch {
 impl RunRecord {
     fn read(path: &Path) -> Result<Option<RunRecord>> {
         match std::fs::read_to_string(path) {
-            Ok(t) => serde_json::from_str(&t)
-                .map(Some)
-                .map_err(|e| Error::input(format!("{}: {e}", path.display()))),
+            Ok(t) => {
+                let rec: RunRecord =
+                    serde_json::from_str(&t).map_err(|e| Error::input(format!("{}: {e}", path.display())))?;
+                if rec.format > state::STATE_FORMAT {
+                    return Err(Error::input(format!(
+                        "{}: format = {}, a state layout of a newer minicell (allowed: 1 to {}); use that build",
+                        path.display(),
+                        rec.format,
+                        state::STATE_FORMAT
+                    )));
+                }
+                Ok(Some(rec))
+            }
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
             Err(e) => Err(Error::io(path, "read", &e)),
         }
     }
 }
 
-fn gzip(bytes: &[u8]) -> Result<Vec<u8>> {
+pub(super) fn gzip(bytes: &[u8]) -> Result<Vec<u8>> {
     let mut e = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::best());
     e.write_all(bytes)
         .and_then(|_| e.finish())
         .map_err(|e| Error::runtime(format!("gzip: {e}")))
 }
 
-fn gunzip(path: &Path) -> Result<Vec<u8>> {
+pub(super) fn gunzip(path: &Path) -> Result<Vec<u8>> {
     let f = std::fs::File::open(path).map_err(|e| Error::io(path, "open", &e))?;
     let mut out = Vec::new();
     flate2::read::GzDecoder::new(f)
@@ -200,6 +220,13 @@ fn portable(text: &str) -> String {
         .join("\n")
 }
 
+/// The state directory: `--state`, or `data/campaign/GROUP`.
+fn state_dir(o: &CampaignOptions, group: Group) -> PathBuf {
+    o.state
+        .clone()
+        .unwrap_or_else(|| Path::new("data").join("campaign").join(group.name()))
+}
+
 struct Campaign {
     plan: Plan,
     state: PathBuf,
@@ -213,10 +240,7 @@ fn setup(o: &CampaignOptions) -> Result<Campaign> {
         .work
         .clone()
         .unwrap_or_else(|| Path::new("out").join("campaign").join(group.name()));
-    let state = o
-        .state
-        .clone()
-        .unwrap_or_else(|| Path::new("data").join("campaign").join(group.name()));
+    let state = state_dir(o, group);
     let from = group.has_phenotype().then(|| {
         o.phenotypes
             .clone()
@@ -387,29 +411,24 @@ fn save(c: &Campaign, base: &[Base]) -> Result<()> {
         });
         // the rows of this call, rewritten as one segment at every save
         let csv = std::fs::read_to_string(dir.join("observables.csv")).unwrap_or_default();
-        let mut lines = csv.lines();
-        let header = lines.next().unwrap_or("");
-        let col = header.split(',').position(|h| h == "sweep");
-        let mut seg = String::new();
-        let mut last = b.saved_sweep;
-        if let Some(col) = col {
-            for l in lines {
-                let Some(sw) = l.split(',').nth(col).and_then(|x| x.parse::<u64>().ok()) else {
-                    continue;
-                };
-                if b.saved_sweep.is_none_or(|s| sw > s) {
-                    seg.push_str(l);
-                    seg.push('\n');
-                    last = Some(sw);
-                }
-            }
-        }
-        if !seg.is_empty() {
+        let (seg, last) = rows_after(&csv, b.saved_sweep);
+        if let Some(seg) = seg {
             rec.segments = b.segments + 1;
             let name = sd.join("observables").join(format!("{:04}.csv.gz", rec.segments));
-            checkpoint::write_atomic(&name, &gzip(format!("{header}\n{seg}").as_bytes())?)?;
+            checkpoint::write_atomic(&name, &gzip(state::thin_csv(&seg, state::DROPPED_COLUMNS).as_bytes())?)?;
             rec.saved_sweep = last;
+            if analysis::reads_clusters(c.plan.group, condition_of(r)) {
+                let csv = std::fs::read_to_string(dir.join("clusters.csv")).unwrap_or_default();
+                let seg = rows_after(&csv, b.saved_sweep)
+                    .0
+                    .unwrap_or_else(|| csv.lines().next().unwrap_or("").into());
+                let cd = sd.join("clusters");
+                std::fs::create_dir_all(&cd).map_err(|e| Error::io(&cd, "create", &e))?;
+                let name = cd.join(format!("{:04}.csv.gz", rec.segments));
+                checkpoint::write_atomic(&name, &gzip(state::thin_csv(&seg, &[]).as_bytes())?)?;
+            }
         }
+        rec.format = state::STATE_FORMAT;
         // reduced snapshots every STATE_SNAPSHOT_FRAMES frames
         for f in &st.frames {
             let Some(snap) = &f.snapshot else { continue };
@@ -448,6 +467,30 @@ fn save(c: &Campaign, base: &[Base]) -> Result<()> {
         checkpoint::write_atomic(&rp, json.as_bytes())?;
     }
     Ok(())
+}
+
+/// The rows of a CSV text (header first) whose `sweep` is after `saved`
+/// (all of them when `None`), with the header, and the last such sweep
+/// (`saved` when there is none); `None` when no row is new.
+fn rows_after(csv: &str, saved: Option<u64>) -> (Option<String>, Option<u64>) {
+    let mut lines = csv.lines();
+    let header = lines.next().unwrap_or("");
+    let Some(col) = header.split(',').position(|h| h == "sweep") else {
+        return (None, saved);
+    };
+    let mut seg = format!("{header}\n");
+    let mut last = saved;
+    for l in lines {
+        let Some(sw) = l.split(',').nth(col).and_then(|x| x.parse::<u64>().ok()) else {
+            continue;
+        };
+        if saved.is_none_or(|s| sw > s) {
+            seg.push_str(l);
+            seg.push('\n');
+            last = Some(sw);
+        }
+    }
+    (Some(seg).filter(|_| last != saved), last)
 }
 
 /// A snapshot reduced to what shape plots need: positions (single
@@ -673,6 +716,15 @@ fn status_table(c: &Campaign) -> Result<String> {
     Ok(s)
 }
 
+/// Rewrites the state's segments of older builds as this build keeps them
+/// ([`state::compact`]); returns the state directory and what was done.
+/// Nothing is run and no work directory is made.
+pub fn compact(o: &CampaignOptions) -> Result<(PathBuf, state::Compacted)> {
+    let dir = state_dir(o, Group::from_name(&o.group)?);
+    let c = state::compact(&dir)?;
+    Ok((dir, c))
+}
+
 /// The state's status table without running anything.
 pub fn status(o: &CampaignOptions) -> Result<String> {
     let c = setup(o)?;
@@ -691,6 +743,8 @@ pub fn analyze(o: &CampaignOptions) -> Result<Summary> {
     if let Some(src) = &plan.from_phenotypes {
         super::import_phenotypes(&plan, src)?;
     }
+    let obs_columns = state::columns_of::<crate::observables::Observables>()?;
+    let cluster_columns = state::columns_of::<crate::observables::ClusterRow>()?;
     for r in &c.runs {
         let sd = c.state.join(&r.name);
         let Some(rec) = RunRecord::read(&sd.join("run.json"))? else {
@@ -698,22 +752,19 @@ pub fn analyze(o: &CampaignOptions) -> Result<Summary> {
         };
         let out = shear::shear_dir(&plan).join(sweep::run_dir(&r.name));
         std::fs::create_dir_all(&out).map_err(|e| Error::io(&out, "create", &e))?;
-        let mut csv = String::new();
-        for k in 1..=rec.segments {
-            let text = String::from_utf8(gunzip(&sd.join("observables").join(format!("{k:04}.csv.gz")))?)
-                .map_err(|e| Error::input(format!("{}: {e}", sd.display())))?;
-            let mut l = text.lines();
-            let header = l.next().unwrap_or("");
-            if csv.is_empty() {
-                csv.push_str(header);
-                csv.push('\n');
-            }
-            for line in l {
-                csv.push_str(line);
-                csv.push('\n');
-            }
-        }
+        let read = |sub: &str| -> Result<Vec<String>> {
+            (1..=rec.segments)
+                .map(|k| sd.join(sub).join(format!("{k:04}.csv.gz")))
+                .filter(|p| sub == "observables" || p.exists())
+                .map(|p| String::from_utf8(gunzip(&p)?).map_err(|e| Error::input(format!("{}: {e}", p.display()))))
+                .collect()
+        };
+        let csv = state::join_segments(&obs_columns, &read("observables")?, state::DROPPED_COLUMNS);
         checkpoint::write_atomic(&out.join("observables.csv"), csv.as_bytes())?;
+        if analysis::reads_clusters(c.plan.group, condition_of(r)) {
+            let csv = state::join_segments(&cluster_columns, &read("clusters")?, &[]);
+            checkpoint::write_atomic(&out.join("clusters.csv"), csv.as_bytes())?;
+        }
         let summary = serde_json::json!({
             "status": if rec.status == "finished" { "finished" } else { "running" },
             "sweeps_done": rec.sweeps_done,

@@ -40,6 +40,7 @@ pub mod phenotype;
 pub mod plots;
 pub mod report;
 pub mod shear;
+pub mod state;
 pub mod stats;
 
 pub use groups::Group;
