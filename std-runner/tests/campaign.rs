@@ -11,8 +11,10 @@ use common::{ok, run, s, stderr_of};
 use minicell_runner::observables::Observables;
 use minicell_runner::reproduce::state;
 
-fn phenotypes() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../data/phenotypes/polar")
+fn phenotypes(group: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../data/phenotypes")
+        .join(group)
 }
 
 fn gunzip(p: &Path) -> Vec<u8> {
@@ -105,13 +107,14 @@ fn strs(v: &[String]) -> Vec<&str> {
     v.iter().map(String::as_str).collect()
 }
 
-/// A small polar campaign of one seed in `work` with its state in `state`,
-/// to `cap` sweeps in chunks of 120, frames of 60 sweeps, on 2 threads.
-fn polar_campaign(work: &Path, state: &Path, cap: &str, extra: &[&str]) -> Vec<String> {
-    let p = phenotypes();
+/// A small campaign of `group`, one seed, in `work` with its state in
+/// `state`, to `cap` sweeps in chunks of 120, frames of 60 sweeps, on
+/// `jobs` threads, from the shipped phenotypes.
+fn campaign(group: &str, jobs: &str, work: &Path, state: &Path, cap: &str, extra: &[&str]) -> Vec<String> {
+    let p = phenotypes(group);
     let mut v: Vec<String> = [
         "campaign",
-        "polar",
+        group,
         "-o",
         s(work),
         "--state",
@@ -127,7 +130,7 @@ fn polar_campaign(work: &Path, state: &Path, cap: &str, extra: &[&str]) -> Vec<S
         "--seeds",
         "1",
         "--jobs",
-        "2",
+        jobs,
         "-q",
     ]
     .iter()
@@ -137,10 +140,15 @@ fn polar_campaign(work: &Path, state: &Path, cap: &str, extra: &[&str]) -> Vec<S
     v
 }
 
+/// [`campaign`] of the polar group on 2 threads.
+fn polar_campaign(work: &Path, state: &Path, cap: &str, extra: &[&str]) -> Vec<String> {
+    campaign("polar", "2", work, state, cap, extra)
+}
+
 #[test]
 fn a_campaign_continued_from_its_committed_state_equals_an_uninterrupted_one() {
     let t = tempfile::tempdir().unwrap();
-    let p = phenotypes();
+    let p = phenotypes("polar");
     let args = |work: &Path, state: &Path| polar_campaign(work, state, "300", &[]);
     let (wa, sa) = (t.path().join("wa"), t.path().join("sa"));
     let a = args(&wa, &sa);
@@ -173,25 +181,7 @@ fn a_campaign_continued_from_its_committed_state_equals_an_uninterrupted_one() {
     assert_eq!(series(&sb, "along_seed-0"), series_before);
     assert_eq!(state_of(&sb, "along_seed-0"), state_of(&sa, "along_seed-0"));
     // the analysis from the state alone
-    let o = ok(&[
-        "campaign",
-        "polar",
-        "-o",
-        s(&wc),
-        "--state",
-        s(&sb),
-        "--from-phenotypes",
-        s(&p),
-        "--cap",
-        "300",
-        "--frame-sweeps",
-        "60",
-        "--seeds",
-        "1",
-        "--stage",
-        "analyze",
-        "-q",
-    ]);
+    let o = ok(&strs(&polar_campaign(&wc, &sb, "300", &["--stage", "analyze"])));
     assert!(wc.join("from-state/verdict.json").exists(), "{}", stderr_of(&o));
     assert!(wc.join("from-state/report.md").exists());
     // the uninterrupted campaign's work directory holds every row at full
@@ -387,36 +377,8 @@ fn a_campaign_limited_to_some_conditions_runs_only_those_and_the_same_bits() {
 #[test]
 fn a_two_arc_campaign_keeps_the_arcs_its_analysis_reads() {
     let t = tempfile::tempdir().unwrap();
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../data/phenotypes/two-arc");
     let (w, st) = (t.path().join("w"), t.path().join("s"));
-    let args = |work: &Path, extra: &[&str]| -> Vec<String> {
-        let mut v: Vec<String> = [
-            "campaign",
-            "two-arc",
-            "-o",
-            s(work),
-            "--state",
-            s(&st),
-            "--from-phenotypes",
-            s(&p),
-            "--cap",
-            "240",
-            "--chunk",
-            "120",
-            "--frame-sweeps",
-            "60",
-            "--seeds",
-            "1",
-            "--jobs",
-            "1",
-            "-q",
-        ]
-        .iter()
-        .map(|x| x.to_string())
-        .collect();
-        v.extend(extra.iter().map(|x| x.to_string()));
-        v
-    };
+    let args = |work: &Path, extra: &[&str]| campaign("two-arc", "1", work, &st, "240", extra);
     ok(&strs(&args(&w, &["--rounds", "1"])));
     ok(&strs(&args(&w, &[])));
     let along = st.join("along_seed-0");
