@@ -60,6 +60,14 @@ pub const ARC_MAX_SIZE_RATIO: f64 = 1.5;
 pub const NO_DRIFT_RATIO: f64 = 0.5;
 /// Pancake: largest late |F_act,xy| / (N_c F) under shear for "no polarization".
 pub const PANCAKE_MAX_POLARIZATION: f64 = 0.25;
+/// Has a late-window quantity settled? The run is cut into this many blocks
+/// of equal length (the last ending at the last frame) for [`settling`].
+pub const SETTLE_BLOCKS: usize = 40;
+/// Fewest blocks in the late window for a settling trend.
+pub const SETTLE_MIN_LATE_BLOCKS: usize = 4;
+/// A late trend is significant beyond this many standard errors, and a
+/// block lies at the late level within this many residual deviations.
+pub const SETTLE_Z: f64 = 2.0;
 
 /// Every analysis threshold by name.
 pub fn thresholds() -> serde_json::Value {
@@ -81,6 +89,9 @@ pub fn thresholds() -> serde_json::Value {
         "ARC_MAX_SIZE_RATIO": ARC_MAX_SIZE_RATIO,
         "NO_DRIFT_RATIO": NO_DRIFT_RATIO,
         "PANCAKE_MAX_POLARIZATION": PANCAKE_MAX_POLARIZATION,
+        "SETTLE_BLOCKS": SETTLE_BLOCKS,
+        "SETTLE_MIN_LATE_BLOCKS": SETTLE_MIN_LATE_BLOCKS,
+        "SETTLE_Z": SETTLE_Z,
         "SEED_MAJORITY": super::stats::SEED_MAJORITY,
     })
 }
@@ -367,6 +378,140 @@ fn persistence_time(rows: &[Observables]) -> Option<f64> {
         .map(|l| l as f64 * dt)
 }
 
+/// How a quantity settles over a run (its late mean is only a steady-state
+/// value once it has).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Settling {
+    /// Slope of the block means over the late window, per 1000 τ (a least
+    /// squares line through the blocks' mean times and means).
+    pub trend: f64,
+    /// Its standard error, from the blocks' scatter about the line (blocks
+    /// of a fortieth of the run are long against the correlation times of
+    /// the adhesion observables, so they count as independent).
+    pub trend_se: f64,
+    /// τ from the run's start to the first block whose mean lies within
+    /// [`SETTLE_Z`] residual deviations of the late blocks' mean.
+    pub time_tau: f64,
+}
+
+/// [`Settling`] of `f` with the late window the last `late` of the frames;
+/// `None` for a run too short for [`SETTLE_MIN_LATE_BLOCKS`] late blocks of
+/// at least one frame each.
+pub fn settling(rows: &[Observables], late: f64, f: impl Fn(&Observables) -> Option<f64>) -> Option<Settling> {
+    let n = rows.len();
+    let len = n / SETTLE_BLOCKS;
+    if len == 0 {
+        return None;
+    }
+    let first = n - (n / len) * len;
+    let t0 = rows[0].time_tau;
+    let late_start = window(n, Window::Late(late)).start;
+    // (start time, mean time, mean, in the late window)
+    let blocks: Vec<(f64, f64, f64, bool)> = (first..n)
+        .step_by(len)
+        .filter_map(|a| {
+            let r = &rows[a..a + len];
+            let v: Vec<(f64, f64)> = r
+                .iter()
+                .filter_map(|o| f(o).filter(|x| x.is_finite()).map(|x| (o.time_tau - t0, x)))
+                .collect();
+            let k = v.len() as f64;
+            (!v.is_empty()).then(|| {
+                (
+                    r[0].time_tau - t0,
+                    v.iter().map(|p| p.0).sum::<f64>() / k,
+                    v.iter().map(|p| p.1).sum::<f64>() / k,
+                    a >= late_start,
+                )
+            })
+        })
+        .collect();
+    let late: Vec<(f64, f64)> = blocks.iter().filter(|b| b.3).map(|b| (b.1, b.2)).collect();
+    if late.len() < SETTLE_MIN_LATE_BLOCKS {
+        return None;
+    }
+    let k = late.len() as f64;
+    let (tm, mm) = (
+        late.iter().map(|p| p.0).sum::<f64>() / k,
+        late.iter().map(|p| p.1).sum::<f64>() / k,
+    );
+    let sxx: f64 = late.iter().map(|p| (p.0 - tm).powi(2)).sum();
+    let sxy: f64 = late.iter().map(|p| (p.0 - tm) * (p.1 - mm)).sum();
+    if sxx <= 0.0 {
+        return None;
+    }
+    let slope = sxy / sxx;
+    let rss: f64 = late.iter().map(|p| (p.1 - mm - slope * (p.0 - tm)).powi(2)).sum();
+    let s2 = rss / (k - 2.0);
+    let sd = s2.sqrt();
+    let time_tau = blocks
+        .iter()
+        .find(|b| (b.2 - mm).abs() <= SETTLE_Z * sd)
+        .map_or(blocks[blocks.len() - 1].0, |b| b.0);
+    Some(Settling {
+        trend: 1000.0 * slope,
+        trend_se: 1000.0 * (s2 / sxx).sqrt(),
+        time_tau,
+    })
+}
+
+/// An informational criterion: has `f` settled in the late window of every
+/// condition of `conds` (no late trend beyond [`SETTLE_Z`] standard
+/// errors)? Reports per condition the trend, its error and the settling time.
+fn settled(
+    c: &Ctx<'_>,
+    id: &str,
+    conds: &[&str],
+    what: &str,
+    unit: &str,
+    f: fn(&Observables) -> Option<f64>,
+) -> Criterion {
+    let s: Vec<Vec<Option<Settling>>> = conds
+        .iter()
+        .map(|&cond| {
+            c.l.seeds
+                .iter()
+                .map(|&k| settling(c.l.rows(cond, k), c.late, f))
+                .collect()
+        })
+        .collect();
+    let col = |i: usize, g: fn(&Settling) -> f64| s[i].iter().map(|x| x.as_ref().map(g)).collect::<Vec<_>>();
+    let mut measured = Vec::new();
+    let mut cols = Vec::new();
+    for (i, cond) in conds.iter().enumerate() {
+        let (t, e) = (col(i, |x| x.trend), col(i, |x| x.trend_se));
+        measured.push(m(
+            &format!("late trend of {what}, {cond}"),
+            &format!("{unit} per 1000 τ"),
+            &t,
+        ));
+        measured.push(m(
+            &format!("its standard error, {cond}"),
+            &format!("{unit} per 1000 τ"),
+            &e,
+        ));
+        measured.push(m(
+            &format!("{what} settling time, {cond}"),
+            "τ",
+            &col(i, |x| x.time_tau),
+        ));
+        cols.push(t);
+        cols.push(e);
+    }
+    let refs: Vec<&[Option<f64>]> = cols.iter().map(|v| &v[..]).collect();
+    criterion(
+        id,
+        conds,
+        "Not a claim of the paper: whether the late means compared above are steady-state values.",
+        &format!(
+            "|late trend of {what}| ≤ {SETTLE_Z} standard errors in every condition (block means, {SETTLE_BLOCKS} blocks per run, a line through the late window's); the settling time is when a block mean first comes within {SETTLE_Z} residual deviations of the late level"
+        ),
+        measured,
+        judge(&refs, |v| v.chunks(2).all(|p| p[0].abs() <= SETTLE_Z * p[1])),
+        true,
+    )
+}
+
 fn lag_for(rows: &[Observables]) -> usize {
     AUTOCORR_LAG_FRAMES.min((rows.len().saturating_sub(1)) / 2).max(1)
 }
@@ -607,6 +752,14 @@ fn polar(c: &Ctx<'_>) -> Vec<Criterion> {
         ],
         judge(&[&wp, &w0, &ap, &a0], |v| v[0] < v[1] && v[2] > v[3]),
         false,
+    ));
+    out.push(settled(
+        c,
+        "polar.adhesion_settled",
+        &["none", "perpendicular"],
+        "A_ad",
+        "l_min²",
+        |r| r.adhered_area,
     ));
     // --- the membrane energies in the same late window
     let wb = |cond: &'static str| c.per_seed(move |_, k| c.late_mean(cond, k, |r| Some(r.w_b)));
@@ -936,6 +1089,14 @@ fn spread(c: &Ctx<'_>) -> Vec<Criterion> {
         judge(&[&wx, &wy, &w0], |v| v[0] > v[2] && v[1] > v[2]),
         !weakly,
     ));
+    out.push(settled(
+        c,
+        &format!("{g}.adhesion_settled"),
+        &["none", "x", "y"],
+        "A_ad",
+        "l_min²",
+        |r| r.adhered_area,
+    ));
     if !weakly {
         let pol = |cond: &'static str| {
             c.per_seed(move |i, k| {
@@ -997,6 +1158,18 @@ fn fig_s1(c: &Ctx<'_>) -> Vec<Criterion> {
             false,
         ));
     }
+    let every: Vec<String> = ['a', 'b', 'c', 'd']
+        .iter()
+        .flat_map(|&row| FIG_S1_RATES.map(|a| fig_s1_name(row, a)))
+        .collect();
+    out.push(settled(
+        c,
+        "fig-s1.area_settled",
+        &every.iter().map(String::as_str).collect::<Vec<_>>(),
+        "A_ad",
+        "l_min²",
+        |r| r.adhered_area,
+    ));
     let pair = |id: &str, hi: char, lo: char, paper: &str, rates: &[f64]| {
         let his: Vec<Vec<Option<f64>>> = rates.iter().map(|&a| area(hi, a)).collect();
         let los: Vec<Vec<Option<f64>>> = rates.iter().map(|&a| area(lo, a)).collect();
@@ -1141,6 +1314,48 @@ pub fn criteria(l: &Loaded) -> Vec<Criterion> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `n` frames of 1 τ with A_ad = `f(t)` plus uniform noise of
+    /// half-width `noise` (a fixed LCG, so the test is deterministic).
+    fn area_series(n: usize, noise: f64, f: impl Fn(f64) -> f64) -> Vec<Observables> {
+        let mut x: u64 = 12345;
+        (0..n)
+            .map(|i| {
+                x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                let u = (x >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0;
+                let t = i as f64;
+                Observables {
+                    frame: i as u64,
+                    time_tau: t,
+                    adhered_area: Some(f(t) + noise * u),
+                    ..Observables::default()
+                }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_quantity_that_has_levelled_off_shows_no_late_trend_and_when_it_settled() {
+        // 300 e^(−t/100) falls below the block means' 2σ (~1.3) near t = 540 τ
+        let rows = area_series(2000, 8.0, |t| 1000.0 - 300.0 * (-t / 100.0).exp());
+        let s = settling(&rows, 0.25, |r| r.adhered_area).unwrap();
+        assert!(s.trend.abs() <= SETTLE_Z * s.trend_se, "{s:?}");
+        assert!((350.0..=700.0).contains(&s.time_tau), "{s:?}");
+    }
+
+    #[test]
+    fn a_quantity_still_rising_shows_a_significant_late_trend() {
+        // 10 l_min² per 1000 τ under noise of the same size as above
+        let rows = area_series(2000, 8.0, |t| 700.0 + 0.01 * t);
+        let s = settling(&rows, 0.25, |r| r.adhered_area).unwrap();
+        assert!(s.trend > SETTLE_Z * s.trend_se, "{s:?}");
+        assert!((s.trend - 10.0).abs() < 3.0 * s.trend_se, "{s:?}");
+        assert!(s.time_tau >= 1400.0, "it never settled before the late window: {s:?}");
+        // too short for late blocks: no value rather than a guess
+        assert_eq!(settling(&rows[..30], 0.25, |r| r.adhered_area), None);
+        // a quantity the rows do not hold
+        assert_eq!(settling(&rows, 0.25, |r| r.c_avg_pro), None);
+    }
 
     fn row(frame: u64, x: f64, y: f64, phi_deg: Option<f64>) -> Observables {
         let names = "frame stage sweep time_tau com_x com_y com_z vcm_x vcm_y vcm fact_x fact_y fact_z fact_xy \
