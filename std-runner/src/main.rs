@@ -183,7 +183,7 @@ struct CampaignArgs {
     /// Sweeps per run (default: the group's cap, docs/REPRODUCTION.md).
     #[arg(long, value_name = "SWEEPS")]
     cap: Option<u64>,
-    /// Sweeps a run advances per turn.
+    /// Sweeps a run advances per turn (the turn ends on the next multiple of 100 sweeps).
     #[arg(long, default_value_t = reproduce::campaign::DEFAULT_CHUNK, value_name = "SWEEPS")]
     chunk: u64,
     /// Sweeps per frame.

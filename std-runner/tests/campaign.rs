@@ -159,6 +159,14 @@ fn a_campaign_continued_from_its_committed_state_equals_an_uninterrupted_one() {
     let mut b = args(&wb, &sb);
     b.extend(["--rounds".into(), "1".into()]);
     ok(&strs(&b));
+    // the turn of 120 sweeps ends at 200, where the engine re-sums its
+    // cached geometry: the checkpoint carries no copy of the sums
+    let e = &state_of(&sb, "along_seed-0")["engine"];
+    assert_eq!(e["sweeps"], 200);
+    assert!(
+        e.get("vertex_sums").is_none() && e.get("unrefreshed_moves").is_none(),
+        "{e}"
+    );
     // wb stays behind on "this machine"; another one (wc) continues from the state
     let wc = t.path().join("wc");
     let o = ok(&strs(&args(&wc, &sb)));

@@ -635,7 +635,7 @@ pub fn run(o: &CampaignOptions) -> Result<(CampaignEnd, Vec<String>)> {
                 }
                 let t = Instant::now();
                 let opts = RunOptions {
-                    stop_after: Some((done + o.chunk).min(cap)),
+                    stop_after: Some(turn_end(done, o.chunk, cap)),
                     quiet: true,
                     ..RunOptions::default()
                 };
@@ -667,6 +667,18 @@ pub fn run(o: &CampaignOptions) -> Result<(CampaignEnd, Vec<String>)> {
     save(&c, &base)?;
     lines.push(status_table(&c)?);
     Ok((end, lines))
+}
+
+/// Where a run's turn ends: `chunk` sweeps on, rounded up to a multiple of
+/// [`minicell::REFRESH_SWEEPS`] (the engine re-sums its cached vertex
+/// geometry there, so the checkpoint needs no copy of the sums: 40 % of a
+/// compressed checkpoint of the 1447-vertex mesh), and never past the cap.
+/// Where a turn ends changes no bit of the trajectory.
+fn turn_end(done: u64, chunk: u64, cap: u64) -> u64 {
+    (done + chunk)
+        .div_ceil(minicell::REFRESH_SWEEPS)
+        .saturating_mul(minicell::REFRESH_SWEEPS)
+        .min(cap)
 }
 
 /// The order in which a round runs the unfinished runs, given each run's
@@ -795,6 +807,16 @@ mod tests {
         for bad in ["", "2", "h", "2x", "0s", "-1h"] {
             assert!(parse_budget(bad).is_err(), "{bad}");
         }
+    }
+
+    #[test]
+    fn turns_end_where_the_engine_re_sums_and_never_past_the_cap() {
+        assert_eq!(minicell::REFRESH_SWEEPS, 100);
+        assert_eq!(turn_end(6_958_978, 100_000, 10_000_000), 7_059_000);
+        assert_eq!(turn_end(7_059_000, 100_000, 10_000_000), 7_159_000);
+        assert_eq!(turn_end(9_958_978, 100_000, 10_000_000), 10_000_000);
+        assert_eq!(turn_end(0, 120, 300), 200);
+        assert_eq!(turn_end(200, 120, 250), 250);
     }
 
     #[test]
