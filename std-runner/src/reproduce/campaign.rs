@@ -174,7 +174,9 @@ pub struct Stretch {
 }
 
 impl RunRecord {
-    fn read(path: &Path) -> Result<Option<RunRecord>> {
+    /// Reads a `run.json` (`None` if there is none); refuses one this build
+    /// cannot read or whose layout is newer than [`state::STATE_FORMAT`].
+    pub(super) fn read(path: &Path) -> Result<Option<RunRecord>> {
         match std::fs::read_to_string(path) {
             Ok(t) => {
                 let rec: RunRecord =

@@ -203,11 +203,14 @@ fn segment_files(state: &Path) -> Result<Vec<PathBuf>> {
 }
 
 /// Rewrites every segment of a state directory that an older build wrote
-/// (every column, full precision) as this build writes it, one file at a
-/// time and atomically: an interrupted call leaves a state whose every
-/// segment is either the old or the new file, both readable. Checkpoints,
-/// `run.json` and snapshots are not touched; a segment already thinned is
-/// left byte for byte, so a second call changes nothing.
+/// (every column, full precision) as this build writes it. Every segment
+/// is read and checked first (gzip, UTF-8, a header that starts with
+/// `frame,`, beside a `run.json` this build reads), and nothing is written
+/// unless all are; then one file at a time, atomically, so that even a
+/// killed call leaves every segment either the old or the new file, both
+/// readable. Checkpoints, `run.json` and snapshots are not touched; a
+/// segment already thinned is left byte for byte, so a second call
+/// changes nothing.
 pub fn compact(state: &Path) -> Result<Compacted> {
     if !state.is_dir() {
         return Err(Error::input(format!(
@@ -216,10 +219,21 @@ pub fn compact(state: &Path) -> Result<Compacted> {
         )));
     }
     let mut c = Compacted::default();
+    let mut writes = Vec::new();
     for p in segment_files(state)? {
+        if let Some(run) = p.parent().and_then(Path::parent) {
+            super::campaign::RunRecord::read(&run.join("run.json"))?;
+        }
         let old = std::fs::read(&p).map_err(|e| Error::io(&p, "read", &e))?;
         let text = String::from_utf8(super::campaign::gunzip(&p)?)
             .map_err(|e| Error::input(format!("{}: not UTF-8 text: {e}", p.display())))?;
+        if !text.starts_with("frame,") {
+            return Err(Error::input(format!(
+                "{}: not a time series segment as minicell writes it (its header starts {:?}; allowed: frame,…); nothing was changed",
+                p.display(),
+                text.lines().next().unwrap_or("").chars().take(20).collect::<String>()
+            )));
+        }
         let drop = if p.parent().and_then(Path::file_name).is_some_and(|n| n == "clusters") {
             &[][..]
         } else {
@@ -233,9 +247,12 @@ pub fn compact(state: &Path) -> Result<Compacted> {
             continue;
         }
         let new = super::campaign::gzip(thin.as_bytes())?;
-        checkpoint::write_atomic(&p, &new)?;
         c.rewritten += 1;
         c.bytes_after += new.len() as u64;
+        writes.push((p, new));
+    }
+    for (p, new) in writes {
+        checkpoint::write_atomic(&p, &new)?;
     }
     Ok(c)
 }
@@ -281,6 +298,41 @@ mod tests {
         let thin = thin_csv(text, &["fsh_x"]);
         assert_eq!(thin, "frame,sweep,phi,vcm\n0,0,0.12345679,\n1,2000,180,0.05068727\n");
         assert_eq!(thin_csv(&thin, &["fsh_x"]), thin);
+    }
+
+    #[test]
+    fn compaction_refuses_a_state_with_a_file_it_did_not_write_and_changes_nothing() {
+        let t = tempfile::tempdir().unwrap();
+        let run = t.path().join("none_seed-0");
+        std::fs::create_dir_all(run.join("observables")).unwrap();
+        std::fs::write(
+            run.join("run.json"),
+            r#"{"name":"none_seed-0","sweeps_done":4000,"cap":4000,"status":"finished","saved_sweep":4000,"segments":2,"stretches":[]}"#,
+        )
+        .unwrap();
+        let full = "frame,sweep,fsh_x,phi\n0,0,1.25,0.1234567890123\n1,2000,2.5,10.000000000001\n";
+        let seg = run.join("observables/0001.csv.gz");
+        std::fs::write(&seg, crate::reproduce::campaign::gzip(full.as_bytes()).unwrap()).unwrap();
+        let bogus = run.join("observables/0002.csv.gz");
+        std::fs::write(&bogus, crate::reproduce::campaign::gzip(b"my notes\n").unwrap()).unwrap();
+        let before = std::fs::read(&seg).unwrap();
+        let e = compact(t.path()).unwrap_err().to_string();
+        assert!(e.contains("0002.csv.gz") && e.contains("nothing was changed"), "{e}");
+        assert_eq!(std::fs::read(&seg).unwrap(), before);
+        std::fs::remove_file(&bogus).unwrap();
+        let c = compact(t.path()).unwrap();
+        assert_eq!((c.rewritten, c.unchanged), (1, 0));
+        let text = String::from_utf8(crate::reproduce::campaign::gunzip(&seg).unwrap()).unwrap();
+        assert_eq!(text, "frame,sweep,phi\n0,0,0.12345679\n1,2000,10\n");
+        // a layout newer than this build's: refused, nothing changed
+        std::fs::write(&seg, &before).unwrap();
+        let json = std::fs::read_to_string(run.join("run.json"))
+            .unwrap()
+            .replace('}', r#","format":99}"#);
+        std::fs::write(run.join("run.json"), json).unwrap();
+        let e = compact(t.path()).unwrap_err().to_string();
+        assert!(e.contains("format = 99"), "{e}");
+        assert_eq!(std::fs::read(&seg).unwrap(), before);
     }
 
     #[test]
