@@ -101,8 +101,9 @@ fn thin_cell(cell: &str) -> std::borrow::Cow<'_, str> {
 }
 
 /// A CSV text (header line first) as the state keeps it: the columns of
-/// `drop` left out, every cell through [`thin_cell`]. Thinning a thinned
-/// text changes nothing.
+/// `drop` left out, integers as they are, every other number as the
+/// shortest text of the same single-precision value (see the module
+/// overview). Thinning a thinned text changes nothing.
 pub fn thin_csv(text: &str, drop: &[&str]) -> String {
     let mut lines = text.lines();
     let Some(header) = lines.next() else {
