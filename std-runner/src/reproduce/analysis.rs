@@ -1158,14 +1158,10 @@ fn fig_s1(c: &Ctx<'_>) -> Vec<Criterion> {
             false,
         ));
     }
-    let every: Vec<String> = ['a', 'b', 'c', 'd']
-        .iter()
-        .flat_map(|&row| FIG_S1_RATES.map(|a| fig_s1_name(row, a)))
-        .collect();
     out.push(settled(
         c,
         "fig-s1.area_settled",
-        &every.iter().map(String::as_str).collect::<Vec<_>>(),
+        &c.l.conditions.iter().map(|k| k.name.as_str()).collect::<Vec<_>>(),
         "A_ad",
         "l_min²",
         |r| r.adhered_area,

@@ -34,7 +34,8 @@ use serde::{Deserialize, Serialize};
 
 use super::groups::Group;
 use super::phenotype::PhenotypeRecord;
-use super::{analysis, shear, state, Options, Plan, Summary};
+use super::state::{self, Series};
+use super::{analysis, shear, Options, Plan, Summary};
 use crate::checkpoint::{self, RunState};
 use crate::error::{Error, Result};
 use crate::run::{RunOptions, INTERRUPTED};
@@ -412,22 +413,25 @@ fn save(c: &Campaign, base: &[Base]) -> Result<()> {
             segments: 0,
         });
         // the rows of this call, rewritten as one segment at every save
-        let csv = std::fs::read_to_string(dir.join("observables.csv")).unwrap_or_default();
-        let (seg, last) = rows_after(&csv, b.saved_sweep);
+        let series_csv =
+            |series: Series| std::fs::read_to_string(dir.join(format!("{}.csv", series.name()))).unwrap_or_default();
+        let write_segment = |series: Series, seg: &str, k: u32| -> Result<()> {
+            let d = sd.join(series.name());
+            std::fs::create_dir_all(&d).map_err(|e| Error::io(&d, "create", &e))?;
+            let name = d.join(format!("{k:04}.csv.gz"));
+            checkpoint::write_atomic(&name, &gzip(state::thin_csv(seg, series.dropped()).as_bytes())?)
+        };
+        let (seg, last) = rows_after(&series_csv(Series::Observables), b.saved_sweep);
         if let Some(seg) = seg {
             rec.segments = b.segments + 1;
-            let name = sd.join("observables").join(format!("{:04}.csv.gz", rec.segments));
-            checkpoint::write_atomic(&name, &gzip(state::thin_csv(&seg, state::DROPPED_COLUMNS).as_bytes())?)?;
+            write_segment(Series::Observables, &seg, rec.segments)?;
             rec.saved_sweep = last;
             if analysis::reads_clusters(c.plan.group, condition_of(r)) {
-                let csv = std::fs::read_to_string(dir.join("clusters.csv")).unwrap_or_default();
+                let csv = series_csv(Series::Clusters);
                 let seg = rows_after(&csv, b.saved_sweep)
                     .0
                     .unwrap_or_else(|| csv.lines().next().unwrap_or("").into());
-                let cd = sd.join("clusters");
-                std::fs::create_dir_all(&cd).map_err(|e| Error::io(&cd, "create", &e))?;
-                let name = cd.join(format!("{:04}.csv.gz", rec.segments));
-                checkpoint::write_atomic(&name, &gzip(state::thin_csv(&seg, &[]).as_bytes())?)?;
+                write_segment(Series::Clusters, &seg, rec.segments)?;
             }
         }
         rec.format = state::STATE_FORMAT;
@@ -766,18 +770,20 @@ pub fn analyze(o: &CampaignOptions) -> Result<Summary> {
         };
         let out = shear::shear_dir(&plan).join(sweep::run_dir(&r.name));
         std::fs::create_dir_all(&out).map_err(|e| Error::io(&out, "create", &e))?;
-        let read = |sub: &str| -> Result<Vec<String>> {
-            (1..=rec.segments)
-                .map(|k| sd.join(sub).join(format!("{k:04}.csv.gz")))
-                .filter(|p| sub == "observables" || p.exists())
+        // every observables segment must be there; the cluster segments
+        // start with the stretch that first kept them (layout 2)
+        let rebuild = |series: Series, columns: &[String]| -> Result<()> {
+            let segs = (1..=rec.segments)
+                .map(|k| sd.join(series.name()).join(format!("{k:04}.csv.gz")))
+                .filter(|p| series == Series::Observables || p.exists())
                 .map(|p| String::from_utf8(gunzip(&p)?).map_err(|e| Error::input(format!("{}: {e}", p.display()))))
-                .collect()
+                .collect::<Result<Vec<_>>>()?;
+            let csv = state::join_segments(columns, &segs, series.dropped());
+            checkpoint::write_atomic(&out.join(format!("{}.csv", series.name())), csv.as_bytes())
         };
-        let csv = state::join_segments(&obs_columns, &read("observables")?, state::DROPPED_COLUMNS);
-        checkpoint::write_atomic(&out.join("observables.csv"), csv.as_bytes())?;
+        rebuild(Series::Observables, &obs_columns)?;
         if analysis::reads_clusters(c.plan.group, condition_of(r)) {
-            let csv = state::join_segments(&cluster_columns, &read("clusters")?, &[]);
-            checkpoint::write_atomic(&out.join("clusters.csv"), csv.as_bytes())?;
+            rebuild(Series::Clusters, &cluster_columns)?;
         }
         let summary = serde_json::json!({
             "status": if rec.status == "finished" { "finished" } else { "running" },

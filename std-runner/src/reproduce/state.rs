@@ -51,6 +51,38 @@ pub const DROPPED_COLUMNS: &[&str] = &[
     "work_sum",
 ];
 
+/// The two time series a state keeps per run, as segments
+/// (`SERIES/NNNN.csv.gz`) of the run's `SERIES.csv`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Series {
+    /// `observables.csv`: every run.
+    Observables,
+    /// `clusters.csv`: the runs whose analysis reads their clusters.
+    Clusters,
+}
+
+impl Series {
+    /// Both.
+    pub const ALL: [Series; 2] = [Series::Observables, Series::Clusters];
+
+    /// The series' folder in a run's state, and its file's stem in a run
+    /// directory.
+    pub fn name(self) -> &'static str {
+        match self {
+            Series::Observables => "observables",
+            Series::Clusters => "clusters",
+        }
+    }
+
+    /// The columns its segments leave out.
+    pub fn dropped(self) -> &'static [&'static str] {
+        match self {
+            Series::Observables => DROPPED_COLUMNS,
+            Series::Clusters => &[],
+        }
+    }
+}
+
 /// The version of the state's layout this build writes; it reads every
 /// version up to it. 1: every column at full precision; 2: thinned
 /// segments ([`thin_csv`]) and, where the analysis reads them, cluster
@@ -172,18 +204,19 @@ pub struct Compacted {
     pub bytes_after: u64,
 }
 
-/// The `observables/` and `clusters/` segment files of every run of a state
-/// directory, in order.
-fn segment_files(state: &Path) -> Result<Vec<PathBuf>> {
+/// The segment files of every run of a state directory, in order, each
+/// with its series; every run's `run.json` is read (and refused if this
+/// build cannot read it) once.
+fn segment_files(state: &Path) -> Result<Vec<(PathBuf, Series)>> {
     let mut out = Vec::new();
     let rd = |d: &Path| std::fs::read_dir(d).map_err(|e| Error::io(d, "read", &e));
     for run in rd(state)? {
         let run = run.map_err(|e| Error::io(state, "read", &e))?.path();
-        if !run.join("run.json").is_file() {
+        if super::campaign::RunRecord::read(&run.join("run.json"))?.is_none() {
             continue;
         }
-        for sub in ["observables", "clusters"] {
-            let d = run.join(sub);
+        for series in Series::ALL {
+            let d = run.join(series.name());
             if !d.is_dir() {
                 continue;
             }
@@ -194,12 +227,12 @@ fn segment_files(state: &Path) -> Result<Vec<PathBuf>> {
                     .map(|n| n.to_string_lossy().into_owned())
                     .unwrap_or_default();
                 if n.ends_with(".csv.gz") && !n.starts_with('.') {
-                    out.push(p);
+                    out.push((p, series));
                 }
             }
         }
     }
-    out.sort();
+    out.sort_by(|a, b| a.0.cmp(&b.0));
     Ok(out)
 }
 
@@ -221,11 +254,8 @@ pub fn compact(state: &Path) -> Result<Compacted> {
     }
     let mut c = Compacted::default();
     let mut writes = Vec::new();
-    for p in segment_files(state)? {
-        if let Some(run) = p.parent().and_then(Path::parent) {
-            super::campaign::RunRecord::read(&run.join("run.json"))?;
-        }
-        let old = std::fs::read(&p).map_err(|e| Error::io(&p, "read", &e))?;
+    for (p, series) in segment_files(state)? {
+        let size = std::fs::metadata(&p).map_err(|e| Error::io(&p, "read", &e))?.len();
         let text = String::from_utf8(super::campaign::gunzip(&p)?)
             .map_err(|e| Error::input(format!("{}: not UTF-8 text: {e}", p.display())))?;
         if !text.starts_with("frame,") {
@@ -235,16 +265,11 @@ pub fn compact(state: &Path) -> Result<Compacted> {
                 text.lines().next().unwrap_or("").chars().take(20).collect::<String>()
             )));
         }
-        let drop = if p.parent().and_then(Path::file_name).is_some_and(|n| n == "clusters") {
-            &[][..]
-        } else {
-            DROPPED_COLUMNS
-        };
-        let thin = thin_csv(&text, drop);
-        c.bytes_before += old.len() as u64;
+        let thin = thin_csv(&text, series.dropped());
+        c.bytes_before += size;
         if thin == text {
             c.unchanged += 1;
-            c.bytes_after += old.len() as u64;
+            c.bytes_after += size;
             continue;
         }
         let new = super::campaign::gzip(thin.as_bytes())?;
