@@ -14,7 +14,7 @@
 //!   checkpoint (gzip), its rows of `observables.csv` as one gzip segment
 //!   per stretch (thinned: [`state`]), the rows of `clusters.csv` the same
 //!   way where the group's analysis reads them, a reduced snapshot every
-//!   [`STATE_SNAPSHOT_FRAMES`] frames, and `run.json` (sweeps done, the cap,
+//!   [`state_snapshot_frames`] frames, and `run.json` (sweeps done, the cap,
 //!   which build ran which sweep range, the state's layout).
 //!
 //! A fresh clone continues from the state alone: a run without a local
@@ -41,8 +41,21 @@ use crate::error::{Error, Result};
 use crate::run::{RunOptions, INTERRUPTED};
 use crate::sweep::{self, RunEntry};
 
-/// Frames between two snapshots the state keeps (250 τ).
+/// Frames between two snapshots the state keeps (250 τ), for every group
+/// but Fig. S1 ([`state_snapshot_frames`]).
 pub const STATE_SNAPSHOT_FRAMES: u64 = 250;
+
+/// Frames between two snapshots the state keeps for `group`'s runs. Fig.
+/// S1's 48 runs keep one every 500 τ: its criteria read no shapes, and
+/// every 250 τ they would add ~1.4 MB to the committed state
+/// (docs/REPRODUCTION.md, "The state's size"). The snapshots are outputs
+/// only, so the interval changes no trajectory.
+pub fn state_snapshot_frames(group: Group) -> u64 {
+    match group {
+        Group::FigS1 => 2 * STATE_SNAPSHOT_FRAMES,
+        _ => STATE_SNAPSHOT_FRAMES,
+    }
+}
 /// Default sweeps a run advances per turn (one chunk per run and round).
 pub const DEFAULT_CHUNK: u64 = 100_000;
 
@@ -261,7 +274,7 @@ fn setup(o: &CampaignOptions) -> Result<Campaign> {
         nshell: o.nshell,
         quiet: true,
         snapshot_frames: Some(
-            STATE_SNAPSHOT_FRAMES
+            state_snapshot_frames(group)
                 .min(o.cap.unwrap_or(default_cap(group)) / o.frame_sweeps)
                 .max(1),
         ),
@@ -435,10 +448,9 @@ fn save(c: &Campaign, base: &[Base]) -> Result<()> {
             }
         }
         rec.format = state::STATE_FORMAT;
-        // reduced snapshots every STATE_SNAPSHOT_FRAMES frames
         for f in &st.frames {
             let Some(snap) = &f.snapshot else { continue };
-            if f.frame % STATE_SNAPSHOT_FRAMES != 0 {
+            if f.frame % state_snapshot_frames(c.plan.group) != 0 {
                 continue;
             }
             let out = sd.join("snapshots").join(format!("frame_{:06}.vtu.gz", f.frame));
