@@ -125,7 +125,7 @@ fn sqrt2(x: f64x2) -> f64x2 {
         x.sqrt()
     } else {
         let [a, b] = x.to_array();
-        f64x2::new([libm::sqrt(a), libm::sqrt(b)])
+        f64x2::from_array([libm::sqrt(a), libm::sqrt(b)])
     }
 }
 
@@ -137,9 +137,9 @@ impl PairEdges {
     fn new(p: [&Vec3; 3], q: [&Vec3; 3]) -> PairEdges {
         let load = |k: usize| -> V2 {
             [
-                f64x2::new([p[k].x, q[k].x]),
-                f64x2::new([p[k].y, q[k].y]),
-                f64x2::new([p[k].z, q[k].z]),
+                f64x2::from_array([p[k].x, q[k].x]),
+                f64x2::from_array([p[k].y, q[k].y]),
+                f64x2::from_array([p[k].z, q[k].z]),
             ]
         };
         let (a, b, c) = (load(0), load(1), load(2));
@@ -419,8 +419,12 @@ impl VertexAccumulator {
         // so the bits are those of the scalar operations. One division for
         // the normal's three components: a division costs several
         // multiplications.
-        let [nlen, hlen] = sqrt2(f64x2::new([nx * nx + ny * ny + nz * nz, hx * hx + hy * hy + hz * hz])).to_array();
-        let [inv, curvature] = (f64x2::new([1.0, sigma * hlen]) / f64x2::new([nlen, area])).to_array();
+        let [nlen, hlen] = sqrt2(f64x2::from_array([
+            nx * nx + ny * ny + nz * nz,
+            hx * hx + hy * hy + hz * hz,
+        ]))
+        .to_array();
+        let [inv, curvature] = (f64x2::from_array([1.0, sigma * hlen]) / f64x2::from_array([nlen, area])).to_array();
         VertexGeom {
             area,
             curvature,

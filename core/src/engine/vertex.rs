@@ -32,9 +32,9 @@ impl<T: EnergyTerm> Engine<T> {
         let mut slots = nbpos.chunks_exact_mut(2);
         for (js, out) in (&mut pairs).zip(&mut slots) {
             let (p, q) = (mesh.pos[js[0] as usize], mesh.pos[js[1] as usize]);
-            let dx = nx - f64x2::new([p.x, q.x]);
-            let dy = ny - f64x2::new([p.y, q.y]);
-            let dz = nz - f64x2::new([p.z, q.z]);
+            let dx = nx - f64x2::from_array([p.x, q.x]);
+            let dy = ny - f64x2::from_array([p.y, q.y]);
+            let dz = nz - f64x2::from_array([p.z, q.z]);
             let d2 = dx * dx + dy * dy + dz * dz;
             // Both comparisons false for NaN, as in the scalar test.
             if (d2.simd_ge(lo) & d2.simd_le(hi)).to_bitmask() != 0b11 {
