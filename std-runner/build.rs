@@ -1,5 +1,6 @@
-//! Records the git commit of the build for `summary.json` and the snapshots
-//! (STYLE.md §4: every output names seed, crate version and git hash).
+//! Records the git commit of the build for `summary.json` and the snapshots:
+//! every output names its seed, crate version and commit, so that a result
+//! can be traced to the code that made it.
 
 use std::process::Command;
 
