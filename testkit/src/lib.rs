@@ -8,7 +8,7 @@
 //! still never depend on each other.
 
 use minicell_core::rand_core::SeedableRng;
-use minicell_core::{builder, vec3, Constraints, EnergyTerm, Engine, EngineConfig, Mesh, Vec3};
+use minicell_core::{builder, vec3, Constraints, EnergyTerm, Engine, EngineConfig, Mesh, Outcome, Vec3};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
 /// Proptest configuration: `cases` cases, failures persisted next to the
@@ -205,4 +205,46 @@ pub fn warmed_engine<T: EnergyTerm>(
     let mut e = Engine::new(mesh, terms, on_the_substrate(nshell)).expect("a valid bench scene");
     e.run(warm, rng);
     e
+}
+
+/// `moves` trials on a relaxed dipyramid (`nshell` 5) with `term` alone:
+/// three vertex moves (in index order) to one flip of a random bond, and no
+/// end-of-sweep re-sync, so a term that tracks a global quantity must follow
+/// every accepted move itself — `check_invariants` runs after each one and
+/// panics on a stale state. At the end the running sum of prices must equal
+/// the change of the term's total (relative 1e-9). Returns the engine and
+/// the number of accepted moves.
+pub fn tracked_trajectory<T: EnergyTerm>(term: T, moves: u64, seed: u64) -> (Engine<T>, u64) {
+    let mesh = relaxed_dipyramid(5, 2, seed);
+    let mut e = Engine::new(mesh, term, EngineConfig::default()).unwrap();
+    let w0 = e.terms().total(e.mesh()).unwrap();
+    let mut r = rng(seed);
+    let (n, nb) = (e.mesh().n_vertices(), e.mesh().n_bonds());
+    let mut accepted = 0;
+    for t in 0..moves {
+        let o = if t % 4 == 3 {
+            let b = minicell_core::math::uniform_index(&mut r, nb);
+            e.try_flip(b, &mut r)
+        } else {
+            let d = e.propose_displacement(&mut r);
+            e.try_vertex_move((t as usize) % n, d, &mut r)
+        };
+        if o == Outcome::Accepted {
+            accepted += 1;
+            if let Err(err) = e.check_invariants() {
+                panic!("after {accepted} accepted moves: {err}");
+            }
+        }
+    }
+    let wf = e.terms().total(e.mesh()).unwrap();
+    let diff = e.energy_sum() - (wf - w0);
+    println!(
+        "{}: {accepted} accepted, W0 {w0}, Wf {wf}, deviation {diff:e}",
+        e.terms().name()
+    );
+    assert!(
+        diff.abs() <= 1e-9 * (1.0 + wf.abs().max(w0.abs())),
+        "running sum off by {diff}"
+    );
+    (e, accepted)
 }

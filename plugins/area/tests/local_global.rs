@@ -123,58 +123,21 @@ proptest! {
     }
 }
 
-/// Trial moves and flips without the end-of-sweep re-sync: the tracked
-/// area follows the mesh (checked by `check_invariants` after every
-/// accepted move), and the running sum of prices equals the change of the
-/// total.
-fn trajectory<T: EnergyTerm + Clone>(term: T, moves: u64, seed: u64) -> (Engine<T>, u64) {
-    let mesh = relaxed_dipyramid(5, 2, seed);
-    let mut e = Engine::new(mesh, term, EngineConfig::default()).unwrap();
-    let w0 = e.terms().total(e.mesh()).unwrap();
-    let mut r = rng(seed);
-    let (n, nb) = (e.mesh().n_vertices(), e.mesh().n_bonds());
-    let mut accepted = 0;
-    for t in 0..moves {
-        let o = if t % 4 == 3 {
-            let b = minicell_core::math::uniform_index(&mut r, nb);
-            e.try_flip(b, &mut r)
-        } else {
-            let d = e.propose_displacement(&mut r);
-            e.try_vertex_move((t as usize) % n, d, &mut r)
-        };
-        if o == Outcome::Accepted {
-            accepted += 1;
-            if let Err(err) = e.check_invariants() {
-                panic!("after {accepted} accepted moves: {err}");
-            }
-        }
-    }
-    let wf = e.terms().total(e.mesh()).unwrap();
-    let diff = e.energy_sum() - (wf - w0);
-    println!(
-        "{}: {accepted} accepted, W0 {w0}, Wf {wf}, deviation {diff:e}",
-        e.terms().name()
-    );
-    assert!(
-        diff.abs() <= 1e-9 * (1.0 + wf.abs().max(w0.abs())),
-        "running sum off by {diff}"
-    );
-    (e, accepted)
-}
-
+/// The tracked area follows every accepted move of a trajectory without
+/// re-syncs (`tracked_trajectory`, from the test kit).
 #[test]
 fn tracked_area_follows_an_accepted_trajectory() {
     let mesh = relaxed_dipyramid(5, 2, 7);
     let a = mesh.total_area();
     // a target 5 % below the start: the constraint does work
-    let (e, accepted) = trajectory(AreaConstraint::new(2.0, 0.95 * a).unwrap(), 20_000, 7);
+    let (e, accepted) = tracked_trajectory(AreaConstraint::new(2.0, 0.95 * a).unwrap(), 20_000, 7);
     assert!(accepted > 5_000);
     let tracked = e.terms().area();
     let scratch = vertex_area_sum(e.mesh());
     assert!((tracked - scratch).abs() <= 1e-10 * scratch, "{tracked} vs {scratch}");
     // and the area did move towards the target
     assert!(scratch < a, "area {scratch} did not shrink from {a}");
-    let (_, accepted) = trajectory(Stretching::new(5.0, 1.2).unwrap(), 20_000, 8);
+    let (_, accepted) = tracked_trajectory(Stretching::new(5.0, 1.2).unwrap(), 20_000, 8);
     assert!(accepted > 5_000);
 }
 

@@ -124,60 +124,23 @@ proptest! {
     }
 }
 
-/// Trial moves and flips without the end-of-sweep re-sync: the tracked
-/// volume follows the mesh (checked by `check_invariants` after every
-/// accepted move), and the running sum of prices equals the change of the
-/// total.
-fn trajectory<T: EnergyTerm + Clone>(term: T, moves: u64, seed: u64) -> (Engine<T>, u64) {
-    let mesh = relaxed_dipyramid(5, 2, seed);
-    let mut e = Engine::new(mesh, term, EngineConfig::default()).unwrap();
-    let w0 = e.terms().total(e.mesh()).unwrap();
-    let mut r = rng(seed);
-    let (n, nb) = (e.mesh().n_vertices(), e.mesh().n_bonds());
-    let mut accepted = 0;
-    for t in 0..moves {
-        let o = if t % 4 == 3 {
-            let b = minicell_core::math::uniform_index(&mut r, nb);
-            e.try_flip(b, &mut r)
-        } else {
-            let d = e.propose_displacement(&mut r);
-            e.try_vertex_move((t as usize) % n, d, &mut r)
-        };
-        if o == Outcome::Accepted {
-            accepted += 1;
-            if let Err(err) = e.check_invariants() {
-                panic!("after {accepted} accepted moves: {err}");
-            }
-        }
-    }
-    let wf = e.terms().total(e.mesh()).unwrap();
-    let diff = e.energy_sum() - (wf - w0);
-    println!(
-        "{}: {accepted} accepted, W0 {w0}, Wf {wf}, deviation {diff:e}",
-        e.terms().name()
-    );
-    assert!(
-        diff.abs() <= 1e-9 * (1.0 + wf.abs().max(w0.abs())),
-        "running sum off by {diff}"
-    );
-    (e, accepted)
-}
-
+/// The tracked volume follows every accepted move of a trajectory without
+/// re-syncs (`tracked_trajectory`, from the test kit).
 #[test]
 fn tracked_volume_follows_an_accepted_trajectory() {
     let mesh = relaxed_dipyramid(5, 2, 7);
     let v = mesh.volume();
     // a target 10 % above the start: the constraint inflates the vesicle
-    let (e, accepted) = trajectory(VolumeConstraint::new(0.5, 1.1 * v).unwrap(), 20_000, 7);
+    let (e, accepted) = tracked_trajectory(VolumeConstraint::new(0.5, 1.1 * v).unwrap(), 20_000, 7);
     assert!(accepted > 5_000);
     let (tracked, scratch) = (e.terms().volume(), e.mesh().volume());
     assert!((tracked - scratch).abs() <= 1e-10 * scratch, "{tracked} vs {scratch}");
     assert!(scratch > v, "volume {scratch} did not grow from {v}");
     // the pressure's sign decides: without bending the surface crumples,
     // so compare an inflating with a deflating pressure from the same start
-    let (up, accepted) = trajectory(Pressure::new(1.0).unwrap(), 20_000, 8);
+    let (up, accepted) = tracked_trajectory(Pressure::new(1.0).unwrap(), 20_000, 8);
     assert!(accepted > 5_000);
-    let (down, _) = trajectory(Pressure::new(-1.0).unwrap(), 20_000, 8);
+    let (down, _) = tracked_trajectory(Pressure::new(-1.0).unwrap(), 20_000, 8);
     let (vu, vd) = (up.mesh().volume(), down.mesh().volume());
     assert!(vu > vd, "volume {vu} at dp = +1 is not above {vd} at dp = -1");
 }
