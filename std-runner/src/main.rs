@@ -192,7 +192,7 @@ struct CampaignArgs {
     /// For tests: the dipyramid subdivision (Fig. S1 only).
     #[arg(long, default_value_t = 17, value_name = "N")]
     nshell: usize,
-    /// Stop (as at the end of the budget) after this many rounds of one chunk per unfinished run.
+    /// Stop (as at the end of the budget) once every run has had this many turns of one chunk in this call.
     #[arg(long, value_name = "N")]
     rounds: Option<u64>,
     /// Advance only the runs of these conditions, comma-separated (e.g. along,perpendicular,none);

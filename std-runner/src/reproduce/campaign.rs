@@ -4,9 +4,10 @@
 //! A campaign has two directories:
 //!
 //! - the **work** directory (default `out/campaign/GROUP`), an ordinary
-//!   `minicell reproduce` directory whose shear runs are run in chunks, in
-//!   rounds of one chunk per unfinished run (least advanced run first), on
-//!   `--jobs` threads, until every run reaches its cap or the
+//!   `minicell reproduce` directory whose shear runs are run in turns of
+//!   one chunk, on `--jobs` threads that each take the least advanced run
+//!   no other thread holds (no thread waits for another between turns),
+//!   until every run reaches its cap or the
 //!   wall-clock `--budget` ends or a stop signal arrives (each run then
 //!   checkpoints where it is);
 //! - the **state** directory (default `data/campaign/GROUP`, meant to be
@@ -108,8 +109,8 @@ pub struct CampaignOptions {
     pub frame_sweeps: u64,
     /// Dipyramid subdivision of Fig. S1 (tests use small meshes).
     pub nshell: usize,
-    /// Stop after this many rounds (every unfinished run one chunk), as if
-    /// the budget had ended.
+    /// Stop once every run has had this many turns (one chunk each) in
+    /// this call, as if the budget had ended.
     pub rounds: Option<u64>,
     /// No per-chunk lines.
     pub quiet: bool,
@@ -396,13 +397,19 @@ fn bases(c: &Campaign) -> Result<Vec<Base>> {
 
 /// Writes what the state directory keeps of every run.
 fn save(c: &Campaign, base: &[Base]) -> Result<()> {
+    c.runs.iter().try_for_each(|r| save_run(c, base, r))
+}
+
+/// [`save`] for one run. It reads only that run's work directory and writes
+/// only its state directory, so it may run while other runs are advancing.
+fn save_run(c: &Campaign, base: &[Base], r: &RunEntry) -> Result<()> {
     let now = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(0, |d| d.as_secs());
-    for r in &c.runs {
+    {
         let dir = run_dir(c, r);
         let Ok(ck) = std::fs::read(dir.join("checkpoint")) else {
-            continue;
+            return Ok(());
         };
         let st = checkpoint::decode(&dir.join("checkpoint"), &ck)?;
         let sd = c.state.join(&r.name);
@@ -418,7 +425,7 @@ fn save(c: &Campaign, base: &[Base]) -> Result<()> {
         // one only in what ties it to this machine's work directory, and
         // rewriting it would grow the committed history for nothing.
         if rec.sweeps_done == st.engine.sweeps && sd.join("checkpoint.gz").exists() {
-            continue;
+            return Ok(());
         }
         let b = base.iter().find(|b| b.name == r.name).cloned().unwrap_or(Base {
             name: r.name.clone(),
@@ -591,7 +598,6 @@ pub fn run(o: &CampaignOptions) -> Result<(CampaignEnd, Vec<String>)> {
         lines.push(format!("restored {restored} runs from {}", c.state.display()));
     }
     let base = bases(&c)?;
-    let mut rounds = 0;
     let started = Instant::now();
     let budget_hit = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
     if let Some(b) = o.budget {
@@ -609,78 +615,97 @@ pub fn run(o: &CampaignOptions) -> Result<(CampaignEnd, Vec<String>)> {
         .build()
         .map_err(|e| Error::runtime(format!("cannot start {jobs} worker threads: {e}")))?;
     let cap = c.plan.sweeps;
-    let end = loop {
-        if INTERRUPTED.load(Ordering::SeqCst) {
-            break if budget_hit.load(Ordering::SeqCst) {
-                CampaignEnd::Budget
+    // Per run: its progress as `chunk_order` reads it, whether a thread
+    // holds it, and its turns in this call. A thread that ends a turn saves
+    // that run and takes the least advanced free run at once, so no core
+    // idles while another finishes its turn (rounds with a barrier left one
+    // of two cores idle for a quarter of the time with three runs).
+    let slots: Vec<Slot> = c
+        .runs
+        .iter()
+        .zip(&chosen)
+        .map(|(r, &on)| Slot {
+            // a run left out by `--conditions` counts as finished for this call
+            progress: if on {
+                sweeps_of(&run_dir(&c, r))
             } else {
-                CampaignEnd::Interrupted
-            };
-        }
-        // Least advanced first (ties in the group's priority order), taken
-        // from one shared queue: with a budget shorter than a round, every
-        // run still advances evenly, and the order does not depend on how
-        // the thread pool splits work (each run is independent, so it never
-        // changes a result either).
-        // A run left out by `--conditions` counts as finished for this call.
-        let progress: Vec<Option<(u64, bool)>> = c
-            .runs
-            .iter()
-            .zip(&chosen)
-            .map(|(r, &on)| {
-                if on {
-                    sweeps_of(&run_dir(&c, r))
-                } else {
-                    Some((0, true))
-                }
-            })
-            .collect();
-        let todo: Vec<(u64, usize, &RunEntry)> = chunk_order(&progress)
-            .into_iter()
-            .map(|k| (progress[k].map_or(0, |x| x.0), k, &c.runs[k]))
-            .collect();
-        if todo.is_empty() {
-            break CampaignEnd::Finished;
-        }
-        let next = std::sync::atomic::AtomicUsize::new(0);
-        let worker = || -> Result<()> {
-            loop {
-                let Some(&(done, _, r)) = todo.get(next.fetch_add(1, Ordering::SeqCst)) else {
-                    return Ok(());
-                };
-                if INTERRUPTED.load(Ordering::SeqCst) {
-                    return Ok(());
-                }
-                let t = Instant::now();
-                let opts = RunOptions {
-                    stop_after: Some(turn_end(done, o.chunk, cap)),
-                    quiet: true,
-                    ..RunOptions::default()
-                };
-                sweep::run_one(&shear::shear_dir(&c.plan), r, &opts)
-                    .map_err(|e| Error::runtime(format!("{}: {e}", r.name)))?;
-                if !o.quiet {
-                    let now = sweeps_of(&run_dir(&c, r)).map_or(0, |x| x.0);
-                    let secs = t.elapsed().as_secs_f64();
-                    let rate = if secs > 0.0 { (now - done) as f64 / secs } else { 0.0 };
-                    eprintln!(
-                        "minicell campaign {}: {} at {now} / {cap} sweeps ({rate:.0} sweeps/s, {:.0} s into this call)",
-                        c.plan.group.name(),
-                        r.name,
-                        started.elapsed().as_secs_f64()
-                    );
-                }
+                Some((0, true))
+            },
+            busy: false,
+            turns: 0,
+        })
+        .collect();
+    let sched = std::sync::Mutex::new(slots);
+    let failed = std::sync::atomic::AtomicBool::new(false);
+    let save_lock = std::sync::Mutex::new(());
+    let worker = || -> Result<()> {
+        loop {
+            if INTERRUPTED.load(Ordering::SeqCst) || failed.load(Ordering::SeqCst) {
+                return Ok(());
             }
-        };
-        let results: Vec<Result<()>> = pool.install(|| (0..jobs).into_par_iter().map(|_| worker()).collect());
-        if let Some(e) = results.into_iter().find_map(|r| r.err()) {
-            return Err(e);
+            let (k, done) = {
+                let mut sl = sched.lock().expect("campaign scheduler");
+                let Some(k) = next_run(&sl, o.rounds) else {
+                    // every unfinished run is held by another thread (or out
+                    // of turns): the set only shrinks, so this thread is done
+                    return Ok(());
+                };
+                sl[k].busy = true;
+                sl[k].turns += 1;
+                (k, sl[k].progress.map_or(0, |x| x.0))
+            };
+            let r = &c.runs[k];
+            let t = Instant::now();
+            let opts = RunOptions {
+                stop_after: Some(turn_end(done, o.chunk, cap)),
+                quiet: true,
+                ..RunOptions::default()
+            };
+            let turn = sweep::run_one(&shear::shear_dir(&c.plan), r, &opts)
+                .map_err(|e| Error::runtime(format!("{}: {e}", r.name)))
+                .and_then(|_| {
+                    let _g = save_lock.lock().expect("campaign save lock");
+                    save_run(&c, &base, r)
+                });
+            if let Err(e) = turn {
+                failed.store(true, Ordering::SeqCst);
+                return Err(e);
+            }
+            let now = sweeps_of(&run_dir(&c, r));
+            {
+                let mut sl = sched.lock().expect("campaign scheduler");
+                sl[k].progress = now;
+                sl[k].busy = false;
+            }
+            if !o.quiet {
+                let now = now.map_or(0, |x| x.0);
+                let secs = t.elapsed().as_secs_f64();
+                let rate = if secs > 0.0 { (now - done) as f64 / secs } else { 0.0 };
+                eprintln!(
+                    "minicell campaign {}: {} at {now} / {cap} sweeps ({rate:.0} sweeps/s, {:.0} s into this call)",
+                    c.plan.group.name(),
+                    r.name,
+                    started.elapsed().as_secs_f64()
+                );
+            }
         }
-        save(&c, &base)?;
-        rounds += 1;
-        if o.rounds.is_some_and(|n| rounds >= n) {
-            break CampaignEnd::Budget;
-        }
+    };
+    let results: Vec<Result<()>> = pool.install(|| (0..jobs).into_par_iter().map(|_| worker()).collect());
+    if let Some(e) = results.into_iter().find_map(|r| r.err()) {
+        return Err(e);
+    }
+    let all_done = sched
+        .into_inner()
+        .expect("campaign scheduler")
+        .iter()
+        .all(|s| s.progress.is_some_and(|p| p.1));
+    let end = if INTERRUPTED.load(Ordering::SeqCst) && !budget_hit.load(Ordering::SeqCst) {
+        CampaignEnd::Interrupted
+    } else if all_done {
+        CampaignEnd::Finished
+    } else {
+        // the budget ended, or every run used its `--rounds` turns
+        CampaignEnd::Budget
     };
     save(&c, &base)?;
     lines.push(status_table(&c)?);
@@ -699,7 +724,7 @@ fn turn_end(done: u64, chunk: u64, cap: u64) -> u64 {
         .min(cap)
 }
 
-/// The order in which a round runs the unfinished runs, given each run's
+/// The unfinished runs in the order threads take them, given each run's
 /// `(sweeps done, finished)` (None: not started): least advanced first, ties
 /// in list (priority) order.
 fn chunk_order(progress: &[Option<(u64, bool)>]) -> Vec<usize> {
@@ -713,6 +738,34 @@ fn chunk_order(progress: &[Option<(u64, bool)>]) -> Vec<usize> {
         .collect();
     k.sort_unstable();
     k.into_iter().map(|(_, k)| k).collect()
+}
+
+/// One run as the scheduler of [`run`] sees it.
+struct Slot {
+    /// `(sweeps done, finished)` in the work directory (None: not started).
+    progress: Option<(u64, bool)>,
+    /// A thread is running its turn.
+    busy: bool,
+    /// Turns taken in this call.
+    turns: u64,
+}
+
+/// The run a free thread takes next: the least advanced one (ties in
+/// priority order) that is unfinished, held by no thread and, with
+/// `--rounds`, has turns left.
+fn next_run(slots: &[Slot], rounds: Option<u64>) -> Option<usize> {
+    let p: Vec<Option<(u64, bool)>> = slots
+        .iter()
+        .map(|s| {
+            let out = s.busy || rounds.is_some_and(|n| s.turns >= n);
+            if out {
+                Some((0, true))
+            } else {
+                s.progress
+            }
+        })
+        .collect();
+    chunk_order(&p).first().copied()
 }
 
 /// Sweeps done / cap per run, as a Markdown table (from the state).
@@ -850,6 +903,28 @@ mod tests {
         ];
         assert_eq!(chunk_order(&p), vec![2, 1, 4, 0]);
         assert!(chunk_order(&[Some((1, true))]).is_empty());
+    }
+
+    #[test]
+    fn a_free_thread_takes_the_least_advanced_run_no_other_thread_holds() {
+        let slot = |progress, busy, turns| Slot { progress, busy, turns };
+        let mut s = vec![
+            slot(Some((500, false)), false, 0),
+            slot(Some((300, false)), true, 1),
+            slot(None, false, 0),
+            slot(Some((900, true)), false, 0),
+        ];
+        assert_eq!(next_run(&s, None), Some(2));
+        s[2].busy = true;
+        // the held run at 300 is skipped, the finished one never taken
+        assert_eq!(next_run(&s, None), Some(0));
+        s[0].busy = true;
+        assert_eq!(next_run(&s, None), None);
+        // with `--rounds 1` a run that had its turn waits for the next call
+        s[1].busy = false;
+        assert_eq!(next_run(&s, None), Some(1));
+        assert_eq!(next_run(&s, Some(1)), None);
+        assert_eq!(next_run(&s, Some(2)), Some(1));
     }
 
     #[test]
