@@ -1,7 +1,8 @@
 //! # minicell-testkit
 //!
 //! Test support shared by the plugin crates' integration tests: random valid
-//! meshes, applying a priced move to a copy, the local-vs-global tolerance;
+//! meshes, applying a priced move to a copy, the local-vs-global tolerance,
+//! the check that a term's tracked total follows an accepted trajectory;
 //! and the engine set-up the criterion benches of the facade and the scene
 //! crate share.
 //! It depends on `minicell-core` only and is a dev-dependency, so plugins

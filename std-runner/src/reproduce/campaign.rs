@@ -395,103 +395,100 @@ fn bases(c: &Campaign) -> Result<Vec<Base>> {
         .collect()
 }
 
-/// Writes what the state directory keeps of every run.
-fn save(c: &Campaign, base: &[Base]) -> Result<()> {
-    c.runs.iter().try_for_each(|r| save_run(c, base, r))
-}
-
-/// [`save`] for one run. It reads only that run's work directory and writes
-/// only its state directory, so it may run while other runs are advancing.
-fn save_run(c: &Campaign, base: &[Base], r: &RunEntry) -> Result<()> {
+/// Writes what the state directory keeps of run `r`, and returns the run's
+/// `(sweeps done, finished)` as its checkpoint says (None: not started), so
+/// the caller need not read it again ([`sweeps_of`]). It reads only that
+/// run's work directory and writes only its state directory, so it may run
+/// while other runs are advancing.
+fn save_run(c: &Campaign, base: &[Base], r: &RunEntry) -> Result<Option<(u64, bool)>> {
     let now = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(0, |d| d.as_secs());
-    {
-        let dir = run_dir(c, r);
-        let Ok(ck) = std::fs::read(dir.join("checkpoint")) else {
-            return Ok(());
-        };
-        let st = checkpoint::decode(&dir.join("checkpoint"), &ck)?;
-        let sd = c.state.join(&r.name);
-        std::fs::create_dir_all(sd.join("observables")).map_err(|e| Error::io(&sd, "create", &e))?;
-        let rp = sd.join("run.json");
-        let mut rec = RunRecord::read(&rp)?.unwrap_or_else(|| RunRecord {
-            name: r.name.clone(),
-            cap: c.plan.sweeps,
-            ..RunRecord::default()
-        });
-        // A run that has not advanced since its last save keeps its saved
-        // files byte for byte: its local checkpoint differs from the saved
-        // one only in what ties it to this machine's work directory, and
-        // rewriting it would grow the committed history for nothing.
-        if rec.sweeps_done == st.engine.sweeps && sd.join("checkpoint.gz").exists() {
-            return Ok(());
-        }
-        let b = base.iter().find(|b| b.name == r.name).cloned().unwrap_or(Base {
-            name: r.name.clone(),
-            saved_sweep: None,
-            segments: 0,
-        });
-        // the rows of this call, rewritten as one segment at every save
-        let series_csv =
-            |series: Series| std::fs::read_to_string(dir.join(format!("{}.csv", series.name()))).unwrap_or_default();
-        let write_segment = |series: Series, seg: &str, k: u32| -> Result<()> {
-            let d = sd.join(series.name());
-            std::fs::create_dir_all(&d).map_err(|e| Error::io(&d, "create", &e))?;
-            let name = d.join(format!("{k:04}.csv.gz"));
-            checkpoint::write_atomic(&name, &gzip(state::thin_csv(seg, series.dropped()).as_bytes())?)
-        };
-        let (seg, last) = rows_after(&series_csv(Series::Observables), b.saved_sweep);
-        if let Some(seg) = seg {
-            rec.segments = b.segments + 1;
-            write_segment(Series::Observables, &seg, rec.segments)?;
-            rec.saved_sweep = last;
-            if analysis::reads_clusters(c.plan.group, condition_of(r)) {
-                let csv = series_csv(Series::Clusters);
-                let seg = rows_after(&csv, b.saved_sweep)
-                    .0
-                    .unwrap_or_else(|| csv.lines().next().unwrap_or("").into());
-                write_segment(Series::Clusters, &seg, rec.segments)?;
-            }
-        }
-        rec.format = state::STATE_FORMAT;
-        for f in &st.frames {
-            let Some(snap) = &f.snapshot else { continue };
-            if f.frame % state_snapshot_frames(c.plan.group) != 0 {
-                continue;
-            }
-            let out = sd.join("snapshots").join(format!("frame_{:06}.vtu.gz", f.frame));
-            if out.exists() {
-                continue;
-            }
-            let Ok(d) = crate::vtu::read(&dir.join(snap)) else {
-                continue;
-            };
-            std::fs::create_dir_all(sd.join("snapshots")).map_err(|e| Error::io(&sd, "create", &e))?;
-            checkpoint::write_atomic(&out, &gzip(reduced_vtu(&d, f.sweep).as_bytes())?)?;
-        }
-        checkpoint::write_atomic(&sd.join("checkpoint.gz"), &gzip(&ck)?)?;
-        let from = rec.stretches.last().map_or(0, |s| s.to_sweep);
-        if st.engine.sweeps > from {
-            match rec.stretches.last_mut() {
-                Some(s) if s.git == crate::GIT_HASH => {
-                    s.to_sweep = st.engine.sweeps;
-                    s.saved_at = now;
-                }
-                _ => rec.stretches.push(Stretch {
-                    git: crate::GIT_HASH.into(),
-                    from_sweep: from,
-                    to_sweep: st.engine.sweeps,
-                    saved_at: now,
-                }),
-            }
-        }
-        rec.sweeps_done = st.engine.sweeps;
-        rec.status = if st.finished { "finished" } else { "running" }.into();
-        let json = serde_json::to_string_pretty(&rec).map_err(|e| Error::runtime(format!("run.json: {e}")))?;
-        checkpoint::write_atomic(&rp, json.as_bytes())?;
+    let dir = run_dir(c, r);
+    let Ok(ck) = std::fs::read(dir.join("checkpoint")) else {
+        return Ok(None);
+    };
+    let st = checkpoint::decode(&dir.join("checkpoint"), &ck)?;
+    let sd = c.state.join(&r.name);
+    std::fs::create_dir_all(sd.join("observables")).map_err(|e| Error::io(&sd, "create", &e))?;
+    let rp = sd.join("run.json");
+    let mut rec = RunRecord::read(&rp)?.unwrap_or_else(|| RunRecord {
+        name: r.name.clone(),
+        cap: c.plan.sweeps,
+        ..RunRecord::default()
+    });
+    // A run that has not advanced since its last save keeps its saved
+    // files byte for byte: its local checkpoint differs from the saved
+    // one only in what ties it to this machine's work directory, and
+    // rewriting it would grow the committed history for nothing.
+    let progress = Some((st.engine.sweeps, st.finished));
+    if rec.sweeps_done == st.engine.sweeps && sd.join("checkpoint.gz").exists() {
+        return Ok(progress);
     }
-    Ok(())
+    let b = base.iter().find(|b| b.name == r.name).cloned().unwrap_or(Base {
+        name: r.name.clone(),
+        saved_sweep: None,
+        segments: 0,
+    });
+    // the rows of this call, rewritten as one segment at every save
+    let series_csv =
+        |series: Series| std::fs::read_to_string(dir.join(format!("{}.csv", series.name()))).unwrap_or_default();
+    let write_segment = |series: Series, seg: &str, k: u32| -> Result<()> {
+        let d = sd.join(series.name());
+        std::fs::create_dir_all(&d).map_err(|e| Error::io(&d, "create", &e))?;
+        let name = d.join(format!("{k:04}.csv.gz"));
+        checkpoint::write_atomic(&name, &gzip(state::thin_csv(seg, series.dropped()).as_bytes())?)
+    };
+    let (seg, last) = rows_after(&series_csv(Series::Observables), b.saved_sweep);
+    if let Some(seg) = seg {
+        rec.segments = b.segments + 1;
+        write_segment(Series::Observables, &seg, rec.segments)?;
+        rec.saved_sweep = last;
+        if analysis::reads_clusters(c.plan.group, condition_of(r)) {
+            let csv = series_csv(Series::Clusters);
+            let seg = rows_after(&csv, b.saved_sweep)
+                .0
+                .unwrap_or_else(|| csv.lines().next().unwrap_or("").into());
+            write_segment(Series::Clusters, &seg, rec.segments)?;
+        }
+    }
+    rec.format = state::STATE_FORMAT;
+    for f in &st.frames {
+        let Some(snap) = &f.snapshot else { continue };
+        if f.frame % state_snapshot_frames(c.plan.group) != 0 {
+            continue;
+        }
+        let out = sd.join("snapshots").join(format!("frame_{:06}.vtu.gz", f.frame));
+        if out.exists() {
+            continue;
+        }
+        let Ok(d) = crate::vtu::read(&dir.join(snap)) else {
+            continue;
+        };
+        std::fs::create_dir_all(sd.join("snapshots")).map_err(|e| Error::io(&sd, "create", &e))?;
+        checkpoint::write_atomic(&out, &gzip(reduced_vtu(&d, f.sweep).as_bytes())?)?;
+    }
+    checkpoint::write_atomic(&sd.join("checkpoint.gz"), &gzip(&ck)?)?;
+    let from = rec.stretches.last().map_or(0, |s| s.to_sweep);
+    if st.engine.sweeps > from {
+        match rec.stretches.last_mut() {
+            Some(s) if s.git == crate::GIT_HASH => {
+                s.to_sweep = st.engine.sweeps;
+                s.saved_at = now;
+            }
+            _ => rec.stretches.push(Stretch {
+                git: crate::GIT_HASH.into(),
+                from_sweep: from,
+                to_sweep: st.engine.sweeps,
+                saved_at: now,
+            }),
+        }
+    }
+    rec.sweeps_done = st.engine.sweeps;
+    rec.status = if st.finished { "finished" } else { "running" }.into();
+    let json = serde_json::to_string_pretty(&rec).map_err(|e| Error::runtime(format!("run.json: {e}")))?;
+    checkpoint::write_atomic(&rp, json.as_bytes())?;
+    Ok(progress)
 }
 
 /// The rows of a CSV text (header first) whose `sweep` is after `saved`
@@ -573,8 +570,8 @@ pub enum CampaignEnd {
 }
 
 /// Runs (or continues) the campaign until every run is at its cap, the
-/// budget ends or a signal arrives; saves the state at the end (and after
-/// every round, so that a killed process loses at most one round).
+/// budget ends or a signal arrives; saves a run's state after each of its
+/// turns, so that a killed process loses at most the turns in progress.
 pub fn run(o: &CampaignOptions) -> Result<(CampaignEnd, Vec<String>)> {
     check_conditions(Group::from_name(&o.group)?, o.conditions.as_deref())?;
     let c = setup(o)?;
@@ -637,7 +634,6 @@ pub fn run(o: &CampaignOptions) -> Result<(CampaignEnd, Vec<String>)> {
         .collect();
     let sched = std::sync::Mutex::new(slots);
     let failed = std::sync::atomic::AtomicBool::new(false);
-    let save_lock = std::sync::Mutex::new(());
     let worker = || -> Result<()> {
         loop {
             if INTERRUPTED.load(Ordering::SeqCst) || failed.load(Ordering::SeqCst) {
@@ -663,15 +659,14 @@ pub fn run(o: &CampaignOptions) -> Result<(CampaignEnd, Vec<String>)> {
             };
             let turn = sweep::run_one(&shear::shear_dir(&c.plan), r, &opts)
                 .map_err(|e| Error::runtime(format!("{}: {e}", r.name)))
-                .and_then(|_| {
-                    let _g = save_lock.lock().expect("campaign save lock");
-                    save_run(&c, &base, r)
-                });
-            if let Err(e) = turn {
-                failed.store(true, Ordering::SeqCst);
-                return Err(e);
-            }
-            let now = sweeps_of(&run_dir(&c, r));
+                .and_then(|_| save_run(&c, &base, r));
+            let now = match turn {
+                Ok(now) => now,
+                Err(e) => {
+                    failed.store(true, Ordering::SeqCst);
+                    return Err(e);
+                }
+            };
             {
                 let mut sl = sched.lock().expect("campaign scheduler");
                 sl[k].progress = now;
@@ -707,7 +702,6 @@ pub fn run(o: &CampaignOptions) -> Result<(CampaignEnd, Vec<String>)> {
         // the budget ended, or every run used its `--rounds` turns
         CampaignEnd::Budget
     };
-    save(&c, &base)?;
     lines.push(status_table(&c)?);
     Ok((end, lines))
 }
