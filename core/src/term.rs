@@ -413,81 +413,53 @@ impl<T: EnergyTerm + ?Sized> EnergyTerm for &T {
     }
 }
 
-impl<T: EnergyTerm + ?Sized> EnergyTerm for &mut T {
-    fn name(&self) -> &'static str {
-        (**self).name()
-    }
-    fn requirements(&self) -> Requirements {
-        (**self).requirements()
-    }
-    #[inline]
-    fn vertex_move(&self, mesh: &Mesh, mv: &VertexMove<'_>) -> Delta {
-        (**self).vertex_move(mesh, mv)
-    }
-    #[inline]
-    fn bond_flip(&self, mesh: &Mesh, flip: &BondFlip<'_>) -> Delta {
-        (**self).bond_flip(mesh, flip)
-    }
-    #[inline]
-    fn protein_exchange(&self, mesh: &Mesh, ex: &ProteinExchange) -> Delta {
-        (**self).protein_exchange(mesh, ex)
-    }
-    fn total(&self, mesh: &Mesh) -> Option<f64> {
-        (**self).total(mesh)
-    }
-    fn for_each_total(&self, mesh: &Mesh, f: &mut dyn FnMut(&'static str, f64)) {
-        (**self).for_each_total(mesh, f)
-    }
-    #[inline]
-    fn commit(&mut self, mesh: &Mesh, change: &Change<'_>) {
-        (**self).commit(mesh, change)
-    }
-    #[inline]
-    fn sync(&mut self, mesh: &Mesh) {
-        (**self).sync(mesh)
-    }
-    fn state_deviation(&self, mesh: &Mesh) -> f64 {
-        (**self).state_deviation(mesh)
-    }
+/// Forwards every method of [`EnergyTerm`] through a pointer that owns or
+/// uniquely borrows the term, so that it keeps and updates its incremental
+/// state: `&mut T` and `Box<T>`. One body for both, so that a method added
+/// to the trait cannot be forwarded by one and forgotten by the other.
+macro_rules! forward_owning_pointer {
+    ($($ptr:ty),*) => {$(
+        impl<T: EnergyTerm + ?Sized> EnergyTerm for $ptr {
+            fn name(&self) -> &'static str {
+                (**self).name()
+            }
+            fn requirements(&self) -> Requirements {
+                (**self).requirements()
+            }
+            #[inline]
+            fn vertex_move(&self, mesh: &Mesh, mv: &VertexMove<'_>) -> Delta {
+                (**self).vertex_move(mesh, mv)
+            }
+            #[inline]
+            fn bond_flip(&self, mesh: &Mesh, flip: &BondFlip<'_>) -> Delta {
+                (**self).bond_flip(mesh, flip)
+            }
+            #[inline]
+            fn protein_exchange(&self, mesh: &Mesh, ex: &ProteinExchange) -> Delta {
+                (**self).protein_exchange(mesh, ex)
+            }
+            fn total(&self, mesh: &Mesh) -> Option<f64> {
+                (**self).total(mesh)
+            }
+            fn for_each_total(&self, mesh: &Mesh, f: &mut dyn FnMut(&'static str, f64)) {
+                (**self).for_each_total(mesh, f)
+            }
+            #[inline]
+            fn commit(&mut self, mesh: &Mesh, change: &Change<'_>) {
+                (**self).commit(mesh, change)
+            }
+            #[inline]
+            fn sync(&mut self, mesh: &Mesh) {
+                (**self).sync(mesh)
+            }
+            fn state_deviation(&self, mesh: &Mesh) -> f64 {
+                (**self).state_deviation(mesh)
+            }
+        }
+    )*};
 }
 
-impl<T: EnergyTerm + ?Sized> EnergyTerm for alloc::boxed::Box<T> {
-    fn name(&self) -> &'static str {
-        (**self).name()
-    }
-    fn requirements(&self) -> Requirements {
-        (**self).requirements()
-    }
-    #[inline]
-    fn vertex_move(&self, mesh: &Mesh, mv: &VertexMove<'_>) -> Delta {
-        (**self).vertex_move(mesh, mv)
-    }
-    #[inline]
-    fn bond_flip(&self, mesh: &Mesh, flip: &BondFlip<'_>) -> Delta {
-        (**self).bond_flip(mesh, flip)
-    }
-    #[inline]
-    fn protein_exchange(&self, mesh: &Mesh, ex: &ProteinExchange) -> Delta {
-        (**self).protein_exchange(mesh, ex)
-    }
-    fn total(&self, mesh: &Mesh) -> Option<f64> {
-        (**self).total(mesh)
-    }
-    fn for_each_total(&self, mesh: &Mesh, f: &mut dyn FnMut(&'static str, f64)) {
-        (**self).for_each_total(mesh, f)
-    }
-    #[inline]
-    fn commit(&mut self, mesh: &Mesh, change: &Change<'_>) {
-        (**self).commit(mesh, change)
-    }
-    #[inline]
-    fn sync(&mut self, mesh: &Mesh) {
-        (**self).sync(mesh)
-    }
-    fn state_deviation(&self, mesh: &Mesh) -> f64 {
-        (**self).state_deviation(mesh)
-    }
-}
+forward_owning_pointer!(&mut T, alloc::boxed::Box<T>);
 
 /// An absent term (`None`) needs nothing and prices everything at zero.
 impl<T: EnergyTerm> EnergyTerm for Option<T> {

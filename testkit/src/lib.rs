@@ -2,14 +2,18 @@
 //!
 //! Test support shared by the plugin crates' integration tests: random valid
 //! meshes, applying a priced move to a copy, the local-vs-global tolerance,
-//! the check that a term's tracked total follows an accepted trajectory;
+//! the check that a term's tracked total follows an accepted trajectory
+//! and the planted fault of a term whose commit is cut off;
 //! and the engine set-up the criterion benches of the facade and the scene
 //! crate share.
 //! It depends on `minicell-core` only and is a dev-dependency, so plugins
 //! still never depend on each other.
 
 use minicell_core::rand_core::SeedableRng;
-use minicell_core::{builder, vec3, Constraints, EnergyTerm, Engine, EngineConfig, Mesh, Outcome, Vec3};
+use minicell_core::{
+    builder, vec3, BondFlip, Change, Constraints, Delta, EnergyTerm, Engine, EngineConfig, InvariantError, Mesh,
+    Outcome, ProteinExchange, Requirements, Vec3, VertexMove,
+};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
 /// Proptest configuration: `cases` cases, failures persisted next to the
@@ -248,4 +252,65 @@ pub fn tracked_trajectory<T: EnergyTerm>(term: T, moves: u64, seed: u64) -> (Eng
         "running sum off by {diff}"
     );
     (e, accepted)
+}
+
+/// A term with its commit hook cut off (a planted fault): it prices like the
+/// wrapped term, but its incremental state never follows an accepted move,
+/// so a term that tracks a global quantity prices from a stale value.
+/// Everything else, the end-of-sweep re-sync included, is forwarded.
+#[derive(Clone)]
+pub struct WithoutCommit<T>(pub T);
+
+impl<T: EnergyTerm> EnergyTerm for WithoutCommit<T> {
+    fn name(&self) -> &'static str {
+        self.0.name()
+    }
+    fn requirements(&self) -> Requirements {
+        self.0.requirements()
+    }
+    fn vertex_move(&self, mesh: &Mesh, mv: &VertexMove<'_>) -> Delta {
+        self.0.vertex_move(mesh, mv)
+    }
+    fn bond_flip(&self, mesh: &Mesh, flip: &BondFlip<'_>) -> Delta {
+        self.0.bond_flip(mesh, flip)
+    }
+    fn protein_exchange(&self, mesh: &Mesh, ex: &ProteinExchange) -> Delta {
+        self.0.protein_exchange(mesh, ex)
+    }
+    fn total(&self, mesh: &Mesh) -> Option<f64> {
+        self.0.total(mesh)
+    }
+    fn commit(&mut self, _mesh: &Mesh, _change: &Change<'_>) {}
+    fn sync(&mut self, mesh: &Mesh) {
+        self.0.sync(mesh)
+    }
+    fn state_deviation(&self, mesh: &Mesh) -> f64 {
+        self.0.state_deviation(mesh)
+    }
+}
+
+/// Negative control for a stateful term: `make` builds it for a relaxed
+/// dipyramid (`nshell` 4); wrapped in [`WithoutCommit`], the first accepted
+/// vertex move must leave a stale state that `check_invariants` reports
+/// (relative deviation above 1e-9), and one sweep (whose end re-syncs the
+/// terms) must repair it. `what` names the tracked quantity in the failure
+/// message.
+pub fn assert_missing_commit_is_caught<T: EnergyTerm>(make: impl FnOnce(&Mesh) -> T, what: &str) {
+    let mesh = relaxed_dipyramid(4, 1, 3);
+    let term = WithoutCommit(make(&mesh));
+    let mut e = Engine::new(mesh, term, EngineConfig::default()).unwrap();
+    let mut r = rng(3);
+    let mut i = 0;
+    while e.try_vertex_move(i, e.propose_displacement(&mut r), &mut r) != Outcome::Accepted {
+        i += 1;
+    }
+    match e.check_invariants() {
+        Err(InvariantError::StaleTermState { deviation }) => {
+            println!("stale {what} caught, relative deviation {deviation:e}");
+            assert!(deviation > 1e-9);
+        }
+        other => panic!("a stale {what} was not caught: {other:?}"),
+    }
+    e.sweep(&mut r);
+    e.check_invariants().unwrap();
 }

@@ -12,10 +12,7 @@ use minicell_testkit as common;
 
 use common::*;
 use minicell_area::{vertex_area_sum, AreaConstraint, Stretching};
-use minicell_core::{
-    vec3, BondFlip, Change, Delta, EnergyTerm, Engine, EngineConfig, InvariantError, Mesh, Outcome, Requirements,
-    VertexMove,
-};
+use minicell_core::{vec3, Delta, EnergyTerm, Engine, EngineConfig, Mesh};
 use proptest::prelude::*;
 
 #[derive(Clone, Debug)]
@@ -141,58 +138,10 @@ fn tracked_area_follows_an_accepted_trajectory() {
     assert!(accepted > 5_000);
 }
 
-/// The constraint with its commit hook cut off (a planted fault): it
-/// prices from a stale area.
-#[derive(Clone)]
-struct NoCommit(AreaConstraint);
-
-impl EnergyTerm for NoCommit {
-    fn requirements(&self) -> Requirements {
-        self.0.requirements()
-    }
-    fn vertex_move(&self, mesh: &Mesh, mv: &VertexMove<'_>) -> Delta {
-        self.0.vertex_move(mesh, mv)
-    }
-    fn bond_flip(&self, mesh: &Mesh, flip: &BondFlip<'_>) -> Delta {
-        self.0.bond_flip(mesh, flip)
-    }
-    fn total(&self, mesh: &Mesh) -> Option<f64> {
-        self.0.total(mesh)
-    }
-    fn commit(&mut self, _mesh: &Mesh, _change: &Change<'_>) {}
-    fn sync(&mut self, mesh: &Mesh) {
-        self.0.sync(mesh)
-    }
-    fn state_deviation(&self, mesh: &Mesh) -> f64 {
-        self.0.state_deviation(mesh)
-    }
-}
-
-/// Negative control: without the commit, `check_invariants` reports the
-/// stale state after the first accepted move, and the end-of-sweep re-sync
+/// Negative control: with the commit cut off, `check_invariants` reports the
+/// stale area after the first accepted move, and the end-of-sweep re-sync
 /// repairs it.
 #[test]
 fn a_missing_commit_is_caught_by_check_invariants() {
-    let mesh = relaxed_dipyramid(4, 1, 3);
-    let a = mesh.total_area();
-    let mut e = Engine::new(
-        mesh,
-        NoCommit(AreaConstraint::new(1.0, a).unwrap()),
-        EngineConfig::default(),
-    )
-    .unwrap();
-    let mut r = rng(3);
-    let mut i = 0;
-    while e.try_vertex_move(i, e.propose_displacement(&mut r), &mut r) != Outcome::Accepted {
-        i += 1;
-    }
-    match e.check_invariants() {
-        Err(InvariantError::StaleTermState { deviation }) => {
-            println!("stale state caught, relative deviation {deviation:e}");
-            assert!(deviation > 1e-9);
-        }
-        other => panic!("a stale area was not caught: {other:?}"),
-    }
-    e.sweep(&mut r);
-    e.check_invariants().unwrap();
+    assert_missing_commit_is_caught(|m: &Mesh| AreaConstraint::new(1.0, m.total_area()).unwrap(), "area");
 }

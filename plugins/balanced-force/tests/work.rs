@@ -16,9 +16,7 @@ use minicell_testkit as common;
 
 use common::*;
 use minicell_balanced_force::{protein_normal_sum_z, BalancedActiveForce, NormalTiming};
-use minicell_core::{
-    vec3, Change, Delta, EnergyTerm, Engine, EngineConfig, InvariantError, Mesh, Outcome, Requirements, VertexMove,
-};
+use minicell_core::{vec3, EnergyTerm, Engine, EngineConfig, InvariantError, Outcome};
 use proptest::prelude::*;
 
 proptest! {
@@ -95,28 +93,11 @@ fn tracked_normal_sum_follows_an_accepted_trajectory() {
     assert!(accepted > 5_000);
 }
 
-/// The term with its commit hook cut off (a planted fault).
-struct NoCommit(BalancedActiveForce);
-
-impl EnergyTerm for NoCommit {
-    fn requirements(&self) -> Requirements {
-        self.0.requirements()
-    }
-    fn vertex_move(&self, mesh: &Mesh, mv: &VertexMove<'_>) -> Delta {
-        self.0.vertex_move(mesh, mv)
-    }
-    fn commit(&mut self, _mesh: &Mesh, _change: &Change<'_>) {}
-    fn sync(&mut self, mesh: &Mesh) {
-        self.0.sync(mesh)
-    }
-    fn state_deviation(&self, mesh: &Mesh) -> f64 {
-        self.0.state_deviation(mesh)
-    }
-}
-
+/// With its commit cut off (the planted fault of the test kit), the term
+/// keeps a stale normal sum, which `check_invariants` catches.
 #[test]
 fn a_missing_commit_is_caught_by_check_invariants() {
-    match trajectory(NoCommit(BalancedActiveForce::new(3.0).unwrap()), 20_000, 5) {
+    match trajectory(WithoutCommit(BalancedActiveForce::new(3.0).unwrap()), 20_000, 5) {
         Err((accepted, InvariantError::StaleTermState { deviation })) => {
             println!("stale normal sum caught after {accepted} accepted moves, deviation {deviation:e}");
         }
