@@ -179,6 +179,10 @@ fn a_campaign_continued_from_its_committed_state_equals_an_uninterrupted_one() {
         assert_eq!(rec["sweeps_done"], 300);
         assert_eq!(rec["status"], "finished");
         assert_eq!(rec["segments"], 2, "{run}: one segment per stretch");
+        // both calls ran this build: one stretch, its time the sum of both
+        let st = rec["stretches"].as_array().unwrap();
+        assert_eq!(st.len(), 1, "{run}: {st:?}");
+        assert!(st[0]["run_seconds"].as_f64().is_some_and(|t| t > 0.0), "{run}: {st:?}");
         assert!(sb.join(run).join("snapshots/frame_000000.vtu.gz").exists());
     }
     // the stale work directory does not win over the newer state: its runs
@@ -191,7 +195,19 @@ fn a_campaign_continued_from_its_committed_state_equals_an_uninterrupted_one() {
     // the analysis from the state alone
     let o = ok(&strs(&polar_campaign(&wc, &sb, "300", &["--stage", "analyze"])));
     assert!(wc.join("from-state/verdict.json").exists(), "{}", stderr_of(&o));
-    assert!(wc.join("from-state/report.md").exists());
+    // with every stretch timed the report states the runs' time, no caveat
+    let report = fs::read_to_string(wc.join("from-state/report.md")).unwrap();
+    let time = report.lines().find(|l| l.starts_with("Time:")).unwrap();
+    let core_s: f64 = time
+        .split("shear runs ")
+        .nth(1)
+        .unwrap()
+        .split(' ')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!(core_s >= 0.0 && !time.contains("kept their time"), "{time}");
     // the uninterrupted campaign's work directory holds every row at full
     // precision: its analysis gives the same verdicts as the thinned state's
     let o = ok(&[
@@ -217,18 +233,21 @@ fn a_campaign_continued_from_its_committed_state_equals_an_uninterrupted_one() {
         &stderr_of(&o),
     );
     // a state as an older build wrote it (every column at full precision,
-    // no `format`): read the same, and compacted in place into what this
-    // build writes, checkpoints untouched; a second compaction changes nothing
+    // no `format`, no run time kept): read the same, and compacted in place
+    // into what this build writes, checkpoints untouched; a second
+    // compaction changes nothing
     let old = t.path().join("old");
     for run in ["along_seed-0", "perpendicular_seed-0", "none_seed-0", "against_seed-0"] {
         let (from, to) = (sa.join(run), old.join(run));
         fs::create_dir_all(to.join("observables")).unwrap();
         fs::copy(from.join("checkpoint.gz"), to.join("checkpoint.gz")).unwrap();
-        let rec = fs::read_to_string(from.join("run.json"))
-            .unwrap()
-            .replace(",\n  \"format\": 2", "");
-        assert!(!rec.contains("format"), "{rec}");
-        fs::write(to.join("run.json"), rec).unwrap();
+        let mut rec: serde_json::Value =
+            serde_json::from_str(&fs::read_to_string(from.join("run.json")).unwrap()).unwrap();
+        rec.as_object_mut().unwrap().remove("format").unwrap();
+        for st in rec["stretches"].as_array_mut().unwrap() {
+            st.as_object_mut().unwrap().remove("run_seconds").unwrap();
+        }
+        fs::write(to.join("run.json"), serde_json::to_string_pretty(&rec).unwrap()).unwrap();
         let full = fs::read(wa.join("shear/runs").join(run).join("observables.csv")).unwrap();
         let mut e = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::fast());
         std::io::Write::write_all(&mut e, &full).unwrap();
@@ -239,6 +258,13 @@ fn a_campaign_continued_from_its_committed_state_equals_an_uninterrupted_one() {
         work.join("from-state/verdict.json")
     };
     let before = analyze_old(&t.path().join("we"));
+    let report = fs::read_to_string(t.path().join("we/from-state/report.md")).unwrap();
+    assert!(
+        report.contains(
+            "shear runs 0 core-s (sum over runs; over the 0 of 1200 sweeps whose campaign stretches kept their time)"
+        ),
+        "{report}"
+    );
     same_verdicts(&wc.join("from-state/verdict.json"), &before, "");
     let compact = |state: &Path| {
         let o = ok(&["campaign", "polar", "--state", s(state), "--stage", "compact"]);

@@ -186,6 +186,20 @@ pub struct Stretch {
     pub to_sweep: u64,
     /// UTC date of the save (seconds since the epoch).
     pub saved_at: u64,
+    /// Wall-clock seconds the stretch's turns took, each on its own
+    /// worker thread (≈ core-seconds while there are no more workers than
+    /// free cores); absent in the stretches of builds before it was kept.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub run_seconds: Option<f64>,
+}
+
+impl Stretch {
+    /// Sweeps per second over the stretch, where its time was kept.
+    pub fn rate(&self) -> Option<f64> {
+        self.run_seconds
+            .filter(|&t| t > 0.0)
+            .map(|t| (self.to_sweep - self.from_sweep) as f64 / t)
+    }
 }
 
 impl RunRecord {
@@ -400,7 +414,9 @@ fn bases(c: &Campaign) -> Result<Vec<Base>> {
 /// the caller need not read it again ([`sweeps_of`]). It reads only that
 /// run's work directory and writes only its state directory, so it may run
 /// while other runs are advancing.
-fn save_run(c: &Campaign, base: &[Base], r: &RunEntry) -> Result<Option<(u64, bool)>> {
+/// `seconds` is the wall time of the turn being saved, added to the
+/// stretch of this build.
+fn save_run(c: &Campaign, base: &[Base], r: &RunEntry, seconds: f64) -> Result<Option<(u64, bool)>> {
     let now = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(0, |d| d.as_secs());
@@ -472,15 +488,20 @@ fn save_run(c: &Campaign, base: &[Base], r: &RunEntry) -> Result<Option<(u64, bo
     let from = rec.stretches.last().map_or(0, |s| s.to_sweep);
     if st.engine.sweeps > from {
         match rec.stretches.last_mut() {
+            // A stretch of this build that kept no time is one of a build
+            // with the same hash and older code (a rebuilt work tree): its
+            // time stays unknown rather than partly counted.
             Some(s) if s.git == crate::GIT_HASH => {
                 s.to_sweep = st.engine.sweeps;
                 s.saved_at = now;
+                s.run_seconds = s.run_seconds.map(|t| t + seconds);
             }
             _ => rec.stretches.push(Stretch {
                 git: crate::GIT_HASH.into(),
                 from_sweep: from,
                 to_sweep: st.engine.sweeps,
                 saved_at: now,
+                run_seconds: Some(seconds),
             }),
         }
     }
@@ -659,7 +680,7 @@ pub fn run(o: &CampaignOptions) -> Result<(CampaignEnd, Vec<String>)> {
             };
             let turn = sweep::run_one(&shear::shear_dir(&c.plan), r, &opts)
                 .map_err(|e| Error::runtime(format!("{}: {e}", r.name)))
-                .and_then(|_| save_run(&c, &base, r));
+                .and_then(|_| save_run(&c, &base, r, t.elapsed().as_secs_f64()));
             let now = match turn {
                 Ok(now) => now,
                 Err(e) => {
@@ -773,7 +794,10 @@ fn status_table(c: &Campaign) -> Result<String> {
         let stretches: Vec<String> = rec
             .stretches
             .iter()
-            .map(|x| format!("{}: {}–{}", x.git, x.from_sweep, x.to_sweep))
+            .map(|x| {
+                let rate = x.rate().map_or(String::new(), |v| format!(" ({v:.0} sweeps/s)"));
+                format!("{}: {}–{}{rate}", x.git, x.from_sweep, x.to_sweep)
+            })
             .collect();
         let _ = writeln!(
             s,
@@ -844,18 +868,28 @@ pub fn analyze(o: &CampaignOptions) -> Result<Summary> {
         if analysis::reads_clusters(c.plan.group, condition_of(r)) {
             rebuild(Series::Clusters, &cluster_columns)?;
         }
+        // the time of the stretches that kept it, and how many sweeps that is
+        let timed = rec
+            .stretches
+            .iter()
+            .filter_map(|x| x.run_seconds.map(|t| (t, x.to_sweep - x.from_sweep)));
+        let (seconds, timed_sweeps) = timed.fold((0.0, 0), |(t, n), (dt, dn)| (t + dt, n + dn));
         let summary = serde_json::json!({
             "status": if rec.status == "finished" { "finished" } else { "running" },
             "sweeps_done": rec.sweeps_done,
             "sweeps_total": rec.cap,
+            "wall_time_total_s": seconds,
+            "timed_sweeps": timed_sweeps,
         });
         checkpoint::write_atomic(&out.join("summary.json"), summary.to_string().as_bytes())?;
     }
     let started = Instant::now();
-    super::analyze(&plan, c.seeds.clone(), Summary::default(), |_, _| {
+    super::analyze(&plan, c.seeds.clone(), Summary::default(), |plan, loaded| {
+        let (shear_core_s, shear_timed) = super::report::shear_core_seconds(plan, loaded);
         super::report::Timing {
             phenotype_wall_s: 0.0,
-            shear_core_s: 0.0,
+            shear_core_s,
+            shear_timed,
             shear_wall_s: None,
             this_call_s: started.elapsed().as_secs_f64(),
         }

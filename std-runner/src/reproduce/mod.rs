@@ -700,11 +700,15 @@ pub fn reproduce(opts: &Options) -> Result<Outcome> {
         }
         summary.failed_runs = rep.failed;
     }
-    let timing = |plan: &Plan, loaded: &analysis::Loaded| report::Timing {
-        phenotype_wall_s: phenotype_wall,
-        shear_core_s: report::shear_core_seconds(plan, loaded),
-        shear_wall_s: shear_wall,
-        this_call_s: started.elapsed().as_secs_f64(),
+    let timing = |plan: &Plan, loaded: &analysis::Loaded| {
+        let (shear_core_s, shear_timed) = report::shear_core_seconds(plan, loaded);
+        report::Timing {
+            phenotype_wall_s: phenotype_wall,
+            shear_core_s,
+            shear_timed,
+            shear_wall_s: shear_wall,
+            this_call_s: started.elapsed().as_secs_f64(),
+        }
     };
     analyze(&plan, seeds, summary, timing).map(Outcome::Finished)
 }

@@ -20,26 +20,38 @@ pub struct Timing {
     pub phenotype_wall_s: f64,
     /// Shear runs, all runs and calls together (core-seconds).
     pub shear_core_s: f64,
+    /// Where only part of the shear sweeps kept their time (a campaign's
+    /// state, whose older stretches did not): `(sweeps timed, sweeps run)`.
+    pub shear_timed: Option<(u64, u64)>,
     /// Wall time of this call's shear stage (s), if it ran one.
     pub shear_wall_s: Option<f64>,
     /// Wall time of this call (s).
     pub this_call_s: f64,
 }
 
-/// Σ `wall_time_total_s` of the shear runs' `summary.json`.
-pub fn shear_core_seconds(plan: &Plan, l: &Loaded) -> f64 {
-    let mut s = 0.0;
+/// Σ `wall_time_total_s` of the shear runs' `summary.json`, and, where
+/// some summaries say only `timed_sweeps` of their `sweeps_done` kept their
+/// time (a campaign's state with stretches of older builds), the sweeps
+/// timed and run over all of them.
+pub fn shear_core_seconds(plan: &Plan, l: &Loaded) -> (f64, Option<(u64, u64)>) {
+    let (mut s, mut timed, mut done) = (0.0, 0, 0);
     for &k in &l.seeds {
         for c in &l.conditions {
             let p = shear::run_path(plan, &c.name, k).join("summary.json");
-            s += std::fs::read_to_string(p)
+            let Some(v) = std::fs::read_to_string(p)
                 .ok()
                 .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
-                .and_then(|v| v.get("wall_time_total_s").and_then(|x| x.as_f64()))
-                .unwrap_or(0.0);
+            else {
+                continue;
+            };
+            let num = |key: &str| v.get(key).and_then(|x| x.as_u64());
+            s += v.get("wall_time_total_s").and_then(|x| x.as_f64()).unwrap_or(0.0);
+            let d = num("sweeps_done").unwrap_or(0);
+            done += d;
+            timed += num("timed_sweeps").unwrap_or(d);
         }
     }
-    s
+    (s, (timed < done).then_some((timed, done)))
 }
 
 #[derive(Serialize)]
@@ -261,9 +273,16 @@ pub fn markdown(plan: &Plan, l: &Loaded, criteria: &[Criterion], t: &Timing, plo
     );
     let _ = writeln!(
         s,
-        "Time: phenotype runs {:.0} s (sum over seeds), shear runs {:.0} core-s (sum over runs){}.\n",
-        t.phenotype_wall_s,
+        "Time: {}shear runs {:.0} core-s (sum over runs{}){}.\n",
+        if g.has_phenotype() {
+            format!("phenotype runs {:.0} s (sum over seeds), ", t.phenotype_wall_s)
+        } else {
+            "no phenotype stage, ".into()
+        },
         t.shear_core_s,
+        t.shear_timed.map_or(String::new(), |(timed, done)| format!(
+            "; over the {timed} of {done} sweeps whose campaign stretches kept their time"
+        )),
         t.shear_wall_s.map_or(String::new(), |w| format!(
             ", shear stage wall time {w:.0} s on {} jobs",
             plan.jobs
