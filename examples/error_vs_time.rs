@@ -50,6 +50,7 @@ use minicell::binding::Binding;
 use minicell::rand_core::SeedableRng;
 use minicell::rand_xoshiro::Xoshiro256PlusPlus;
 use minicell::shear::Shear;
+use minicell::stats::blocking;
 use minicell::{builder, vec3, Constraints, EnergyTerm, Engine, EngineConfig, Mesh};
 use std::fmt::Write as _;
 use std::time::Instant;
@@ -130,57 +131,6 @@ fn adhered_area(mesh: &Mesh, z_ad: f64) -> f64 {
         .filter(|&i| (0.0..1.0).contains(&(mesh.position(i).z - z_ad)))
         .map(|i| mesh.vertex_geometry(i).area)
         .sum()
-}
-
-/// One level of a Flyvbjerg–Petersen blocking analysis.
-struct Level {
-    block: usize,
-    n_blocks: usize,
-    sem: f64,
-    sem_err: f64,
-}
-
-fn blocking(x: &[f64]) -> Vec<Level> {
-    let mut v: Vec<f64> = x.to_vec();
-    let mut out = Vec::new();
-    let mut block = 1;
-    while v.len() >= 4 {
-        let n = v.len() as f64;
-        let m = v.iter().sum::<f64>() / n;
-        let c0 = v.iter().map(|y| (y - m) * (y - m)).sum::<f64>() / n;
-        let sem = (c0 / (n - 1.0)).sqrt();
-        out.push(Level {
-            block,
-            n_blocks: v.len(),
-            sem,
-            sem_err: sem / (2.0 * (n - 1.0)).sqrt(),
-        });
-        v = v.chunks_exact(2).map(|c| 0.5 * (c[0] + c[1])).collect();
-        block *= 2;
-    }
-    out
-}
-
-/// Standard error of the mean (plateau of the blocking curve: the largest
-/// estimate among levels with at least 32 blocks), whether the plateau is
-/// reached, and the
-/// naive variance.
-fn sem_of(x: &[f64]) -> (f64, bool, f64) {
-    let lv = blocking(x);
-    let usable: Vec<&Level> = lv.iter().filter(|l| l.n_blocks >= 32).collect();
-    if usable.is_empty() {
-        return (f64::NAN, false, f64::NAN);
-    }
-    let sem = usable.iter().map(|l| l.sem).fold(0.0, f64::max);
-    let k = usable.len();
-    // Plateau: the curve has stopped rising (the last usable level is no
-    // higher than the largest earlier one plus its own error bar).
-    let earlier = usable[..k - 1].iter().map(|l| l.sem).fold(0.0, f64::max);
-    let converged = k >= 3 && usable[k - 1].sem <= earlier + usable[k - 1].sem_err;
-    let n = x.len() as f64;
-    let m = x.iter().sum::<f64>() / n;
-    let var = x.iter().map(|y| (y - m) * (y - m)).sum::<f64>() / (n - 1.0);
-    (sem, converged, var)
 }
 
 fn write(path: &str, s: &str) {
@@ -300,15 +250,15 @@ fn analyse(
     let mut summary = String::new();
     for (k, name) in names.iter().enumerate() {
         let x = &series[k];
-        for l in blocking(x) {
+        for l in blocking(x, 32).levels {
             writeln!(
                 bl,
                 "{name},{},{},{},{:.6e},{:.6e}",
                 l.block,
                 l.block as u64 * every,
                 l.n_blocks,
-                l.sem,
-                l.sem_err
+                l.err,
+                l.err_err
             )
             .unwrap();
         }
@@ -317,7 +267,11 @@ fn analyse(
         let mut rows = Vec::new();
         while len >= 64 {
             let p = &x[..len];
-            let (sem, conv, var) = sem_of(p);
+            // the error from the levels with at least 32 blocks; the naive
+            // variance for τ_int
+            let b = blocking(p, 32);
+            let (sem, conv) = (b.err, b.converged);
+            let var = b.naive_err * b.naive_err * len as f64;
             let mean = p.iter().sum::<f64>() / len as f64;
             let tau_samples = len as f64 * sem * sem / (2.0 * var);
             let tau_sweeps = tau_samples * every as f64;

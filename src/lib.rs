@@ -7,6 +7,8 @@
 pub use minicell_core::*;
 pub use rand_xoshiro;
 
+pub mod stats;
+
 /// Active protrusive force (feature `active-force`).
 #[cfg(feature = "active-force")]
 pub use minicell_active_force as active_force;

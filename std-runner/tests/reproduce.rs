@@ -427,6 +427,7 @@ fn fig_s1_end_to_end() {
             "fig-s1.row_b.area_falls_with_a",
             "fig-s1.row_c.area_falls_with_a",
             "fig-s1.row_d.area_falls_with_a",
+            "fig-s1.area_trend",
             "fig-s1.area_settled",
             "fig-s1.density_spreads_more",
             "fig-s1.active_spreads_more",

@@ -1,6 +1,6 @@
 //! Analysis helpers shared by the `validation_*` tests and by
 //! `examples/validation_report.rs` (which includes this file through
-//! `#[path]`): blocking analysis, χ² tests, real spherical harmonics,
+//! `#[path]`): the blocking analysis (re-exported from `minicell::stats`), χ² tests, real spherical harmonics,
 //! solid-angle quadrature, the Milner–Safran fit, the acceptance-identity
 //! sampler and a state hash.
 //!
@@ -42,54 +42,9 @@ pub fn std_err(x: &[f64]) -> f64 {
     (variance(x) / x.len() as f64).sqrt()
 }
 
-/// Result of a blocking (Flyvbjerg–Petersen) analysis of a correlated series.
-#[derive(Clone, Debug)]
-pub struct Blocking {
-    /// Mean of the series.
-    pub mean: f64,
-    /// Error of the mean: the largest blocked estimate among the levels that
-    /// still have at least `min_blocks` blocks (conservative plateau value).
-    pub err: f64,
-    /// Naive error (as if the samples were independent).
-    pub naive_err: f64,
-    /// `(level, blocks, error estimate)` for every level.
-    pub levels: Vec<(usize, usize, f64)>,
-}
-
-impl Blocking {
-    /// Statistical inefficiency `(err / naive_err)²` ≈ `1 + 2 τ_int`.
-    pub fn inefficiency(&self) -> f64 {
-        if self.naive_err > 0.0 {
-            (self.err / self.naive_err).powi(2)
-        } else {
-            1.0
-        }
-    }
-}
-
-/// Blocking analysis: pairwise averaging until fewer than `min_blocks`
-/// blocks remain; the error of the mean is the maximum over the levels.
-pub fn blocking(x: &[f64], min_blocks: usize) -> Blocking {
-    let m = mean(x);
-    let mut cur: Vec<f64> = x.to_vec();
-    let mut levels = Vec::new();
-    let mut level = 0;
-    let naive = std_err(x);
-    let mut best = naive;
-    while cur.len() >= min_blocks.max(2) {
-        let e = std_err(&cur);
-        levels.push((level, cur.len(), e));
-        best = best.max(e);
-        cur = cur.chunks_exact(2).map(|c| 0.5 * (c[0] + c[1])).collect();
-        level += 1;
-    }
-    Blocking {
-        mean: m,
-        err: best,
-        naive_err: naive,
-        levels,
-    }
-}
+/// Blocking analysis of a correlated series (the facade's, so that the
+/// tests judge errors exactly as the runner's verdicts do).
+pub use minicell::stats::{blocking, Blocking};
 
 /// Integrated autocorrelation time `τ_int = 1/2 + Σ_t ρ(t)` with Sokal's
 /// automatic window (`t ≤ c τ_int`, c = 6).

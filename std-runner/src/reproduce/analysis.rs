@@ -286,6 +286,64 @@ pub fn mean_in(rows: &[Observables], w: Window, f: impl Fn(&Observables) -> Opti
     (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
 }
 
+/// Fewest blocks of frames the error of a late mean is read from
+/// ([`late_mean_err`]): the late half of a 1 000-frame run gives levels of
+/// 500, 250, 125, 62, 31 and 15 blocks, so blocks of up to 16 frames
+/// (32 τ) count; fewer than 16 blocks would leave the estimate itself
+/// uncertain by more than ±18 %.
+pub const LATE_ERR_MIN_BLOCKS: usize = 16;
+
+/// The late mean of `f` (the value [`mean_in`] gives) and its statistical
+/// error, from a blocking analysis of the late window's frames
+/// ([`minicell::stats::blocking`], at least [`LATE_ERR_MIN_BLOCKS`] blocks):
+/// frames are correlated, so their naive `s/√n` would understate it.
+/// `None` for a run too short for that many blocks.
+pub fn late_mean_err(rows: &[Observables], late: f64, f: impl Fn(&Observables) -> Option<f64>) -> Option<(f64, f64)> {
+    if rows.len() < MIN_FRAMES {
+        return None;
+    }
+    let v: Vec<f64> = rows[window(rows.len(), Window::Late(late))]
+        .iter()
+        .filter_map(f)
+        .filter(|x| x.is_finite())
+        .collect();
+    let b = minicell::stats::blocking(&v, LATE_ERR_MIN_BLOCKS);
+    b.err.is_finite().then_some((b.mean, b.err))
+}
+
+/// The weighted least-squares line `y = c + s x` through points `(x, y, σ)`
+/// (weights `1/σ²`): its slope, the slope's standard error, and the
+/// intercept at `x̄_w` as `(x̄_w, ȳ_w)`. The error is `√(1/S_xx)` scaled up
+/// by `√(χ²/(n − 2))` when the points scatter more than their errors allow
+/// (a curve that is not a line, or errors that are too small), never down.
+/// `None` for fewer than three points or a non-positive σ.
+pub fn weighted_slope(pts: &[(f64, f64, f64)]) -> Option<(f64, f64, (f64, f64))> {
+    if pts.len() < 3 || pts.iter().any(|p| !(p.2 > 0.0) || !p.0.is_finite() || !p.1.is_finite()) {
+        return None;
+    }
+    let w: Vec<f64> = pts.iter().map(|p| 1.0 / (p.2 * p.2)).collect();
+    let sw: f64 = w.iter().sum();
+    let xm = pts.iter().zip(&w).map(|(p, w)| w * p.0).sum::<f64>() / sw;
+    let ym = pts.iter().zip(&w).map(|(p, w)| w * p.1).sum::<f64>() / sw;
+    let sxx: f64 = pts.iter().zip(&w).map(|(p, w)| w * (p.0 - xm).powi(2)).sum();
+    if !(sxx > 0.0) {
+        return None;
+    }
+    let slope = pts
+        .iter()
+        .zip(&w)
+        .map(|(p, w)| w * (p.0 - xm) * (p.1 - ym))
+        .sum::<f64>()
+        / sxx;
+    let chi2: f64 = pts
+        .iter()
+        .zip(&w)
+        .map(|(p, w)| w * (p.1 - ym - slope * (p.0 - xm)).powi(2))
+        .sum();
+    let scale = (chi2 / (pts.len() as f64 - 2.0)).max(1.0);
+    Some((slope, (scale / sxx).sqrt(), (xm, ym)))
+}
+
 fn duration(rows: &[Observables]) -> Option<f64> {
     if rows.len() < MIN_FRAMES {
         return None;
@@ -1158,6 +1216,56 @@ fn fig_s1(c: &Ctx<'_>) -> Vec<Criterion> {
             false,
         ));
     }
+    // the trend with a, from each run's late mean and its statistical error
+    let point =
+        |row: char, a: f64, k: usize| late_mean_err(c.l.rows(&fig_s1_name(row, a), k), c.late, |r| r.adhered_area);
+    let mut measured = Vec::new();
+    let mut cols = Vec::new();
+    for row in ['a', 'b', 'c', 'd'] {
+        let fit = |k: usize| {
+            let pts: Option<Vec<(f64, f64, f64)>> = FIG_S1_RATES
+                .iter()
+                .map(|&a| point(row, a, k).map(|(y, e)| (a, y, e)))
+                .collect();
+            weighted_slope(&pts?)
+        };
+        // per 0.01 of a: the step between the paper's middle rates
+        let slope = c.per_seed(|_, k| fit(k).map(|f| 0.01 * f.0));
+        let err = c.per_seed(|_, k| fit(k).map(|f| 0.01 * f.1));
+        measured.push(m(
+            &format!("trend of late A_ad with a, row {row} ({})", what(row)),
+            "l_min² per 0.01 of a",
+            &slope,
+        ));
+        measured.push(m(
+            &format!("its standard error, row {row}"),
+            "l_min² per 0.01 of a",
+            &err,
+        ));
+        cols.push(slope);
+        cols.push(err);
+    }
+    for row in ['a', 'b', 'c', 'd'] {
+        for &a in &FIG_S1_RATES {
+            measured.push(m(
+                &format!("statistical error of late A_ad, row {row}, a = {a}"),
+                "l_min²",
+                &c.per_seed(|_, k| point(row, a, k).map(|p| p.1)),
+            ));
+        }
+    }
+    let refs: Vec<&[Option<f64>]> = cols.iter().map(|v| &v[..]).collect();
+    out.push(criterion(
+        "fig-s1.area_trend",
+        &c.l.conditions.iter().map(|k| k.name.as_str()).collect::<Vec<_>>(),
+        "Not a claim of the paper as such: the trend behind its monotonic decrease, and the statistical errors behind the plot's error bars.",
+        &format!(
+            "weighted least-squares slope of late A_ad over a = 0, 0.005, 0.01, 0.012 (weights 1/σ², σ of each late mean from a blocking analysis of its frames, ≥ {LATE_ERR_MIN_BLOCKS} blocks; the slope's error scaled up by √(χ²/2) where the points scatter beyond their errors): below −{SETTLE_Z} standard errors in every row"
+        ),
+        measured,
+        judge(&refs, |v| v.chunks(2).all(|p| p[0] < -SETTLE_Z * p[1])),
+        true,
+    ));
     out.push(settled(
         c,
         "fig-s1.area_settled",
@@ -1351,6 +1459,51 @@ mod tests {
         assert_eq!(settling(&rows[..30], 0.25, |r| r.adhered_area), None);
         // a quantity the rows do not hold
         assert_eq!(settling(&rows, 0.25, |r| r.c_avg_pro), None);
+    }
+
+    #[test]
+    fn a_late_mean_error_counts_the_correlation_of_the_frames() {
+        // independent noise: the blocked error is the naive one, ≈ 8/√3/√1000
+        let rows = area_series(2000, 8.0, |_| 500.0);
+        let (m, e) = late_mean_err(&rows, 0.5, |r| r.adhered_area).unwrap();
+        assert_eq!(Some(m), mean_in(&rows, Window::Late(0.5), |r| r.adhered_area));
+        let naive = 8.0 / 3f64.sqrt() / 1000f64.sqrt();
+        assert!((0.8 * naive..1.4 * naive).contains(&e), "{e} vs {naive}");
+        // the same noise held for 8 frames at a time: 8 times fewer
+        // independent values, so an error ≈ √8 larger, which blocking sees
+        // (the naive error would stay as it was)
+        let held: Vec<Observables> = rows
+            .iter()
+            .enumerate()
+            .map(|(i, r)| Observables {
+                adhered_area: rows[i - i % 8].adhered_area,
+                ..r.clone()
+            })
+            .collect();
+        let (_, eh) = late_mean_err(&held, 0.5, |r| r.adhered_area).unwrap();
+        assert!((2.0 * e..4.0 * e).contains(&eh), "{eh} vs {e}");
+        // too few frames for 16 blocks of the late window: no error rather than a guess
+        assert_eq!(late_mean_err(&rows[..30], 0.5, |r| r.adhered_area), None);
+    }
+
+    #[test]
+    fn the_weighted_slope_of_a_line_and_of_scattered_points() {
+        // on a line: the slope exactly, the error √(1/S_xx) = √(1/2)
+        let (s, e, (xm, ym)) = weighted_slope(&[(0.0, 10.0, 1.0), (1.0, 8.0, 1.0), (2.0, 6.0, 1.0)]).unwrap();
+        assert!((s + 2.0).abs() < 1e-12 && (e - 0.5f64.sqrt()).abs() < 1e-12);
+        assert!((xm - 1.0).abs() < 1e-12 && (ym - 8.0).abs() < 1e-12);
+        // a point with a 10× smaller error pulls the line through it
+        let (_, _, (xm, _)) = weighted_slope(&[(0.0, 0.0, 0.1), (1.0, 5.0, 1.0), (2.0, 0.0, 1.0)]).unwrap();
+        assert!(xm < 0.05, "{xm}");
+        // points far off a line: the error grows by √(χ²/(n − 2))
+        let scattered = [(0.0, 0.0, 1.0), (1.0, 10.0, 1.0), (2.0, -10.0, 1.0), (3.0, 0.0, 1.0)];
+        let (_, e, _) = weighted_slope(&scattered).unwrap();
+        assert!(e > 3.0 * (1.0f64 / 5.0).sqrt(), "{e}");
+        assert_eq!(weighted_slope(&scattered[..2]), None);
+        assert_eq!(
+            weighted_slope(&[(0.0, 0.0, 0.0), (1.0, 1.0, 1.0), (2.0, 2.0, 1.0)]),
+            None
+        );
     }
 
     fn row(frame: u64, x: f64, y: f64, phi_deg: Option<f64>) -> Observables {

@@ -8,15 +8,16 @@
 //!   condition, one line per seed;
 //! * `adhesion.png` — adhered area A_ad(t), per condition and seed;
 //! * `c_avg_pro.png` (polar) — c_avg^pro(t); `theta_ax.png` (two-arc) — θ_ax(t);
-//! * `adhered_area_vs_a.png` (Fig. S1) — late A_ad vs a per row, seed mean
-//!   with min–max bars; `adhered_area_time.png` — A_ad(t) per row and a
+//! * `adhered_area_vs_a.png` (Fig. S1) — late A_ad vs a per row: the seed
+//!   mean with ±2 standard errors (blocking within runs, spread between
+//!   seeds) and the weighted least-squares trend dashed; `adhered_area_time.png` — A_ad(t) per row and a
 //!   (first seed).
 
 use std::path::{Path, PathBuf};
 
 use plotters::prelude::*;
 
-use super::analysis::{fig_s1_name, mean_in, Loaded, Window};
+use super::analysis::{fig_s1_name, late_mean_err, weighted_slope, Loaded};
 use super::criteria;
 use super::groups::{Group, FIG_S1_RATES};
 use super::phenotype::PhenotypeSeries;
@@ -288,24 +289,42 @@ pub fn group_plots(dir: &Path, l: &Loaded, phenos: &[(usize, PhenotypeSeries)]) 
     Ok(files)
 }
 
+/// The mean over seeds of late means `(value, σ)` and the σ of that mean:
+/// with one seed its own statistical error; with more, the larger of the
+/// propagated errors `√(Σσ²)/n` and the spread between seeds `s/√n`.
+fn seed_mean_err(per_seed: &[(f64, f64)]) -> Option<(f64, f64)> {
+    let n = per_seed.len() as f64;
+    if per_seed.is_empty() {
+        return None;
+    }
+    let mean = per_seed.iter().map(|p| p.0).sum::<f64>() / n;
+    let propagated = per_seed.iter().map(|p| p.1 * p.1).sum::<f64>().sqrt() / n;
+    let spread = Stat::of(&per_seed.iter().map(|p| Some(p.0)).collect::<Vec<_>>())
+        .std
+        .map_or(0.0, |s| s / n.sqrt());
+    Some((mean, propagated.max(spread)))
+}
+
 fn fig_s1_plots(out: &Path, l: &Loaded) -> Result<Vec<PathBuf>> {
     register_fonts();
     let mut files = Vec::new();
     let late = l.group.late_fraction();
     let p = out.join("adhered_area_vs_a.png");
-    let series: Vec<(char, Vec<(f64, Stat)>)> = ['a', 'b', 'c', 'd']
+    // per row: (a, mean over seeds, σ of that mean) for the rates measured
+    type Point = (f64, f64, f64);
+    let series: Vec<(char, Vec<Point>)> = ['a', 'b', 'c', 'd']
         .iter()
         .map(|&row| {
             let v = FIG_S1_RATES
                 .iter()
-                .map(|&a| {
+                .filter_map(|&a| {
                     let name = fig_s1_name(row, a);
-                    let vals: Vec<Option<f64>> = l
+                    let per_seed: Vec<(f64, f64)> = l
                         .seeds
                         .iter()
-                        .map(|&k| mean_in(l.rows(&name, k), Window::Late(late), |r| r.adhered_area))
+                        .filter_map(|&k| late_mean_err(l.rows(&name, k), late, |r| r.adhered_area))
                         .collect();
-                    (a, Stat::of(&vals))
+                    seed_mean_err(&per_seed).map(|(m, e)| (a, m, e))
                 })
                 .collect();
             (row, v)
@@ -313,14 +332,14 @@ fn fig_s1_plots(out: &Path, l: &Loaded) -> Result<Vec<PathBuf>> {
         .collect();
     let all = series
         .iter()
-        .flat_map(|(_, v)| v.iter().flat_map(|(_, s)| [s.min, s.max]).flatten());
+        .flat_map(|(_, v)| v.iter().flat_map(|&(_, m, e)| [m - 2.0 * e, m + 2.0 * e]));
     let (y0, y1) = range(all);
     {
         let root = canvas(&p, (900, 650))?;
         let mut chart = cartesian(
             &root,
             &p,
-            "Fig. S1: late adhered area vs shear rate (mean over seeds, bars: min–max)",
+            "Fig. S1: late A_ad vs shear rate (mean over seeds, bars ±2 s.e.; dashed: weighted trend)",
             Frame::new(18, 12, 40, 70),
             -0.0008..0.0128,
             y0..y1,
@@ -335,25 +354,30 @@ fn fig_s1_plots(out: &Path, l: &Loaded) -> Result<Vec<PathBuf>> {
         for (k, (row, v)) in series.iter().enumerate() {
             let c = PALETTE[k];
             let dx = (k as f64 - 1.5) * 0.00012;
-            let pts: Vec<(f64, f64)> = v.iter().filter_map(|(a, s)| s.mean.map(|m| (a + dx, m))).collect();
+            let pts: Vec<(f64, f64)> = v.iter().map(|&(a, m, _)| (a + dx, m)).collect();
             let label = names.iter().find(|n| n.0 == *row).map_or("", |n| n.1);
             chart
-                .draw_series(LineSeries::new(pts.clone(), c.stroke_width(2)))
+                .draw_series(LineSeries::new(pts.clone(), c.stroke_width(1)))
                 .map_err(perr(&p))?
                 .label(label)
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2)));
             chart
                 .draw_series(pts.iter().map(|&q| Circle::new(q, 4, c.filled())))
                 .map_err(perr(&p))?;
-            for (a, s) in v {
-                if let (Some(lo), Some(hi)) = (s.min, s.max) {
-                    chart
-                        .draw_series(std::iter::once(PathElement::new(
-                            vec![(a + dx, lo), (a + dx, hi)],
-                            c.stroke_width(2),
-                        )))
-                        .map_err(perr(&p))?;
-                }
+            for &(a, m, e) in v {
+                chart
+                    .draw_series(std::iter::once(PathElement::new(
+                        vec![(a + dx, m - 2.0 * e), (a + dx, m + 2.0 * e)],
+                        c.stroke_width(2),
+                    )))
+                    .map_err(perr(&p))?;
+            }
+            if let Some((slope, _, (xm, ym))) = weighted_slope(v) {
+                let (x0, x1) = (FIG_S1_RATES[0], FIG_S1_RATES[FIG_S1_RATES.len() - 1]);
+                let line = [x0, x1].map(|x| (x + dx, ym + slope * (x - xm)));
+                chart
+                    .draw_series(DashedLineSeries::new(line, 8, 5, c.stroke_width(2)))
+                    .map_err(perr(&p))?;
             }
         }
         draw_legend(&mut chart, &p, 13)?;
