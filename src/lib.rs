@@ -1,7 +1,9 @@
 //! # minicell
 //!
 //! Facade over [`minicell_core`] (re-exported at the root) and, behind one
-//! cargo feature each (all on by default), the nine energy-term plugins.
+//! cargo feature each (all on by default), the nine energy-term plugins;
+//! [`stats`] holds the error of a mean over correlated frames (blocking)
+//! that the runner's verdicts and the validation tests share.
 #![deny(missing_docs)]
 
 pub use minicell_core::*;
