@@ -379,71 +379,56 @@ pub trait EnergyTerm {
     }
 }
 
+/// The methods of [`EnergyTerm`] that only read the term, forwarded
+/// through a pointer to it: one body for every pointer below, so that a
+/// method added to the trait cannot be forwarded by one and forgotten by
+/// another.
+macro_rules! forward_reading {
+    () => {
+        fn name(&self) -> &'static str {
+            (**self).name()
+        }
+        fn requirements(&self) -> Requirements {
+            (**self).requirements()
+        }
+        #[inline]
+        fn vertex_move(&self, mesh: &Mesh, mv: &VertexMove<'_>) -> Delta {
+            (**self).vertex_move(mesh, mv)
+        }
+        #[inline]
+        fn bond_flip(&self, mesh: &Mesh, flip: &BondFlip<'_>) -> Delta {
+            (**self).bond_flip(mesh, flip)
+        }
+        #[inline]
+        fn protein_exchange(&self, mesh: &Mesh, ex: &ProteinExchange) -> Delta {
+            (**self).protein_exchange(mesh, ex)
+        }
+        fn total(&self, mesh: &Mesh) -> Option<f64> {
+            (**self).total(mesh)
+        }
+        fn for_each_total(&self, mesh: &Mesh, f: &mut dyn FnMut(&'static str, f64)) {
+            (**self).for_each_total(mesh, f)
+        }
+        fn state_deviation(&self, mesh: &Mesh) -> f64 {
+            (**self).state_deviation(mesh)
+        }
+    };
+}
+
 /// A shared reference prices like the term itself but cannot update its
 /// incremental state ([`EnergyTerm::commit`] and [`EnergyTerm::sync`] do
 /// nothing, which [`EnergyTerm::state_deviation`] then reports): hold a
 /// stateful term by value, boxed or through `&mut T`.
 impl<T: EnergyTerm + ?Sized> EnergyTerm for &T {
-    fn name(&self) -> &'static str {
-        (**self).name()
-    }
-    fn requirements(&self) -> Requirements {
-        (**self).requirements()
-    }
-    #[inline]
-    fn vertex_move(&self, mesh: &Mesh, mv: &VertexMove<'_>) -> Delta {
-        (**self).vertex_move(mesh, mv)
-    }
-    #[inline]
-    fn bond_flip(&self, mesh: &Mesh, flip: &BondFlip<'_>) -> Delta {
-        (**self).bond_flip(mesh, flip)
-    }
-    #[inline]
-    fn protein_exchange(&self, mesh: &Mesh, ex: &ProteinExchange) -> Delta {
-        (**self).protein_exchange(mesh, ex)
-    }
-    fn total(&self, mesh: &Mesh) -> Option<f64> {
-        (**self).total(mesh)
-    }
-    fn for_each_total(&self, mesh: &Mesh, f: &mut dyn FnMut(&'static str, f64)) {
-        (**self).for_each_total(mesh, f)
-    }
-    fn state_deviation(&self, mesh: &Mesh) -> f64 {
-        (**self).state_deviation(mesh)
-    }
+    forward_reading!();
 }
 
-/// Forwards every method of [`EnergyTerm`] through a pointer that owns or
-/// uniquely borrows the term, so that it keeps and updates its incremental
-/// state: `&mut T` and `Box<T>`. One body for both, so that a method added
-/// to the trait cannot be forwarded by one and forgotten by the other.
+/// A pointer that owns or uniquely borrows the term (`&mut T`, `Box<T>`)
+/// forwards the updates too, so the term keeps its incremental state.
 macro_rules! forward_owning_pointer {
     ($($ptr:ty),*) => {$(
         impl<T: EnergyTerm + ?Sized> EnergyTerm for $ptr {
-            fn name(&self) -> &'static str {
-                (**self).name()
-            }
-            fn requirements(&self) -> Requirements {
-                (**self).requirements()
-            }
-            #[inline]
-            fn vertex_move(&self, mesh: &Mesh, mv: &VertexMove<'_>) -> Delta {
-                (**self).vertex_move(mesh, mv)
-            }
-            #[inline]
-            fn bond_flip(&self, mesh: &Mesh, flip: &BondFlip<'_>) -> Delta {
-                (**self).bond_flip(mesh, flip)
-            }
-            #[inline]
-            fn protein_exchange(&self, mesh: &Mesh, ex: &ProteinExchange) -> Delta {
-                (**self).protein_exchange(mesh, ex)
-            }
-            fn total(&self, mesh: &Mesh) -> Option<f64> {
-                (**self).total(mesh)
-            }
-            fn for_each_total(&self, mesh: &Mesh, f: &mut dyn FnMut(&'static str, f64)) {
-                (**self).for_each_total(mesh, f)
-            }
+            forward_reading!();
             #[inline]
             fn commit(&mut self, mesh: &Mesh, change: &Change<'_>) {
                 (**self).commit(mesh, change)
@@ -451,9 +436,6 @@ macro_rules! forward_owning_pointer {
             #[inline]
             fn sync(&mut self, mesh: &Mesh) {
                 (**self).sync(mesh)
-            }
-            fn state_deviation(&self, mesh: &Mesh) -> f64 {
-                (**self).state_deviation(mesh)
             }
         }
     )*};
