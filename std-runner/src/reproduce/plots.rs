@@ -17,7 +17,7 @@ use std::path::{Path, PathBuf};
 
 use plotters::prelude::*;
 
-use super::analysis::{fig_s1_name, late_mean_err, weighted_slope, Loaded};
+use super::analysis::{fig_s1_name, late_mean_err, mean_in, weighted_slope, Loaded, Window};
 use super::criteria;
 use super::groups::{Group, FIG_S1_RATES};
 use super::phenotype::PhenotypeSeries;
@@ -322,7 +322,12 @@ fn fig_s1_plots(out: &Path, l: &Loaded) -> Result<Vec<PathBuf>> {
                     let per_seed: Vec<(f64, f64)> = l
                         .seeds
                         .iter()
-                        .filter_map(|&k| late_mean_err(l.rows(&name, k), late, |r| r.adhered_area))
+                        .filter_map(|&k| {
+                            let rows = l.rows(&name, k);
+                            // a run too short for an error still shows its mean, without a bar
+                            late_mean_err(rows, late, |r| r.adhered_area)
+                                .or_else(|| mean_in(rows, Window::Late(late), |r| r.adhered_area).map(|m| (m, 0.0)))
+                        })
                         .collect();
                     seed_mean_err(&per_seed).map(|(m, e)| (a, m, e))
                 })
