@@ -8,6 +8,7 @@
 //! cargo run --release --example error_vs_time -- speed OUT.csv SECONDS REPEATS SCENE[:NSHELL[:RELAX[:SCHEDULE]]]...
 //! cargo run --release --example error_vs_time -- termcost OUT.csv REPEATS
 //! cargo run --release --example error_vs_time -- analyse SERIES.csv SCENE DISCARD OUTDIR N
+//! cargo run --release --example error_vs_time -- campaign OBS.csv DISCARD OUTDIR LABEL SWEEPS_PER_S N
 //! cargo run --release --example error_vs_time -- trials SCENE RELAX NV NF [NSHELL]
 //! cargo run --release --example error_vs_time -- schedules OUT.csv SCENE NSHELL EQUIL SWEEPS EVERY SEEDS [coherent|interleaved|checkerboard]
 //! ```
@@ -37,7 +38,8 @@
 //!   between the vertex trials); `termcost`: ns per vertex-move / flip evaluation of the
 //!   same proposals on one mesh with different term sets; `trials`: a fixed
 //!   number of trials, for callgrind; `analyse`: redo the `stat` analysis on
-//!   a written series after dropping a leading fraction. See
+//!   a written series after dropping a leading fraction; `campaign`: the
+//!   same on a long run's `observables.csv` (one row per frame). See
 //!   `docs/PERFORMANCE.md` for the exact commands and results.
 //! * `schedules`: the reference and the coherent schedule compared on the
 //!   equilibrium means of W_b, area, volume and the acceptances, SEEDS
@@ -342,6 +344,54 @@ fn analyse_file(args: &[String]) {
         skip as u64 * every
     );
     analyse(&scene, &args[3], &series, &wall, every, s_per_sweep, &what, n_vertices);
+}
+
+/// `campaign OBS.csv DISCARD OUTDIR LABEL SWEEPS_PER_S N`: the `stat`
+/// analysis of a long run's `observables.csv` as the runner writes it (one
+/// row per frame; `minicell campaign GROUP --stage analyze` rebuilds it from
+/// the committed state under `WORK/from-state/shear/runs/RUN/`), after
+/// dropping the leading fraction DISCARD. The run's rows carry no wall
+/// time, so the time axis is the sweep count at the run's measured speed
+/// SWEEPS_PER_S (from `--stage status`).
+fn campaign_file(args: &[String]) {
+    let text = std::fs::read_to_string(&args[0]).unwrap_or_else(|e| panic!("{}: {e}", args[0]));
+    let discard: f64 = args[1].parse().expect("DISCARD: a fraction in [0, 1)");
+    let (dir, label) = (&args[2], &args[3]);
+    let rate: f64 = args[4].parse().expect("SWEEPS_PER_S: a positive number");
+    let n_vertices: usize = args[5].parse().expect("N: the number of vertices");
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
+    let col = |name: &str| {
+        header
+            .iter()
+            .position(|h| *h == name)
+            .unwrap_or_else(|| panic!("{}: no column {name}", args[0]))
+    };
+    let (c_sweep, cols) = (col("sweep"), [col("w_b"), col("w_ad"), col("adhered_area"), col("vcm")]);
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    let skip = (discard * rows.len() as f64) as usize;
+    let kept = &rows[skip..];
+    let sweep = |r: &Vec<&str>| r[c_sweep].parse::<u64>().unwrap();
+    let every = sweep(&kept[1]) - sweep(&kept[0]);
+    let s0 = sweep(&kept[0]) - every;
+    let wall: Vec<f64> = kept.iter().map(|r| (sweep(r) - s0) as f64 / rate).collect();
+    let mut series: [Vec<f64>; 4] = Default::default();
+    for r in kept {
+        for (k, &c) in cols.iter().enumerate() {
+            if let Ok(x) = r[c].parse::<f64>() {
+                if x.is_finite() {
+                    series[k].push(x);
+                }
+            }
+        }
+    }
+    let what = format!(
+        "analysis of {} (one row per {every} sweeps) after discarding the first {:.0} % ({} sweeps), time at {rate} sweeps/s",
+        args[0],
+        100.0 * discard,
+        s0 + every
+    );
+    analyse(label, dir, &series, &wall, every, 1.0 / rate, &what, n_vertices);
 }
 
 fn disc(args: &[String]) {
@@ -837,11 +887,12 @@ fn main() {
         Some("termcost") if args.len() == 3 => termcost(&args[1..]),
         Some("trials") if args.len() == 5 || args.len() == 6 => trials(&args[1..]),
         Some("analyse") if args.len() == 6 => analyse_file(&args[1..]),
+        Some("campaign") if args.len() == 7 => campaign_file(&args[1..]),
         Some("speed") if args.len() >= 5 => speed(&args[1..]),
         Some("hints") if args.len() >= 5 => hints(&args[1..]),
         Some("schedules") if args.len() == 8 || args.len() == 9 => schedules(&args[1..]),
         _ => {
-            eprintln!("usage: error_vs_time stat SCENE EQUIL SWEEPS EVERY OUTDIR [NSHELL] | disc OUTDIR | drift SCENE NSHELL SWEEPS OUTDIR | speed OUT.csv SECONDS REPEATS SCENE[:NSHELL[:RELAX[:SCHEDULE]]]... | hints OUT.csv SECONDS REPEATS SCENE[:NSHELL[:RELAX[:SCHEDULE]]]... | termcost OUT.csv REPEATS | analyse SERIES.csv SCENE DISCARD OUTDIR N | trials SCENE RELAX NV NF [NSHELL] | schedules OUT.csv SCENE NSHELL EQUIL SWEEPS EVERY SEEDS [coherent|interleaved|checkerboard]");
+            eprintln!("usage: error_vs_time stat SCENE EQUIL SWEEPS EVERY OUTDIR [NSHELL] | disc OUTDIR | drift SCENE NSHELL SWEEPS OUTDIR | speed OUT.csv SECONDS REPEATS SCENE[:NSHELL[:RELAX[:SCHEDULE]]]... | hints OUT.csv SECONDS REPEATS SCENE[:NSHELL[:RELAX[:SCHEDULE]]]... | termcost OUT.csv REPEATS | analyse SERIES.csv SCENE DISCARD OUTDIR N | campaign OBS.csv DISCARD OUTDIR LABEL SWEEPS_PER_S N | trials SCENE RELAX NV NF [NSHELL] | schedules OUT.csv SCENE NSHELL EQUIL SWEEPS EVERY SEEDS [coherent|interleaved|checkerboard]");
             std::process::exit(2);
         }
     }

@@ -28,13 +28,18 @@ def rows(name):
 
 
 OBS = ["W_b", "W_ad", "A_ad", "v_cm"]
-SCENES = [s for s in ["adhered_from0.5", "polar_from0.5", "adhered_n6"] if rows(f"stat_{s}_sem_vs_time.csv")]
+SCENES = [
+    s
+    for s in ["adhered_from0.5", "polar_from0.5", "adhered_n6", "campaign_polar_none", "campaign_polar_perp"]
+    if rows(f"stat_{s}_sem_vs_time.csv")
+]
+MARKERS = ["o", "s", "^", "D", "v"]
 
 # 1. Statistical error against wall-clock time.
 if SCENES:
     fig, axes = plt.subplots(1, len(OBS), figsize=(4.2 * len(OBS), 3.8))
     for ax, ob in zip(axes, OBS):
-        for sc, mk in zip(SCENES, ["o", "s", "^"]):
+        for sc, mk in zip(SCENES, MARKERS):
             r = [x for x in rows(f"stat_{sc}_sem_vs_time.csv") if x["observable"] == ob]
             if not r:
                 continue
@@ -58,7 +63,7 @@ if SCENES:
 
     fig, axes = plt.subplots(1, len(OBS), figsize=(4.2 * len(OBS), 3.6))
     for ax, ob in zip(axes, OBS):
-        for sc, mk in zip(SCENES, ["o", "s", "^"]):
+        for sc, mk in zip(SCENES, MARKERS):
             r = [x for x in rows(f"stat_{sc}_blocking.csv") if x["observable"] == ob and int(x["n_blocks"]) >= 8]
             b = [int(x["block_sweeps"]) for x in r]
             e = [float(x["sem"]) for x in r]
