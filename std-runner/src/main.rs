@@ -155,8 +155,11 @@ enum Command {
 /// The options of `minicell campaign`.
 #[derive(Args)]
 struct CampaignArgs {
-    /// The scene group: polar, two-arc, weakly-spread, pancake or fig-s1.
-    name: String,
+    /// The scene groups: polar, two-arc, weakly-spread, pancake or fig-s1. Several run one after
+    /// the other within one budget, each to its end before the next starts; the options apply to
+    /// each, and -o, --state and --from-phenotypes then name parent directories (DIR/NAME).
+    #[arg(required = true, num_args = 1.., value_name = "NAME")]
+    names: Vec<String>,
     /// run (continue every unfinished run, then save the state), analyze (verdicts, plots and
     /// report from the state alone), status (sweeps done per run) or compact (rewrite the time
     /// series segments of older builds as this build keeps them; nothing is run).
@@ -210,81 +213,105 @@ fn campaign_command(a: CampaignArgs) -> Result<ExitCode, Error> {
     if a.chunk == 0 {
         return Err(Error::input("--chunk = 0 is out of range (allowed: ≥ 1 sweep)"));
     }
-    let o = CampaignOptions {
-        group: a.name,
-        stage: a.stage.clone(),
-        work: a.output,
-        state: a.state,
-        phenotypes: a.from_phenotypes,
-        seeds: a.seeds,
-        cap: a.cap,
-        chunk: a.chunk,
-        budget: a.budget.as_deref().map(campaign::parse_budget).transpose()?,
-        jobs: a.jobs.unwrap_or(0),
-        frame_sweeps: a.frame_sweeps,
-        nshell: a.nshell,
-        rounds: a.rounds,
-        quiet: a.quiet,
-        conditions: a.conditions,
-    };
-    match a.stage.as_str() {
-        "run" => {
-            run::install_signal_handlers();
-            let (end, lines) = campaign::run(&o)?;
-            for l in lines {
-                println!("{l}");
-            }
-            Ok(match end {
-                CampaignEnd::Finished => {
-                    let which = o
-                        .conditions
-                        .as_ref()
-                        .map_or("every run".into(), |c| format!("every run of {}", c.join(", ")));
-                    eprintln!("minicell: campaign {}: {which} is at its cap", o.group);
-                    ExitCode::SUCCESS
-                }
-                CampaignEnd::Budget => {
-                    eprintln!(
-                        "minicell: campaign {}: budget reached; every run checkpointed and the state saved",
-                        o.group
-                    );
-                    ExitCode::SUCCESS
-                }
-                CampaignEnd::Interrupted => {
-                    let (name, code) = interrupt_code();
-                    eprintln!(
-                        "minicell: campaign {}: stopped by {name}; every run checkpointed and the state saved",
-                        o.group
-                    );
-                    ExitCode::from(code)
-                }
-            })
-        }
-        "status" => {
-            print!("{}", campaign::status(&o)?);
-            Ok(ExitCode::SUCCESS)
-        }
-        "analyze" => {
-            let s = campaign::analyze(&o)?;
-            reproduce_end(&Outcome::Finished(s));
-            Ok(ExitCode::SUCCESS)
-        }
-        "compact" => {
-            let (dir, c) = campaign::compact(&o)?;
-            println!(
-                "{}: {} segments rewritten as this build keeps them, {} already so; {} → {} bytes",
-                dir.display(),
-                c.rewritten,
-                c.unchanged,
-                c.bytes_before,
-                c.bytes_after
-            );
-            Ok(ExitCode::SUCCESS)
-        }
-        other => Err(Error::input(format!(
-            "campaign: --stage {other} is not a stage (allowed: run, analyze, status, compact)"
-        ))),
+    if !["run", "analyze", "status", "compact"].contains(&a.stage.as_str()) {
+        return Err(Error::input(format!(
+            "campaign: --stage {} is not a stage (allowed: run, analyze, status, compact)",
+            a.stage
+        )));
     }
+    let several = a.names.len() > 1;
+    if several && a.conditions.is_some() {
+        return Err(Error::input(
+            "campaign: --conditions names one group's conditions: give one group with it",
+        ));
+    }
+    // every group is checked before the first runs, so that a misspelt
+    // second group cannot end a long call after its first stretch
+    for n in &a.names {
+        reproduce::groups::Group::from_name(n)?;
+    }
+    let budget = a.budget.as_deref().map(campaign::parse_budget).transpose()?;
+    let deadline = budget.map(|b| std::time::Instant::now() + b);
+    let under =
+        |dir: &Option<PathBuf>, name: &str| dir.as_ref().map(|d| if several { d.join(name) } else { d.clone() });
+    if a.stage == "run" {
+        run::install_signal_handlers();
+    }
+    for name in &a.names {
+        let o = CampaignOptions {
+            group: name.clone(),
+            stage: a.stage.clone(),
+            work: under(&a.output, name),
+            state: under(&a.state, name),
+            phenotypes: under(&a.from_phenotypes, name),
+            seeds: a.seeds,
+            cap: a.cap,
+            chunk: a.chunk,
+            budget: deadline.map(|d| d.saturating_duration_since(std::time::Instant::now())),
+            jobs: a.jobs.unwrap_or(0),
+            frame_sweeps: a.frame_sweeps,
+            nshell: a.nshell,
+            rounds: a.rounds,
+            quiet: a.quiet,
+            conditions: a.conditions.clone(),
+        };
+        match a.stage.as_str() {
+            "run" => {
+                if o.budget.is_some_and(|b| b.is_zero()) {
+                    eprintln!("minicell: campaign {name}: not started, the budget is spent");
+                    return Ok(ExitCode::SUCCESS);
+                }
+                let (end, lines) = campaign::run(&o)?;
+                for l in lines {
+                    println!("{l}");
+                }
+                match end {
+                    CampaignEnd::Finished => {
+                        let which = o
+                            .conditions
+                            .as_ref()
+                            .map_or("every run".into(), |c| format!("every run of {}", c.join(", ")));
+                        eprintln!("minicell: campaign {name}: {which} is at its cap");
+                    }
+                    CampaignEnd::Budget => {
+                        eprintln!(
+                            "minicell: campaign {name}: budget reached; every run checkpointed and the state saved"
+                        );
+                        return Ok(ExitCode::SUCCESS);
+                    }
+                    CampaignEnd::Interrupted => {
+                        let (sig, code) = interrupt_code();
+                        eprintln!(
+                            "minicell: campaign {name}: stopped by {sig}; every run checkpointed and the state saved"
+                        );
+                        return Ok(ExitCode::from(code));
+                    }
+                }
+            }
+            "status" => {
+                if several {
+                    println!("{name}:\n");
+                }
+                print!("{}", campaign::status(&o)?);
+            }
+            "analyze" => {
+                let s = campaign::analyze(&o)?;
+                reproduce_end(&Outcome::Finished(s));
+            }
+            _ => {
+                let (dir, c) = campaign::compact(&o)?;
+                println!(
+                    "{}: {} segments rewritten as this build keeps them, {} already so; {} → {} bytes",
+                    dir.display(),
+                    c.rewritten,
+                    c.unchanged,
+                    c.bytes_before,
+                    c.bytes_after
+                );
+            }
+        }
+    }
+    Ok(ExitCode::SUCCESS)
 }
 
 fn report_end(end: RunEnd, dir: &std::path::Path) -> ExitCode {

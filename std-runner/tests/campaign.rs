@@ -429,3 +429,103 @@ fn a_two_arc_campaign_keeps_the_arcs_its_analysis_reads() {
     assert!(full.lines().count() > 10, "{full}");
     assert_eq!(rebuilt, minicell_runner::reproduce::state::thin_csv(&full, &[]));
 }
+
+/// Several groups in one call: each runs to its end before the next starts,
+/// under parent directories named once; a group that stops on the budget
+/// (here `--rounds`) ends the call before the next one starts, and a
+/// misspelt group is refused before anything runs.
+#[test]
+fn several_groups_run_one_after_the_other_in_one_call() {
+    let t = tempfile::tempdir().unwrap();
+    let (work, state) = (t.path().join("work"), t.path().join("state"));
+    let pheno = Path::new(env!("CARGO_MANIFEST_DIR")).join("../data/phenotypes");
+    let args = |extra: &[&str]| -> Vec<String> {
+        let mut v: Vec<String> = [
+            "campaign",
+            "polar",
+            "weakly-spread",
+            "-o",
+            s(&work),
+            "--state",
+            s(&state),
+            "--from-phenotypes",
+            s(&pheno),
+            "--cap",
+            "240",
+            "--chunk",
+            "120",
+            "--frame-sweeps",
+            "60",
+            "--seeds",
+            "1",
+            "--jobs",
+            "2",
+            "-q",
+        ]
+        .iter()
+        .map(|x| x.to_string())
+        .collect();
+        v.extend(extra.iter().map(|x| x.to_string()));
+        v
+    };
+    let done = |group: &str, run: &str| -> Option<serde_json::Value> {
+        let p = state.join(group).join(run).join("run.json");
+        fs::read_to_string(p).ok().map(|t| serde_json::from_str(&t).unwrap())
+    };
+    // a misspelt second group: refused, nothing run
+    let mut bad = args(&[]);
+    bad[2] = "weakly-spred".into();
+    let o = run(&strs(&bad));
+    assert_eq!(o.status.code(), Some(2), "{}", stderr_of(&o));
+    assert!(!state.exists() && !work.exists(), "a refused call wrote something");
+    // one turn per run: the polar group stops there, the next is not started
+    let o = ok(&strs(&args(&["--rounds", "1"])));
+    assert!(
+        stderr_of(&o).contains("campaign polar: budget reached"),
+        "{}",
+        stderr_of(&o)
+    );
+    assert_eq!(done("polar", "along_seed-0").unwrap()["sweeps_done"], 200);
+    assert!(done("weakly-spread", "none_seed-0").is_none());
+    // without the limit: polar to its cap, then weakly-spread from the start to its cap
+    let o = ok(&strs(&args(&[])));
+    let err = stderr_of(&o);
+    assert!(
+        err.contains("campaign polar: every run is at its cap")
+            && err.contains("campaign weakly-spread: every run is at its cap"),
+        "{err}"
+    );
+    for (g, r) in [("polar", "against_seed-0"), ("weakly-spread", "x_seed-0")] {
+        let rec = done(g, r).unwrap_or_else(|| panic!("{g}/{r}: no state"));
+        assert_eq!(
+            (rec["sweeps_done"].as_u64(), rec["status"].as_str()),
+            (Some(240), Some("finished"))
+        );
+    }
+    assert!(work.join("weakly-spread").is_dir());
+    // status names each group
+    let o = ok(&[
+        "campaign",
+        "polar",
+        "weakly-spread",
+        "--state",
+        s(&state),
+        "-o",
+        s(&work),
+        "--stage",
+        "status",
+        "--cap",
+        "240",
+        "--seeds",
+        "1",
+        "--frame-sweeps",
+        "60",
+        "--from-phenotypes",
+        s(&pheno),
+    ]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        out.contains("polar:") && out.contains("weakly-spread:") && out.contains("x_seed-0"),
+        "{out}"
+    );
+}

@@ -618,12 +618,17 @@ pub fn run(o: &CampaignOptions) -> Result<(CampaignEnd, Vec<String>)> {
     let base = bases(&c)?;
     let started = Instant::now();
     let budget_hit = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    // Set once this call's runs are done: a timer that wakes after that
+    // stops nothing (a later group of the same command has its own).
+    let returned = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
     if let Some(b) = o.budget {
-        let hit = budget_hit.clone();
+        let (hit, returned) = (budget_hit.clone(), returned.clone());
         std::thread::spawn(move || {
             std::thread::sleep(b);
-            hit.store(true, Ordering::SeqCst);
-            INTERRUPTED.store(true, Ordering::SeqCst);
+            if !returned.load(Ordering::SeqCst) {
+                hit.store(true, Ordering::SeqCst);
+                INTERRUPTED.store(true, Ordering::SeqCst);
+            }
         });
     }
     let jobs = c.plan.jobs.max(1);
@@ -707,6 +712,7 @@ pub fn run(o: &CampaignOptions) -> Result<(CampaignEnd, Vec<String>)> {
         }
     };
     let results: Vec<Result<()>> = pool.install(|| (0..jobs).into_par_iter().map(|_| worker()).collect());
+    returned.store(true, Ordering::SeqCst);
     if let Some(e) = results.into_iter().find_map(|r| r.err()) {
         return Err(e);
     }
