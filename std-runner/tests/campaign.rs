@@ -111,31 +111,43 @@ fn strs(v: &[String]) -> Vec<&str> {
 /// `state`, to `cap` sweeps in chunks of 120, frames of 60 sweeps, on
 /// `jobs` threads, from the shipped phenotypes.
 fn campaign(group: &str, jobs: &str, work: &Path, state: &Path, cap: &str, extra: &[&str]) -> Vec<String> {
-    let p = phenotypes(group);
-    let mut v: Vec<String> = [
-        "campaign",
-        group,
-        "-o",
-        s(work),
-        "--state",
-        s(state),
-        "--from-phenotypes",
-        s(&p),
-        "--cap",
-        cap,
-        "--chunk",
-        "120",
-        "--frame-sweeps",
-        "60",
-        "--seeds",
-        "1",
-        "--jobs",
-        jobs,
-        "-q",
-    ]
-    .iter()
-    .map(|x| x.to_string())
-    .collect();
+    campaign_of(&[group], jobs, work, state, &phenotypes(group), cap, extra)
+}
+
+/// [`campaign`] of one or more groups, the phenotypes from `pheno` (with
+/// several groups, `work`, `state` and `pheno` are parent directories).
+fn campaign_of(
+    groups: &[&str],
+    jobs: &str,
+    work: &Path,
+    state: &Path,
+    pheno: &Path,
+    cap: &str,
+    extra: &[&str],
+) -> Vec<String> {
+    let mut v: Vec<String> = std::iter::once("campaign")
+        .chain(groups.iter().copied())
+        .chain([
+            "-o",
+            s(work),
+            "--state",
+            s(state),
+            "--from-phenotypes",
+            s(pheno),
+            "--cap",
+            cap,
+            "--chunk",
+            "120",
+            "--frame-sweeps",
+            "60",
+            "--seeds",
+            "1",
+            "--jobs",
+            jobs,
+            "-q",
+        ])
+        .map(|x| x.to_string())
+        .collect();
     v.extend(extra.iter().map(|x| x.to_string()));
     v
 }
@@ -439,35 +451,7 @@ fn several_groups_run_one_after_the_other_in_one_call() {
     let t = tempfile::tempdir().unwrap();
     let (work, state) = (t.path().join("work"), t.path().join("state"));
     let pheno = Path::new(env!("CARGO_MANIFEST_DIR")).join("../data/phenotypes");
-    let args = |extra: &[&str]| -> Vec<String> {
-        let mut v: Vec<String> = [
-            "campaign",
-            "polar",
-            "weakly-spread",
-            "-o",
-            s(&work),
-            "--state",
-            s(&state),
-            "--from-phenotypes",
-            s(&pheno),
-            "--cap",
-            "240",
-            "--chunk",
-            "120",
-            "--frame-sweeps",
-            "60",
-            "--seeds",
-            "1",
-            "--jobs",
-            "2",
-            "-q",
-        ]
-        .iter()
-        .map(|x| x.to_string())
-        .collect();
-        v.extend(extra.iter().map(|x| x.to_string()));
-        v
-    };
+    let args = |extra: &[&str]| campaign_of(&["polar", "weakly-spread"], "2", &work, &state, &pheno, "240", extra);
     let done = |group: &str, run: &str| -> Option<serde_json::Value> {
         let p = state.join(group).join(run).join("run.json");
         fs::read_to_string(p).ok().map(|t| serde_json::from_str(&t).unwrap())
