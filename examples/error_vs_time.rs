@@ -274,7 +274,7 @@ fn analyse(
             let b = blocking(p, 32);
             let (sem, conv) = (b.err, b.converged);
             let var = b.naive_err * b.naive_err * len as f64;
-            let mean = p.iter().sum::<f64>() / len as f64;
+            let mean = b.mean;
             let tau_samples = len as f64 * sem * sem / (2.0 * var);
             let tau_sweeps = tau_samples * every as f64;
             let t = wall[offset + len - 1];

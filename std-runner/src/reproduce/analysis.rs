@@ -273,16 +273,21 @@ pub fn window(n: usize, w: Window) -> std::ops::Range<usize> {
     }
 }
 
+/// The finite values of `f` over a window, in frame order (`None` for a run
+/// of fewer than [`MIN_FRAMES`] frames).
+fn values_in(rows: &[Observables], w: Window, f: impl Fn(&Observables) -> Option<f64>) -> Option<Vec<f64>> {
+    (rows.len() >= MIN_FRAMES).then(|| {
+        rows[window(rows.len(), w)]
+            .iter()
+            .filter_map(f)
+            .filter(|x| x.is_finite())
+            .collect()
+    })
+}
+
 /// The mean of `f` over a window (`None` without values or frames).
 pub fn mean_in(rows: &[Observables], w: Window, f: impl Fn(&Observables) -> Option<f64>) -> Option<f64> {
-    if rows.len() < MIN_FRAMES {
-        return None;
-    }
-    let v: Vec<f64> = rows[window(rows.len(), w)]
-        .iter()
-        .filter_map(f)
-        .filter(|x| x.is_finite())
-        .collect();
+    let v = values_in(rows, w, f)?;
     (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
 }
 
@@ -299,14 +304,7 @@ pub const LATE_ERR_MIN_BLOCKS: usize = 16;
 /// frames are correlated, so their naive `s/√n` would understate it.
 /// `None` for a run too short for that many blocks.
 pub fn late_mean_err(rows: &[Observables], late: f64, f: impl Fn(&Observables) -> Option<f64>) -> Option<(f64, f64)> {
-    if rows.len() < MIN_FRAMES {
-        return None;
-    }
-    let v: Vec<f64> = rows[window(rows.len(), Window::Late(late))]
-        .iter()
-        .filter_map(f)
-        .filter(|x| x.is_finite())
-        .collect();
+    let v = values_in(rows, Window::Late(late), f)?;
     let b = minicell::stats::blocking(&v, LATE_ERR_MIN_BLOCKS);
     b.err.is_finite().then_some((b.mean, b.err))
 }
@@ -586,6 +584,11 @@ struct Ctx<'a> {
 impl Ctx<'_> {
     /// Per seed, in seed order.
     fn per_seed(&self, f: impl Fn(usize, usize) -> Option<f64>) -> Vec<Option<f64>> {
+        self.per_seed_with(f)
+    }
+
+    /// [`Self::per_seed`] for values of any type.
+    fn per_seed_with<T>(&self, f: impl Fn(usize, usize) -> Option<T>) -> Vec<Option<T>> {
         self.l.seeds.iter().enumerate().map(|(i, &k)| f(i, k)).collect()
     }
 
@@ -1229,9 +1232,10 @@ fn fig_s1(c: &Ctx<'_>) -> Vec<Criterion> {
                 .collect();
             weighted_slope(&pts?)
         };
-        // per 0.01 of a: the step between the paper's middle rates
-        let slope = c.per_seed(|_, k| fit(k).map(|f| 0.01 * f.0));
-        let err = c.per_seed(|_, k| fit(k).map(|f| 0.01 * f.1));
+        // once per seed; per 0.01 of a: the step between the paper's middle rates
+        let fits: Vec<Option<(f64, f64)>> = c.per_seed_with(|_, k| fit(k).map(|f| (0.01 * f.0, 0.01 * f.1)));
+        let slope: Vec<Option<f64>> = fits.iter().map(|f| f.map(|f| f.0)).collect();
+        let err: Vec<Option<f64>> = fits.iter().map(|f| f.map(|f| f.1)).collect();
         measured.push(m(
             &format!("trend of late A_ad with a, row {row} ({})", what(row)),
             "l_min² per 0.01 of a",
