@@ -1374,12 +1374,14 @@ pub fn criteria(l: &Loaded) -> Vec<Criterion> {
         .filter(|(_, p)| p.as_ref().is_some_and(|p| !p.formed))
         .map(|(&k, _)| k)
         .collect();
-    let unfinished: Vec<String> = l
+    // sorted: `runs` is a hash map, and the note must read the same on every call
+    let mut unfinished: Vec<String> = l
         .runs
         .iter()
         .filter(|(_, r)| r.status.as_deref() != Some("finished"))
         .map(|((c, k), _)| shear::run_name(c, *k))
         .collect();
+    unfinished.sort_unstable();
     let missing: Vec<String> = l
         .seeds
         .iter()
