@@ -310,6 +310,27 @@ fn analyse(
     print!("{summary}");
 }
 
+/// The kept rows' values of column `c`, for [`analyse`], which lines the
+/// series up at their ends: leading values that are not finite numbers
+/// (v_cm has none in a run's first frame) are dropped, and one after the
+/// first finite value is refused, because dropping it would shift every
+/// earlier sample by a frame.
+fn column(file: &str, name: &str, rows: &[Vec<&str>], c: usize, first_row: usize) -> Vec<f64> {
+    let mut out = Vec::with_capacity(rows.len());
+    for (k, r) in rows.iter().enumerate() {
+        match r.get(c).and_then(|v| v.parse::<f64>().ok()).filter(|x| x.is_finite()) {
+            Some(x) => out.push(x),
+            None if out.is_empty() => {}
+            None => panic!(
+                "{file}: row {} of the data: column {name} is {:?} after finite values; a gap would shift the series' time axis",
+                first_row + k + 1,
+                r.get(c).copied().unwrap_or("")
+            ),
+        }
+    }
+    out
+}
+
 /// `analyse SERIES.csv SCENE DISCARD OUTDIR N`: the analysis of `stat` on a
 /// written series, dropping the first DISCARD fraction of it as further
 /// equilibration (wall-clock time restarts at the first kept sample).
@@ -328,14 +349,8 @@ fn analyse_file(args: &[String]) {
         0.0
     };
     let wall: Vec<f64> = kept.iter().map(|r| r[1].parse::<f64>().unwrap() - t0).collect();
-    let mut series: [Vec<f64>; 4] = Default::default();
-    for r in kept {
-        for k in 0..4 {
-            if let Ok(x) = r[2 + k].parse::<f64>() {
-                series[k].push(x);
-            }
-        }
-    }
+    let names = ["W_b", "W_ad", "A_ad", "v_cm"];
+    let series: [Vec<f64>; 4] = core::array::from_fn(|k| column(&args[0], names[k], kept, 2 + k, skip));
     let s_per_sweep = wall[wall.len() - 1] / (kept.len() as u64 * every) as f64;
     let what = format!(
         "analysis of {} after discarding the first {:.0} % ({} sweeps)",
@@ -367,7 +382,8 @@ fn campaign_file(args: &[String]) {
             .position(|h| *h == name)
             .unwrap_or_else(|| panic!("{}: no column {name}", args[0]))
     };
-    let (c_sweep, cols) = (col("sweep"), [col("w_b"), col("w_ad"), col("adhered_area"), col("vcm")]);
+    let names = ["w_b", "w_ad", "adhered_area", "vcm"];
+    let (c_sweep, cols) = (col("sweep"), names.map(col));
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
     let skip = (discard * rows.len() as f64) as usize;
     let kept = &rows[skip..];
@@ -375,16 +391,7 @@ fn campaign_file(args: &[String]) {
     let every = sweep(&kept[1]) - sweep(&kept[0]);
     let s0 = sweep(&kept[0]) - every;
     let wall: Vec<f64> = kept.iter().map(|r| (sweep(r) - s0) as f64 / rate).collect();
-    let mut series: [Vec<f64>; 4] = Default::default();
-    for r in kept {
-        for (k, &c) in cols.iter().enumerate() {
-            if let Ok(x) = r[c].parse::<f64>() {
-                if x.is_finite() {
-                    series[k].push(x);
-                }
-            }
-        }
-    }
+    let series: [Vec<f64>; 4] = core::array::from_fn(|k| column(&args[0], names[k], kept, cols[k], skip));
     let what = format!(
         "analysis of {} (one row per {every} sweeps) after discarding the first {:.0} % ({} sweeps), time at {rate} sweeps/s",
         args[0],
