@@ -309,6 +309,25 @@ pub fn late_mean_err(rows: &[Observables], late: f64, f: impl Fn(&Observables) -
     b.err.is_finite().then_some((b.mean, b.err))
 }
 
+/// The points for [`weighted_slope`] with every error of exactly 0 raised to
+/// the smallest positive error among them. A late window whose value never
+/// changes (Fig. S1's vesicle once it has detached: A_ad = 0 in every late
+/// frame) has a blocking error of 0, which is exact for that sample but would
+/// give the point an infinite weight; the floor keeps it in the fit at the
+/// precision of the best-measured point instead of dropping it or letting it
+/// pin the line. Points are returned as they are when none has a positive
+/// error (the fit then refuses them).
+pub fn floor_zero_errors(pts: &[(f64, f64, f64)]) -> Vec<(f64, f64, f64)> {
+    let floor = pts
+        .iter()
+        .map(|p| p.2)
+        .filter(|&e| e > 0.0)
+        .fold(f64::INFINITY, f64::min);
+    pts.iter()
+        .map(|&(x, y, e)| (x, y, if e == 0.0 && floor.is_finite() { floor } else { e }))
+        .collect()
+}
+
 /// The weighted least-squares line `y = c + s x` through points `(x, y, σ)`
 /// (weights `1/σ²`): its slope, the slope's standard error, and the
 /// intercept at `x̄_w` as `(x̄_w, ȳ_w)`. The error is `√(1/S_xx)` scaled up
@@ -1230,7 +1249,7 @@ fn fig_s1(c: &Ctx<'_>) -> Vec<Criterion> {
                 .iter()
                 .map(|&a| point(row, a, k).map(|(y, e)| (a, y, e)))
                 .collect();
-            weighted_slope(&pts?)
+            weighted_slope(&floor_zero_errors(&pts?))
         };
         // once per seed; per 0.01 of a: the step between the paper's middle rates
         let fits: Vec<Option<(f64, f64)>> = c.per_seed_with(|_, k| fit(k).map(|f| (0.01 * f.0, 0.01 * f.1)));
@@ -1510,6 +1529,29 @@ mod tests {
             weighted_slope(&[(0.0, 0.0, 0.0), (1.0, 1.0, 1.0), (2.0, 2.0, 1.0)]),
             None
         );
+    }
+
+    #[test]
+    fn a_constant_point_takes_the_smallest_positive_error_and_stays_in_the_fit() {
+        let pts = [
+            (0.0, 300.0, 5.0),
+            (0.005, 250.0, 3.0),
+            (0.01, 20.0, 4.0),
+            (0.012, 0.0, 0.0),
+        ];
+        assert_eq!(weighted_slope(&pts), None);
+        let floored = floor_zero_errors(&pts);
+        assert_eq!(floored[3], (0.012, 0.0, 3.0));
+        assert_eq!(&floored[..3], &pts[..3]);
+        let (s, e, _) = weighted_slope(&floored).unwrap();
+        assert!(s < 0.0 && e > 0.0 && e.is_finite(), "{s} {e}");
+        // the floored point counts: the line differs from the one through the other three
+        let (s3, _, _) = weighted_slope(&pts[..3]).unwrap();
+        assert!((s - s3).abs() > 1.0, "{s} {s3}");
+        // nothing positive to floor to: unchanged, and the fit refuses it
+        let none = [(0.0, 0.0, 0.0), (1.0, 0.0, 0.0), (2.0, 0.0, 0.0)];
+        assert_eq!(floor_zero_errors(&none), none.to_vec());
+        assert_eq!(weighted_slope(&none), None);
     }
 
     fn row(frame: u64, x: f64, y: f64, phi_deg: Option<f64>) -> Observables {
