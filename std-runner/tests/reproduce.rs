@@ -493,11 +493,22 @@ fn shipped_phenotypes_start_the_shear_stage() {
     }
     let b = t.path().join("b");
     let data = t.path().join("data/phenotypes");
-    reproduce(
-        "weakly-spread",
-        &b,
-        &["--stage", "shear", "--from-phenotypes", s(&data)],
-    );
+    // Without TINY's phenotype budget: this call forms none, and its report
+    // must state the budget the shipped records were made with, not the
+    // defaults of its own options.
+    let mut args = vec!["reproduce", "weakly-spread", "-o", s(&b)];
+    let mut tiny = TINY.iter();
+    while let Some(&a) = tiny.next() {
+        if a.starts_with("--phenotype-") {
+            tiny.next();
+        } else {
+            args.push(a);
+        }
+    }
+    args.extend(["--stage", "shear", "--from-phenotypes", s(&data)]);
+    ok(&args);
+    let report = fs::read_to_string(b.join("report.md")).unwrap();
+    assert!(report.contains("no shear, 40 to 200 sweeps,"), "{report}");
     for k in 0..2 {
         let f = format!("phenotypes/seed-{k}.vtu");
         assert_eq!(fs::read(a.join(&f)).unwrap(), fs::read(b.join(&f)).unwrap());

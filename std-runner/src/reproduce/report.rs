@@ -159,6 +159,17 @@ fn cell(s: &str) -> String {
     s.replace('|', "\\|").replace('\n', " ")
 }
 
+/// The values of `items` without repeats, in the order they first occur.
+fn distinct(items: impl Iterator<Item = String>) -> Vec<String> {
+    let mut out: Vec<String> = Vec::new();
+    for x in items {
+        if !out.contains(&x) {
+            out.push(x);
+        }
+    }
+    out
+}
+
 fn fmt_opt(x: Option<f64>, d: usize) -> String {
     x.map_or("—".into(), |v| format!("{v:.d$}"))
 }
@@ -232,19 +243,21 @@ pub fn markdown(plan: &Plan, l: &Loaded, criteria: &[Criterion], t: &Timing, plo
             groups::ADHESION_CUTOFF,
             plan.frame_sweeps
         );
-        let mut exch: Vec<String> = l
-            .phenotypes
-            .iter()
-            .flatten()
-            .map(|p| p.exchange_rate.to_string())
-            .collect();
-        exch.dedup();
+        // What the phenotypes were made with, as their records say: runs
+        // started from shipped phenotypes did not form them with this
+        // call's budget.
+        let made = |f: &dyn Fn(&PhenotypeRecord) -> String| distinct(l.phenotypes.iter().flatten().map(f));
+        let exch = made(&|p| p.exchange_rate.to_string());
+        let budget = made(&|p| format!("{} to {}", p.min_sweeps, p.max_sweeps));
         let _ = writeln!(
             s,
-            "Phenotype stage: from the dipyramid with {}, no shear, {} to {} sweeps, protein exchange rate {} per vertex per sweep (0 = the paper's move set). Criterion: {}.\n",
+            "Phenotype stage: from the dipyramid with {}, no shear, {} sweeps, protein exchange rate {} per vertex per sweep (0 = the paper's move set). Criterion: {}.\n",
             if plan.seeded { g.seeded_description() } else { "random proteins (MODEL.md §2.2)" },
-            plan.phenotype_min_sweeps,
-            plan.phenotype_max_sweeps,
+            if budget.is_empty() {
+                format!("{} to {}", plan.phenotype_min_sweeps, plan.phenotype_max_sweeps)
+            } else {
+                budget.join("; ")
+            },
             if exch.is_empty() { "—".into() } else { exch.join(", ") },
             super::phenotype::phenotype_of(g).map_or(String::new(), |p| p.describe())
         );
