@@ -494,7 +494,9 @@ struct ReproduceArgs {
     #[arg(long, default_value = "seeded", value_name = "HOW")]
     placement: String,
     /// Start the shear stage from the phenotypes in DIR (seed-K.vtu + seed-K.json, e.g.
-    /// data/phenotypes/NAME) instead of forming them.
+    /// data/phenotypes/NAME) instead of forming them. With --stage phenotype: copy the seeds
+    /// DIR has and form only the ones it lacks (more seeds for a shipped set; the shipped
+    /// records must come from the same options).
     #[arg(long, value_name = "DIR")]
     from_phenotypes: Option<PathBuf>,
     /// Leave the seeds whose phenotype did not form out of the shear stage and the analysis.

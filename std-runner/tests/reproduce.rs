@@ -539,6 +539,53 @@ fn shipped_phenotypes_start_the_shear_stage() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("a phenotype of `weakly-spread`, not `pancake`"));
 }
 
+#[test]
+fn a_shipped_set_is_extended_by_the_seeds_it_lacks() {
+    let t = tempfile::tempdir().unwrap();
+    let stage = |dir: &Path, seeds: &'static str, extra: &[&str]| {
+        let mut args = vec!["reproduce", "weakly-spread", "-o", s(dir)];
+        args.extend(TINY.iter().map(|&a| if a == "2" { seeds } else { a }));
+        args.extend(["--stage", "phenotype"]);
+        args.extend_from_slice(extra);
+        run(&args)
+    };
+    // three seeds formed in one call: the reference
+    let all = t.path().join("all");
+    assert!(stage(&all, "3", &[]).status.success());
+    // two of them shipped, then the set extended to three
+    let ship = t.path().join("ship");
+    fs::create_dir_all(&ship).unwrap();
+    for k in 0..2 {
+        for ext in ["vtu", "json"] {
+            let f = format!("seed-{k}.{ext}");
+            fs::copy(all.join("phenotypes").join(&f), ship.join(&f)).unwrap();
+        }
+    }
+    let more = t.path().join("more");
+    let o = stage(&more, "3", &["--from-phenotypes", s(&ship)]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for k in 0..3 {
+        // the shipped seeds copied, not formed again (no run directory)
+        assert_eq!(k < 2, !more.join(format!("phenotypes/seed-{k}")).exists(), "seed {k}");
+        let f = format!("phenotypes/seed-{k}.vtu");
+        assert_eq!(fs::read(all.join(&f)).unwrap(), fs::read(more.join(&f)).unwrap(), "{f}");
+    }
+    // a shipped set made with other options is refused, naming the record
+    let other = t.path().join("other");
+    let mut args = vec!["reproduce", "weakly-spread", "-o", s(&other)];
+    args.extend(TINY.iter().map(|&a| if a == "200" { "400" } else { a }));
+    args.extend(["--stage", "phenotype", "--from-phenotypes", s(&ship)]);
+    let o = run(&args);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("seed-0.json: made with other options"), "{err}");
+    // only a seed with neither file is formed: a lone record is an error
+    fs::remove_file(ship.join("seed-1.vtu")).unwrap();
+    let o = stage(&t.path().join("lone"), "3", &["--from-phenotypes", s(&ship)]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("seed-1.vtu"));
+}
+
 #[cfg(unix)]
 /// Interrupts `args` (SIGINT) once its phenotype run has written 40
 /// frames, runs it again to the end, and checks that `files` then equal
@@ -684,10 +731,6 @@ fn bad_input_names_the_problem() {
             "--exchange = NaN is out of range",
         ),
         (&["reproduce", "polar", "--nshell", "1"], "--nshell = 1 is out of range"),
-        (
-            &["reproduce", "polar", "--stage", "phenotype", "--from-phenotypes", "x"],
-            "cannot be combined with --stage phenotype",
-        ),
     ];
     for (args, want) in cases {
         let mut a = args.to_vec();

@@ -343,11 +343,6 @@ pub fn plan(o: &Options) -> Result<Plan> {
             ));
         }
     }
-    if o.from_phenotypes.is_some() && stage == Stage::Phenotype {
-        return Err(Error::input(
-            "reproduce: --from-phenotypes starts the shear stage from shipped phenotypes; it cannot be combined with --stage phenotype",
-        ));
-    }
     let dir = o
         .dir
         .clone()
@@ -565,6 +560,9 @@ fn phenotype_stage(plan: &Plan) -> Result<Option<Vec<PhenotypeRecord>>> {
 }
 
 /// Copies the phenotypes of `src` (or `src/NAME`) into DIR/phenotypes.
+/// With `--stage phenotype` a seed that `src` lacks altogether (neither
+/// file) is left for the phenotype stage to form, so that a shipped set
+/// can be extended by more seeds without forming the shipped ones again.
 pub(crate) fn import_phenotypes(plan: &Plan, src: &Path) -> Result<()> {
     let base = if src.join("seed-0.json").exists() {
         src.to_path_buf()
@@ -581,6 +579,10 @@ pub(crate) fn import_phenotypes(plan: &Plan, src: &Path) -> Result<()> {
     let dst = plan.dir.join("phenotypes");
     std::fs::create_dir_all(&dst).map_err(|e| Error::io(&dst, "create", &e))?;
     for k in 0..plan.seeds {
+        let absent = |ext: &str| !base.join(format!("seed-{k}.{ext}")).exists();
+        if plan.stage == Stage::Phenotype && absent("json") && absent("vtu") {
+            continue;
+        }
         for ext in ["json", "vtu"] {
             let from = base.join(format!("seed-{k}.{ext}"));
             let to = dst.join(format!("seed-{k}.{ext}"));
@@ -651,7 +653,11 @@ pub fn reproduce(opts: &Options) -> Result<Outcome> {
     if plan.group.has_phenotype() {
         if let Some(src) = &plan.from_phenotypes {
             import_phenotypes(&plan, src)?;
-        } else if plan.stage.phenotype() && phenotype_stage(&plan)?.is_none() {
+        }
+        // With --from-phenotypes only `--stage phenotype` forms (the seeds
+        // the shipped set lacks); `all` starts from the shipped set as it is.
+        let form = plan.stage == Stage::Phenotype || (plan.stage.phenotype() && plan.from_phenotypes.is_none());
+        if form && phenotype_stage(&plan)?.is_none() {
             return Ok(Outcome::Interrupted);
         }
         phenos = if plan.stage == Stage::Analyze {
