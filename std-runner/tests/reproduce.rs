@@ -475,6 +475,18 @@ fn fig_s1_end_to_end() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("no phenotype stage"));
 }
 
+/// Copies seeds 0 .. `n` of the phenotypes in `dir` to `ship`, as a user
+/// ships them (seed-K.vtu and seed-K.json).
+fn ship_seeds(dir: &Path, ship: &Path, n: usize) {
+    fs::create_dir_all(ship).unwrap();
+    for k in 0..n {
+        for ext in ["vtu", "json"] {
+            let f = format!("seed-{k}.{ext}");
+            fs::copy(dir.join("phenotypes").join(&f), ship.join(&f)).unwrap();
+        }
+    }
+}
+
 #[test]
 fn shipped_phenotypes_start_the_shear_stage() {
     let t = tempfile::tempdir().unwrap();
@@ -484,13 +496,7 @@ fn shipped_phenotypes_start_the_shear_stage() {
     assert!(!a.join("shear").exists() && !a.join("verdict.json").exists());
     // ship as data/phenotypes/<group>/seed-K.{vtu,json}
     let ship = t.path().join("data/phenotypes/weakly-spread");
-    fs::create_dir_all(&ship).unwrap();
-    for k in 0..2 {
-        for ext in ["vtu", "json"] {
-            let f = format!("seed-{k}.{ext}");
-            fs::copy(a.join("phenotypes").join(&f), ship.join(&f)).unwrap();
-        }
-    }
+    ship_seeds(&a, &ship, 2);
     let b = t.path().join("b");
     let data = t.path().join("data/phenotypes");
     // Without TINY's phenotype budget: this call forms none, and its report
@@ -554,13 +560,7 @@ fn a_shipped_set_is_extended_by_the_seeds_it_lacks() {
     assert!(stage(&all, "3", &[]).status.success());
     // two of them shipped, then the set extended to three
     let ship = t.path().join("ship");
-    fs::create_dir_all(&ship).unwrap();
-    for k in 0..2 {
-        for ext in ["vtu", "json"] {
-            let f = format!("seed-{k}.{ext}");
-            fs::copy(all.join("phenotypes").join(&f), ship.join(&f)).unwrap();
-        }
-    }
+    ship_seeds(&all, &ship, 2);
     let more = t.path().join("more");
     let o = stage(&more, "3", &["--from-phenotypes", s(&ship)]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
