@@ -317,7 +317,7 @@ pub fn late_mean_err(rows: &[Observables], late: f64, f: impl Fn(&Observables) -
 /// precision of the best-measured point instead of dropping it or letting it
 /// pin the line. Points are returned as they are when none has a positive
 /// error (the fit then refuses them).
-pub fn floor_zero_errors(pts: &[(f64, f64, f64)]) -> Vec<(f64, f64, f64)> {
+fn floor_zero_errors(pts: &[(f64, f64, f64)]) -> Vec<(f64, f64, f64)> {
     let floor = pts
         .iter()
         .map(|p| p.2)
@@ -326,6 +326,12 @@ pub fn floor_zero_errors(pts: &[(f64, f64, f64)]) -> Vec<(f64, f64, f64)> {
     pts.iter()
         .map(|&(x, y, e)| (x, y, if e == 0.0 && floor.is_finite() { floor } else { e }))
         .collect()
+}
+
+/// Fig. S1's trend of the late A_ad against the shear rate: the criterion and
+/// the plot both draw it from here, so that they fit the same points.
+pub fn fig_s1_trend(pts: &[(f64, f64, f64)]) -> Option<(f64, f64, (f64, f64))> {
+    weighted_slope(&floor_zero_errors(pts))
 }
 
 /// The weighted least-squares line `y = c + s x` through points `(x, y, σ)`
@@ -1249,7 +1255,7 @@ fn fig_s1(c: &Ctx<'_>) -> Vec<Criterion> {
                 .iter()
                 .map(|&a| point(row, a, k).map(|(y, e)| (a, y, e)))
                 .collect();
-            weighted_slope(&floor_zero_errors(&pts?))
+            fig_s1_trend(&pts?)
         };
         // once per seed; per 0.01 of a: the step between the paper's middle rates
         let fits: Vec<Option<(f64, f64)>> = c.per_seed_with(|_, k| fit(k).map(|f| (0.01 * f.0, 0.01 * f.1)));

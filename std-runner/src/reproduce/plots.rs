@@ -17,7 +17,7 @@ use std::path::{Path, PathBuf};
 
 use plotters::prelude::*;
 
-use super::analysis::{fig_s1_name, floor_zero_errors, late_mean_err, mean_in, weighted_slope, Loaded, Window};
+use super::analysis::{fig_s1_name, fig_s1_trend, late_mean_err, mean_in, Loaded, Window};
 use super::criteria;
 use super::groups::{Group, FIG_S1_RATES};
 use super::phenotype::PhenotypeSeries;
@@ -377,7 +377,7 @@ fn fig_s1_plots(out: &Path, l: &Loaded) -> Result<Vec<PathBuf>> {
                     )))
                     .map_err(perr(&p))?;
             }
-            if let Some((slope, _, (xm, ym))) = weighted_slope(&floor_zero_errors(v)) {
+            if let Some((slope, _, (xm, ym))) = fig_s1_trend(v) {
                 let (x0, x1) = (FIG_S1_RATES[0], FIG_S1_RATES[FIG_S1_RATES.len() - 1]);
                 let line = [x0, x1].map(|x| (x + dx, ym + slope * (x - xm)));
                 chart
