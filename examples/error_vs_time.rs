@@ -528,8 +528,20 @@ fn speed(args: &[String]) {
     let secs: f64 = args[1].parse().unwrap();
     let repeats: usize = args[2].parse().unwrap();
     let mut cases = Vec::new();
+    // `ISA=portable` times the baseline copy of the trial code (the
+    // default is the widest this CPU has, `Engine::isa`).
+    let isa = std::env::var("ISA").ok().map(|name| {
+        minicell::Isa::ALL
+            .into_iter()
+            .find(|i| i.name() == name)
+            .expect("ISA: portable or x86-64-v3")
+    });
     for c in &args[3..] {
-        let (e, rng, batch) = timing_case(c, secs);
+        let (mut e, rng, batch) = timing_case(c, secs);
+        if let Some(isa) = isa {
+            e.set_isa(isa).unwrap();
+        }
+        eprintln!("{c}: trials on {}", e.isa());
         cases.push((c.clone(), e, rng, batch, Vec::new(), Vec::new()));
     }
     for rep in 0..repeats {

@@ -13,7 +13,7 @@ use minicell::bending::Bending;
 use minicell::binding::Binding;
 use minicell::rand_core::SeedableRng;
 use minicell::rand_xoshiro::Xoshiro256PlusPlus;
-use minicell::{builder, Constraints, Engine, EngineConfig, FlipOrder, MoveParams};
+use minicell::{builder, Constraints, Engine, EngineConfig, FlipOrder, Isa, MoveParams};
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
@@ -55,6 +55,15 @@ fn main() {
         ..EngineConfig::default()
     };
     let mut e = Engine::new(mesh, terms, config).unwrap();
+    // `ISA=portable` runs the baseline copy of the trial code (the default
+    // is the widest this CPU has, `Engine::isa`).
+    if let Ok(name) = std::env::var("ISA") {
+        let isa = Isa::ALL
+            .into_iter()
+            .find(|i| i.name() == name)
+            .expect("ISA: portable or x86-64-v3");
+        e.set_isa(isa).unwrap();
+    }
     if coherent {
         e.renumber_spatially();
     }
@@ -63,10 +72,12 @@ fn main() {
     let dt = t.elapsed().as_secs_f64();
     let s = e.stats();
     println!(
-        "{scene}: {:.4} ms/sweep, vertex acc {:.3}, flip acc {:.3} (invalid {:.3})",
+        "{scene} ({}): {:.4} ms/sweep, vertex acc {:.3}, flip acc {:.3} (invalid {:.3}), energy sum {:e}",
+        e.isa(),
         1e3 * dt / sweeps as f64,
         s.vertex.acceptance(),
         s.flip.acceptance(),
-        s.flip.invalid as f64 / s.flip.attempted as f64
+        s.flip.invalid as f64 / s.flip.attempted as f64,
+        e.energy_sum()
     );
 }

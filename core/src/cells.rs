@@ -124,7 +124,7 @@ impl CellList {
         ((((h ^ (h >> 29)) as usize) << 3) | sub) & self.mask
     }
 
-    #[inline]
+    #[inline(always)]
     fn hash(&self, c: [i64; 3]) -> usize {
         let sub = (c[0] & 1) as usize | ((c[1] & 1) as usize) << 1 | ((c[2] & 1) as usize) << 2;
         let h = ((c[0] >> 1) as u64).wrapping_mul(Self::MUL[0])
@@ -215,7 +215,7 @@ impl CellList {
     /// [`CellList::any_within`] negated, with where `p` is filed on a clear
     /// answer: `None` if some vertex other than `exclude` lies within
     /// distance² `r2` of `p`.
-    #[inline]
+    #[inline(always)]
     pub fn clear_filing(&self, p: &Vec3, r2: f64, exclude: u32) -> Option<Filing> {
         debug_assert!(r2 <= self.radius * self.radius * (1.0 + 1e-12));
         let (block, own) = self.block(p);

@@ -12,7 +12,9 @@
 //!   patch geometry that the core computes once per trial.
 //! * [`Engine`] — constraints (bond window, self-avoidance through an
 //!   unbounded [`cells::CellList`], substrate wall), the move set, Metropolis
-//!   acceptance and the MC sweep.
+//!   acceptance and the MC sweep. Its trial code runs on the widest
+//!   instruction set the CPU has ([`Isa`]: x86-64-v3 where available,
+//!   detected at run time), with the same bits on every one.
 //!
 //! The kernel needs `alloc` (the mesh is sized at run time) but never
 //! allocates inside a trial move. Maths goes through `libm`, randomness
@@ -60,8 +62,8 @@ pub mod term;
 
 pub use engine::{
     CellPlan, CellTally, ChangeLog, Constraints, Displacement, Engine, EngineConfig, EngineError, EngineState,
-    FlipOrder, MoveParams, MoveStats, Outcome, PlanCell, Proposal, Schedule, Stats, VertexOrder, PREFETCH_MIN_VERTICES,
-    REFRESH_SWEEPS,
+    FlipOrder, Isa, IsaUnsupported, MoveParams, MoveStats, Outcome, PlanCell, Proposal, Schedule, Stats, VertexOrder,
+    PREFETCH_MIN_VERTICES, REFRESH_SWEEPS,
 };
 pub use error::{InvariantError, MeshError, ParamError};
 pub use geometry::{TriGeom, VertexGeom};

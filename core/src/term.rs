@@ -391,11 +391,11 @@ macro_rules! forward_reading {
         fn requirements(&self) -> Requirements {
             (**self).requirements()
         }
-        #[inline]
+        #[inline(always)]
         fn vertex_move(&self, mesh: &Mesh, mv: &VertexMove<'_>) -> Delta {
             (**self).vertex_move(mesh, mv)
         }
-        #[inline]
+        #[inline(always)]
         fn bond_flip(&self, mesh: &Mesh, flip: &BondFlip<'_>) -> Delta {
             (**self).bond_flip(mesh, flip)
         }
@@ -457,14 +457,14 @@ impl<T: EnergyTerm> EnergyTerm for Option<T> {
             None => Requirements::NONE,
         }
     }
-    #[inline]
+    #[inline(always)]
     fn vertex_move(&self, mesh: &Mesh, mv: &VertexMove<'_>) -> Delta {
         match self {
             Some(t) => t.vertex_move(mesh, mv),
             None => Delta::ZERO,
         }
     }
-    #[inline]
+    #[inline(always)]
     fn bond_flip(&self, mesh: &Mesh, flip: &BondFlip<'_>) -> Delta {
         match self {
             Some(t) => t.bond_flip(mesh, flip),
@@ -590,11 +590,11 @@ macro_rules! tuple_term {
             fn requirements(&self) -> Requirements {
                 Requirements::NONE $(.max(self.$idx.requirements()))+
             }
-            #[inline]
+            #[inline(always)]
             fn vertex_move(&self, mesh: &Mesh, mv: &VertexMove<'_>) -> Delta {
                 Delta::ZERO $(+ self.$idx.vertex_move(mesh, mv))+
             }
-            #[inline]
+            #[inline(always)]
             fn bond_flip(&self, mesh: &Mesh, flip: &BondFlip<'_>) -> Delta {
                 Delta::ZERO $(+ self.$idx.bond_flip(mesh, flip))+
             }

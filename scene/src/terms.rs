@@ -286,7 +286,7 @@ impl EnergyTerm for Terms {
     // The three prices add the extra terms only when there are any: an
     // absent term costs a branch, not an addition of zero (which the
     // compiler may not drop: x + 0 is not x for x = −0).
-    #[inline]
+    #[inline(always)]
     fn vertex_move(&self, mesh: &Mesh, mv: &VertexMove<'_>) -> Delta {
         let d = self.paper().vertex_move(mesh, mv);
         match &self.extra {
@@ -294,7 +294,7 @@ impl EnergyTerm for Terms {
             None => d,
         }
     }
-    #[inline]
+    #[inline(always)]
     fn bond_flip(&self, mesh: &Mesh, flip: &BondFlip<'_>) -> Delta {
         let d = self.paper().bond_flip(mesh, flip);
         match &self.extra {

@@ -545,6 +545,10 @@ impl ReproduceArgs {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    // A bad MINICELL_ISA is refused before any command touches the disk.
+    if let Err(e) = run::selected_isa() {
+        return exit_with(e);
+    }
     let result: Result<ExitCode, Error> = match cli.command {
         Command::Run {
             scene,

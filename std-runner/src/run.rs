@@ -27,7 +27,7 @@ use std::sync::{Arc, LazyLock};
 use std::time::Instant;
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use minicell::{builder, Constraints, EnergyTerm, Engine, EngineConfig, EngineError, Mesh, Vec3};
+use minicell::{builder, Constraints, EnergyTerm, Engine, EngineConfig, EngineError, Isa, Mesh, Vec3};
 use rand_core::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::Serialize;
@@ -261,6 +261,47 @@ fn undefined_polarity(scene: &Scene, k: usize, why: &str) -> Error {
 /// What is not finite in the engine's state, or `None` if all is. A
 /// parameter near the limit of double precision (κ, c0, E_ad, F ≈ 1e300)
 /// overflows an energy to ±inf and then a difference to NaN.
+/// The environment variable that pins the instruction set of the trial
+/// code ([`Isa`]); unset or `auto`, the widest this CPU has.
+pub const ISA_VAR: &str = "MINICELL_ISA";
+
+/// The instruction set `MINICELL_ISA` asks for (`auto` or unset: the
+/// widest this CPU has). Results are the same bits with any of them.
+pub fn selected_isa() -> Result<Isa> {
+    let Ok(v) = std::env::var(ISA_VAR) else {
+        return Ok(Isa::best());
+    };
+    if v == "auto" {
+        return Ok(Isa::best());
+    }
+    let names = || Isa::ALL.map(Isa::name).join(", ");
+    let isa = Isa::ALL.into_iter().find(|i| i.name() == v).ok_or_else(|| {
+        Error::input(format!(
+            "environment variable {ISA_VAR} = {v:?}: allowed: auto, {}",
+            names()
+        ))
+    })?;
+    if !isa.supported() {
+        return Err(Error::input(format!(
+            "environment variable {ISA_VAR} = {v:?}: this CPU lacks it (allowed here: auto, {})",
+            Isa::ALL
+                .into_iter()
+                .filter(|i| i.supported())
+                .map(Isa::name)
+                .collect::<Vec<_>>()
+                .join(", ")
+        )));
+    }
+    Ok(isa)
+}
+
+fn set_isa<T: EnergyTerm>(engine: &mut Engine<T>) -> Result<()> {
+    let isa = selected_isa()?;
+    engine
+        .set_isa(isa)
+        .map_err(|e| Error::input(format!("environment variable {ISA_VAR}: {e}")))
+}
+
 fn non_finite(engine: &Engine<Terms>) -> Option<String> {
     let mut bad = Vec::new();
     let total = engine.terms().total(engine.mesh()).unwrap_or(0.0);
@@ -344,6 +385,8 @@ pub fn start_in(root: &Path, source: &Path, text: &str, check_invariants: bool) 
         // parameters are checked by the scene parser; this is a safety net
         _ => Error::input(format!("{}: {e}", scene.source)),
     })?;
+    let mut engine = engine;
+    set_isa(&mut engine)?;
     let mut trial = engine.clone();
     enter_stage(&scene, 0, &mut trial)?;
     if let Some(what) = non_finite(&trial) {
@@ -634,8 +677,9 @@ pub fn resume(dir: &Path, opts: &RunOptions) -> Result<RunEnd> {
     } else {
         Terms::default()
     };
-    let engine = Engine::from_state(st.engine.clone(), terms)
+    let mut engine = Engine::from_state(st.engine.clone(), terms)
         .map_err(|e| Error::input(format!("{}: {e}", ck_path.display())))?;
+    set_isa(&mut engine)?;
     std::fs::create_dir_all(o.path("snapshots")).map_err(|e| Error::io(dir, "create snapshots/", &e))?;
     trim(&o.path("observables.csv"), st.observables_len)?;
     trim(&o.path("clusters.csv"), st.clusters_len)?;
@@ -872,6 +916,9 @@ struct Summary<'a> {
     wall_time_s: f64,
     wall_time_total_s: f64,
     sweeps_per_s: f64,
+    /// The instruction set the trials ran with in this call (same bits
+    /// with any, so it is here beside the timings, not in the state).
+    isa: &'static str,
     final_observables: Option<&'a Observables>,
     warnings: &'a [AcceptanceWarning],
 }
@@ -911,6 +958,7 @@ fn write_summary(
         } else {
             0.0
         },
+        isa: selected_isa().map_or("portable", Isa::name),
         final_observables: last,
         warnings,
     };

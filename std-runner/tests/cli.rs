@@ -232,6 +232,55 @@ fn checkerboard_threads_do_not_change_the_outputs() {
     assert!(!f.exists());
 }
 
+/// `MINICELL_ISA` changes the instruction set of the trial code and not a
+/// byte of the outputs (resumed on the other set, too); `summary.json` says
+/// which ran; a bad value is refused in one line before anything is written.
+#[test]
+fn the_instruction_set_changes_no_output() {
+    let t = tempfile::tempdir().unwrap();
+    let sc = write(t.path(), "s.toml", SCENE);
+    let with = |isa: &str, args: &[&str]| {
+        let o = bin().env("MINICELL_ISA", isa).args(args).output().unwrap();
+        assert!(
+            o.status.success(),
+            "{isa} {args:?}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    };
+    let (a, b) = (t.path().join("a"), t.path().join("b"));
+    with("portable", &["run", s(&sc), "-o", s(&a), "-q"]);
+    with("auto", &["run", s(&sc), "-o", s(&b), "-q", "--stop-after", "21"]);
+    let summary = fs::read_to_string(b.join("summary.json")).unwrap();
+    let best = minicell::Isa::best().name();
+    assert!(summary.contains(&format!("\"isa\": \"{best}\"")), "{summary}");
+    with("portable", &["resume", s(&b), "-q"]);
+    assert!(fs::read_to_string(a.join("summary.json"))
+        .unwrap()
+        .contains("\"isa\": \"portable\""));
+    assert_same_outputs(&a, &b);
+    if minicell::Isa::X86_64V3.supported() {
+        let c = t.path().join("c");
+        with("x86-64-v3", &["run", s(&sc), "-o", s(&c), "-q"]);
+        assert_same_outputs(&a, &c);
+    }
+    let d = t.path().join("d");
+    for bad in ["avx9", "X86-64-V3", ""] {
+        let o = bin()
+            .env("MINICELL_ISA", bad)
+            .args(["run", s(&sc), "-o", s(&d), "-q"])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{bad:?}: {err}");
+        assert!(
+            err.contains("MINICELL_ISA") && err.contains(&format!("{bad:?}")) && err.contains("portable"),
+            "{err}"
+        );
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+        assert!(!d.exists());
+    }
+}
+
 #[cfg(unix)]
 #[test]
 fn ctrl_c_writes_a_checkpoint_and_exits_cleanly() {

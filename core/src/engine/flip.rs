@@ -135,6 +135,7 @@ impl<T: EnergyTerm> Engine<T> {
     /// sums with the shares of the two old triangles swapped for those of
     /// the new ones it belongs to (the same incremental update as a vertex
     /// move's neighbours, exact again at the next [`Engine::refresh_caches`]).
+    #[inline(always)]
     fn flip_patch(mesh: &Mesh, ft: &FlipTrial, sc: &mut Scratch) {
         sc.patch_len = 0;
         let (g1, g2) = (&mesh.tri_geom[ft.t1 as usize], &mesh.tri_geom[ft.t2 as usize]);
@@ -220,18 +221,37 @@ impl<T: EnergyTerm> Engine<T> {
     /// As one function, every trial paid the prologue and epilogue that the
     /// inlined pricing and commit need (six saved registers, a 470-byte
     /// frame): −1.7 % instructions per sweep (polar, N = 1447).
+    ///
+    /// Runs on the engine's instruction set ([`Engine::isa`]).
     #[inline(always)]
     pub fn try_flip<R: Rng + ?Sized>(&mut self, b: usize, rng: &mut R) -> Outcome {
+        if self.isa == Isa::Portable {
+            self.try_flip_as::<R, false>(b, rng)
+        } else {
+            self.try_flip_as::<R, true>(b, rng)
+        }
+    }
+
+    /// [`Engine::try_flip`] with the rest of the trial on the portable
+    /// (`V3 = false`) or the wider instruction set.
+    #[inline(always)]
+    pub(super) fn try_flip_as<R: Rng + ?Sized, const V3: bool>(&mut self, b: usize, rng: &mut R) -> Outcome {
         if !Self::flip_bond_in_window(&self.mesh, &self.config.constraints, b) {
             self.stats.flip.record(Outcome::Invalid);
             return Outcome::Invalid;
         }
-        self.try_flip_in_window(b, rng)
+        self.flip_in_window::<R, V3>(b, rng)
     }
 
-    /// [`Engine::try_flip`] past the length test.
+    /// [`Engine::try_flip`] past the length test, portable.
     #[inline(never)]
-    fn try_flip_in_window<R: Rng + ?Sized>(&mut self, b: usize, rng: &mut R) -> Outcome {
+    pub(super) fn try_flip_in_window<R: Rng + ?Sized>(&mut self, b: usize, rng: &mut R) -> Outcome {
+        self.try_flip_in_window_body(b, rng)
+    }
+
+    /// The body of every copy of [`Self::try_flip_in_window`].
+    #[inline(always)]
+    pub(super) fn try_flip_in_window_body<R: Rng + ?Sized>(&mut self, b: usize, rng: &mut R) -> Outcome {
         let mut capped = false;
         let o = match self.flip_price_here(b, &mut capped) {
             Err((o, _)) => o,

@@ -34,6 +34,7 @@ mod config;
 mod exchange;
 mod flip;
 mod invariants;
+mod isa;
 mod stats;
 mod vertex;
 
@@ -52,6 +53,7 @@ use crate::term::{
 pub use checkerboard::{CellPlan, CellTally, ChangeLog, PlanCell};
 pub use config::{Constraints, Displacement, EngineConfig, FlipOrder, MoveParams, Schedule, VertexOrder};
 use flip::FlipTrial;
+pub use isa::{Isa, IsaUnsupported};
 pub use stats::{MoveStats, Outcome, Proposal, Stats};
 
 /// Serialisable state of an engine (everything except the terms and the RNG).
@@ -227,6 +229,11 @@ pub struct Engine<T> {
     /// Whether a sequential sweep sends cache hints ahead of its vertex
     /// trials ([`Engine::set_cache_hints`]); never part of the state.
     cache_hints: bool,
+    /// The instruction set the trials run with ([`Engine::set_isa`]):
+    /// [`Isa::X86_64V3`] only where this CPU has it, which is what makes
+    /// calling that copy sound. Never part of the state (both copies give
+    /// the same bits).
+    isa: Isa,
 }
 
 impl<T: EnergyTerm> Engine<T> {
@@ -257,6 +264,7 @@ impl<T: EnergyTerm> Engine<T> {
             unrefreshed_moves: 0,
             plan: CellPlan::new(),
             cache_hints: n >= PREFETCH_MIN_VERTICES,
+            isa: Isa::best(),
         };
         e.check_schedule()?;
         e.check_invariants()?;
@@ -343,6 +351,7 @@ impl<T: EnergyTerm> Engine<T> {
             unrefreshed_moves: self.unrefreshed_moves,
             plan: self.plan,
             cache_hints: self.cache_hints,
+            isa: self.isa,
         }
         .schedule_checked()
     }
@@ -555,11 +564,19 @@ impl<T: EnergyTerm> Engine<T> {
     /// One MC sweep (MODEL.md §4.4, or §4.5 under
     /// [`Schedule::Checkerboard`]). Ends by re-syncing the terms'
     /// incremental state ([`EnergyTerm::sync`]).
+    ///
+    /// Runs on the engine's instruction set ([`Engine::isa`]).
     pub fn sweep<R: Rng + ?Sized>(&mut self, rng: &mut R) {
         if self.config.moves.schedule == Schedule::Checkerboard {
             self.sweep_cells(rng);
             return;
         }
+        self.sweep_serial_on_isa(rng);
+    }
+
+    /// The body of every copy of a sweep of the serial schedule.
+    #[inline(always)]
+    fn sweep_serial<R: Rng + ?Sized, const V3: bool>(&mut self, rng: &mut R) {
         let n = self.mesh.n_vertices();
         let nb = self.mesh.n_bonds();
         let hint = self.cache_hints && self.config.moves.vertex_order == VertexOrder::Sequential;
@@ -574,10 +591,10 @@ impl<T: EnergyTerm> Engine<T> {
                 if hint {
                     self.prefetch_ahead(t);
                 }
-                self.vertex_trial_at(t, n, rng);
+                self.vertex_trial_at::<R, V3>(t, n, rng);
                 let upto = (t + 1) * per / n;
                 while done < upto {
-                    self.try_flip(b, rng);
+                    self.try_flip_as::<R, V3>(b, rng);
                     b = if b + 1 == nb { 0 } else { b + 1 };
                     done += 1;
                 }
@@ -587,14 +604,14 @@ impl<T: EnergyTerm> Engine<T> {
                 if hint {
                     self.prefetch_ahead(t);
                 }
-                self.vertex_trial_at(t, n, rng);
+                self.vertex_trial_at::<R, V3>(t, n, rng);
             }
         }
         match self.config.moves.flip_order {
             FlipOrder::Random => {
                 for _ in 0..self.flips_per_sweep() {
                     let b = uniform_index(rng, nb);
-                    self.try_flip(b, rng);
+                    self.try_flip_as::<R, V3>(b, rng);
                 }
             }
             FlipOrder::Sequential => {
@@ -603,7 +620,7 @@ impl<T: EnergyTerm> Engine<T> {
                 let per = self.flips_per_sweep() as u64;
                 let mut b = (self.sweeps.wrapping_mul(per) % nb as u64) as usize;
                 for _ in 0..per {
-                    self.try_flip(b, rng);
+                    self.try_flip_as::<R, V3>(b, rng);
                     b = if b + 1 == nb { 0 } else { b + 1 };
                 }
             }
@@ -655,13 +672,13 @@ impl<T: EnergyTerm> Engine<T> {
 
     /// The `t`-th of the sweep's `n` vertex trials.
     #[inline(always)]
-    fn vertex_trial_at<R: Rng + ?Sized>(&mut self, t: usize, n: usize, rng: &mut R) {
+    fn vertex_trial_at<R: Rng + ?Sized, const V3: bool>(&mut self, t: usize, n: usize, rng: &mut R) {
         let i = match self.config.moves.vertex_order {
             VertexOrder::Sequential => t,
             VertexOrder::Random => uniform_index(rng, n),
         };
         let d = self.propose_displacement(rng);
-        self.try_vertex_move(i, d, rng);
+        self.vertex_trial::<R, V3>(i, d, rng);
     }
 
     /// Renumbers vertices along a Hilbert curve through the vesicle's
@@ -721,7 +738,7 @@ impl<T: EnergyTerm> Engine<T> {
     /// onto the sphere), which needs one square root and no sine or cosine:
     /// the `sincos` of the angle it replaced cost ~90 instructions per
     /// vertex trial, 2 – 3 % of a sweep (docs/PERFORMANCE.md §1.9).
-    #[inline]
+    #[inline(always)]
     pub fn propose_displacement<R: Rng + ?Sized>(&self, rng: &mut R) -> Vec3 {
         let s = self.config.moves.step_size;
         let u1 = uniform(rng);

@@ -7,7 +7,7 @@ impl<T: EnergyTerm> Engine<T> {
     /// The local hard constraints for moving vertex `i` to `new`: bond
     /// window and wall (MODEL.md §3.1, §3.3). The neighbour positions it
     /// loads are kept in `nbpos` (ring order) for the trial triangles.
-    #[inline]
+    #[inline(always)]
     fn vertex_move_local_valid(
         mesh: &Mesh,
         c: &Constraints,
@@ -56,7 +56,7 @@ impl<T: EnergyTerm> Engine<T> {
 
     /// Self-avoidance (MODEL.md §3.2) of vertex `i` at `new`: where `new`
     /// is filed if it avoids every other vertex.
-    #[inline]
+    #[inline(always)]
     fn vertex_move_avoids(cells: &CellList, c: &Constraints, i: usize, new: &Vec3) -> Option<Filing> {
         let r = c.min_distance;
         cells.clear_filing(new, r * r, i as u32)
@@ -71,7 +71,7 @@ impl<T: EnergyTerm> Engine<T> {
     /// positions in that rotation passes [`TriGeom::new`] exactly the
     /// arguments a from-scratch evaluation passes, without reloading the
     /// triangle's corner list.
-    #[inline]
+    #[inline(always)]
     fn vertex_move_triangles(mesh: &Mesh, i: usize, new: &Vec3, sc: &mut Scratch) -> bool {
         let ring = &mesh.rings[i];
         let d = ring.len();
@@ -124,7 +124,14 @@ impl<T: EnergyTerm> Engine<T> {
     /// by round-off, which [`Engine::refresh_caches`] removes every
     /// [`REFRESH_SWEEPS`] sweeps.
     #[inline]
-    fn vertex_move_patch(mesh: &Mesh, i: usize, sc: &mut Scratch, upto_ring: bool) {
+    pub(super) fn vertex_move_patch(mesh: &Mesh, i: usize, sc: &mut Scratch, upto_ring: bool) {
+        Self::vertex_move_patch_body(mesh, i, sc, upto_ring);
+    }
+
+    /// The body of [`Self::vertex_move_patch`], inlined into it and into
+    /// its copy for wider instruction sets ([`Isa`]).
+    #[inline(always)]
+    pub(super) fn vertex_move_patch_body(mesh: &Mesh, i: usize, sc: &mut Scratch, upto_ring: bool) {
         let ring_i = &mesh.rings[i];
         let d = ring_i.len();
         if sc.patch_len == 0 {
@@ -184,7 +191,7 @@ impl<T: EnergyTerm> Engine<T> {
     /// triangles through `memcpy` (+7 % instructions per vertex trial).
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    fn vertex_price(
+    fn vertex_price<const V3: bool>(
         mesh: &Mesh,
         cells: &CellList,
         c: &Constraints,
@@ -207,7 +214,7 @@ impl<T: EnergyTerm> Engine<T> {
             return Err((Outcome::Invalid, Delta::ZERO));
         }
         if level >= GeometryLevel::MovedVertex {
-            Self::vertex_move_patch(mesh, i, sc, level == GeometryLevel::Patch);
+            Self::move_patch::<V3>(mesh, i, sc, level == GeometryLevel::Patch);
         }
         let mv = VertexMove {
             vertex: i,
@@ -227,10 +234,10 @@ impl<T: EnergyTerm> Engine<T> {
     /// completes the patch, lets the terms commit, updates mesh, caches,
     /// cell list and energy sums.
     #[inline]
-    fn vertex_apply(&mut self, i: usize, new: Vec3, delta: Delta, noise: f64, filing: Filing) {
+    fn vertex_apply<const V3: bool>(&mut self, i: usize, new: Vec3, delta: Delta, noise: f64, filing: Filing) {
         let sc = &mut self.scratch;
         if sc.patch_len <= 1 {
-            Self::vertex_move_patch(&self.mesh, i, sc, true);
+            Self::move_patch::<V3>(&self.mesh, i, sc, true);
         }
         let mv = VertexMove {
             vertex: i,
@@ -260,23 +267,45 @@ impl<T: EnergyTerm> Engine<T> {
 
     /// One vertex-move trial of vertex `i` by displacement `d`, with the
     /// Metropolis decision drawn from `rng` (at most one uniform).
+    ///
+    /// Runs on the engine's instruction set ([`Engine::isa`]).
     pub fn try_vertex_move<R: Rng + ?Sized>(&mut self, i: usize, d: Vec3, rng: &mut R) -> Outcome {
-        let o = self.vertex_decide(i, &d, rng);
+        if self.isa == Isa::Portable {
+            self.vertex_trial::<R, false>(i, d, rng)
+        } else {
+            self.vertex_trial::<R, true>(i, d, rng)
+        }
+    }
+
+    /// [`Engine::try_vertex_move`] on the portable instruction set: one
+    /// function, as before the wider copy existed (inlining it into the
+    /// sweep measured +7.9 % instructions per sweep).
+    #[inline(never)]
+    pub(super) fn try_vertex_move_portable<R: Rng + ?Sized>(&mut self, i: usize, d: Vec3, rng: &mut R) -> Outcome {
+        self.try_vertex_move_body::<R, false>(i, d, rng)
+    }
+
+    /// The body of every copy of [`Engine::try_vertex_move`].
+    #[inline(always)]
+    pub(super) fn try_vertex_move_body<R: Rng + ?Sized, const V3: bool>(
+        &mut self,
+        i: usize,
+        d: Vec3,
+        rng: &mut R,
+    ) -> Outcome {
+        let o = self.vertex_decide::<R, V3>(i, &d, rng);
         self.stats.vertex.record(o);
         o
     }
 
-    // Called from `try_vertex_move` alone (a checkerboard cube calls that
-    // too): forcing it inline into a second caller measured +7.9 %
-    // instructions per sweep of the serial schedule.
-    #[inline]
-    fn vertex_decide<R: Rng + ?Sized>(&mut self, i: usize, d: &Vec3, rng: &mut R) -> Outcome {
+    #[inline(always)]
+    fn vertex_decide<R: Rng + ?Sized, const V3: bool>(&mut self, i: usize, d: &Vec3, rng: &mut R) -> Outcome {
         let new = self.mesh.pos[i] + d;
         // Drawn before any test, so that the stream does not depend on
         // whether the move is valid.
         let noise = if self.req.noise { uniform(rng) } else { NO_NOISE };
         let c = &self.config.constraints;
-        let priced = Self::vertex_price(
+        let priced = Self::vertex_price::<V3>(
             &self.mesh,
             &self.cells,
             c,
@@ -298,7 +327,7 @@ impl<T: EnergyTerm> Engine<T> {
         let Some(filing) = Self::vertex_move_avoids(&self.cells, c, i, &new) else {
             return Outcome::Invalid;
         };
-        self.vertex_apply(i, new, delta, noise, filing);
+        self.vertex_apply::<V3>(i, new, delta, noise, filing);
         Outcome::Accepted
     }
 
@@ -309,7 +338,7 @@ impl<T: EnergyTerm> Engine<T> {
     /// terms and added to the energy sums; counters are untouched.
     pub fn apply_vertex_move(&mut self, i: usize, d: Vec3) -> bool {
         let new = self.mesh.pos[i] + d;
-        let priced = Self::vertex_price(
+        let priced = Self::vertex_price::<false>(
             &self.mesh,
             &self.cells,
             &self.config.constraints,
@@ -324,7 +353,7 @@ impl<T: EnergyTerm> Engine<T> {
         match priced {
             Ok(delta) => {
                 let filing = self.cells.filing(&new);
-                self.vertex_apply(i, new, delta, NO_NOISE, filing);
+                self.vertex_apply::<false>(i, new, delta, NO_NOISE, filing);
                 true
             }
             Err(_) => false,
@@ -344,7 +373,7 @@ impl<T: EnergyTerm> Engine<T> {
     /// price.
     pub fn evaluate_vertex_move_with_noise(&self, i: usize, d: Vec3, noise: f64) -> Proposal {
         let mut sc = Scratch::new();
-        let priced = Self::vertex_price(
+        let priced = Self::vertex_price::<false>(
             &self.mesh,
             &self.cells,
             &self.config.constraints,
