@@ -38,7 +38,9 @@
 //!   between the vertex trials); `termcost`: ns per vertex-move / flip evaluation of the
 //!   same proposals on one mesh with different term sets; `trials`: a fixed
 //!   number of trials, for callgrind; `analyse`: redo the `stat` analysis on
-//!   a written series after dropping a leading fraction; `campaign`: the
+//!   a written series after dropping a leading fraction; `hints` and `isa`:
+//!   pairs of batches on one engine with the cache hints off and on, or on
+//!   the portable and the x86-64-v3 copy of the trial code; `campaign`: the
 //!   same on a long run's `observables.csv` (one row per frame). See
 //!   `docs/PERFORMANCE.md` for the exact commands and results.
 //! * `schedules`: the reference and the coherent schedule compared on the
@@ -618,6 +620,27 @@ fn timing_case(case: &str, secs: f64) -> (Engine<Terms>, Xoshiro256PlusPlus, u64
 /// the host's drift; the CSV gives per case the minimum of each and the
 /// median and range of the pairs' ratios off/on.
 fn hints(args: &[String]) {
+    paired(args, ["hints off", "hints on "], |e, on| e.set_cache_hints(on));
+}
+
+/// `isa OUT.csv SECONDS REPEATS CASE...`: as `hints`, the two halves of a
+/// pair on the portable and the x86-64-v3 copy of the trial code
+/// ([`Engine::set_isa`]; the same bits on either, so again one trajectory).
+fn isa(args: &[String]) {
+    assert!(minicell::Isa::X86_64V3.supported(), "this CPU lacks x86-64-v3");
+    paired(args, ["portable ", "x86-64-v3"], |e, on| {
+        e.set_isa(if on {
+            minicell::Isa::X86_64V3
+        } else {
+            minicell::Isa::Portable
+        })
+        .unwrap()
+    });
+}
+
+/// The paired timing of `hints` and `isa`: `set(engine, on)` switches
+/// between the two settings, `labels` name them (off, on) in the log.
+fn paired(args: &[String], labels: [&str; 2], set: impl Fn(&mut Engine<Terms>, bool)) {
     let out = &args[0];
     let secs: f64 = args[1].parse().unwrap();
     let repeats: usize = args[2].parse().unwrap();
@@ -628,14 +651,14 @@ fn hints(args: &[String]) {
         for rep in 0..repeats {
             for k in 0..2 {
                 let on = (k + rep) % 2 == 1;
-                e.set_cache_hints(on);
+                set(&mut e, on);
                 let c0 = thread_cpu_ns();
                 e.run(batch, &mut rng);
                 let ms = (thread_cpu_ns() - c0) as f64 * 1e-6 / batch as f64;
                 times[on as usize].push(ms);
                 eprintln!(
-                    "rep {rep} {c} hints {}: cpu {ms:.4} ms/sweep ({batch} sweeps)",
-                    if on { "on " } else { "off" }
+                    "rep {rep} {c} {}: cpu {ms:.4} ms/sweep ({batch} sweeps)",
+                    labels[on as usize]
                 );
             }
         }
@@ -909,9 +932,10 @@ fn main() {
         Some("campaign") if args.len() == 7 => campaign_file(&args[1..]),
         Some("speed") if args.len() >= 5 => speed(&args[1..]),
         Some("hints") if args.len() >= 5 => hints(&args[1..]),
+        Some("isa") if args.len() >= 5 => isa(&args[1..]),
         Some("schedules") if args.len() == 8 || args.len() == 9 => schedules(&args[1..]),
         _ => {
-            eprintln!("usage: error_vs_time stat SCENE EQUIL SWEEPS EVERY OUTDIR [NSHELL] | disc OUTDIR | drift SCENE NSHELL SWEEPS OUTDIR | speed OUT.csv SECONDS REPEATS SCENE[:NSHELL[:RELAX[:SCHEDULE]]]... | hints OUT.csv SECONDS REPEATS SCENE[:NSHELL[:RELAX[:SCHEDULE]]]... | termcost OUT.csv REPEATS | analyse SERIES.csv SCENE DISCARD OUTDIR N | campaign OBS.csv DISCARD OUTDIR LABEL SWEEPS_PER_S N | trials SCENE RELAX NV NF [NSHELL] | schedules OUT.csv SCENE NSHELL EQUIL SWEEPS EVERY SEEDS [coherent|interleaved|checkerboard]");
+            eprintln!("usage: error_vs_time stat SCENE EQUIL SWEEPS EVERY OUTDIR [NSHELL] | disc OUTDIR | drift SCENE NSHELL SWEEPS OUTDIR | speed OUT.csv SECONDS REPEATS SCENE[:NSHELL[:RELAX[:SCHEDULE]]]... | hints OUT.csv SECONDS REPEATS SCENE[:NSHELL[:RELAX[:SCHEDULE]]]... | isa OUT.csv SECONDS REPEATS SCENE[:NSHELL[:RELAX[:SCHEDULE]]]... | termcost OUT.csv REPEATS | analyse SERIES.csv SCENE DISCARD OUTDIR N | campaign OBS.csv DISCARD OUTDIR LABEL SWEEPS_PER_S N | trials SCENE RELAX NV NF [NSHELL] | schedules OUT.csv SCENE NSHELL EQUIL SWEEPS EVERY SEEDS [coherent|interleaved|checkerboard]");
             std::process::exit(2);
         }
     }
