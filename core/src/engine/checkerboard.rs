@@ -434,7 +434,7 @@ impl<T: EnergyTerm> Engine<T> {
         let count = |per_vertex: f64| libm::round(per_vertex * n as f64) as usize;
         for _ in 0..count(self.config.moves.flips_per_vertex) {
             let b = self.bond_from_cell(members, &mut rng);
-            let o = self.try_flip_in_cell(b, plan, c, &mut rng);
+            let o = self.flip_in_cell_on_isa(b, plan, c, &mut rng);
             if o == Outcome::Accepted {
                 if let Some(l) = log.as_deref_mut() {
                     let ft = &self.flip;
@@ -492,7 +492,28 @@ impl<T: EnergyTerm> Engine<T> {
     /// endpoints and their degrees after the flip, and their ratio enters
     /// the acceptance (Metropolis–Hastings). A flip whose new bond has no
     /// endpoint in the cube could not be undone from it and is refused.
-    fn try_flip_in_cell(&mut self, b: usize, plan: &CellPlan, c: usize, rng: &mut Xoshiro256PlusPlus) -> Outcome {
+    ///
+    /// The portable copy; [`Self::flip_in_cell_on_isa`] picks the copy.
+    #[inline]
+    pub(super) fn try_flip_in_cell(
+        &mut self,
+        b: usize,
+        plan: &CellPlan,
+        c: usize,
+        rng: &mut Xoshiro256PlusPlus,
+    ) -> Outcome {
+        self.try_flip_in_cell_body(b, plan, c, rng)
+    }
+
+    /// The body of every copy of [`Self::try_flip_in_cell`].
+    #[inline(always)]
+    pub(super) fn try_flip_in_cell_body(
+        &mut self,
+        b: usize,
+        plan: &CellPlan,
+        c: usize,
+        rng: &mut Xoshiro256PlusPlus,
+    ) -> Outcome {
         let mut capped = false;
         let o = match self.flip_price_here(b, &mut capped) {
             Err((o, _)) => o,

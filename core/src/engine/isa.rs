@@ -1,7 +1,8 @@
 //! The instruction set the trials run with, chosen at run time.
 //!
 //! The code of a trial (the serial sweep's loop, a vertex-move trial and
-//! its patch geometry, a flip trial past its length test) exists twice in
+//! its patch geometry, a flip trial past its length test, a checkerboard
+//! cube's flip trial) exists twice in
 //! an x86-64 build: once for the target's baseline (SSE2, which every
 //! x86-64 CPU has), once for the x86-64-v3 level (AVX2, FMA, BMI1/2, LZCNT,
 //! MOVBE, F16C and the v2 extensions), which CPUs since 2013 – 2015 have.
@@ -25,7 +26,7 @@
 //! **Why `unsafe`, and only here:** calling a function compiled for
 //! features the CPU lacks is undefined behaviour, so Rust makes every call
 //! into a `#[target_feature]` function from baseline code `unsafe`. The
-//! whole of the workspace's `unsafe` is the handful of such calls below.
+//! whole of the workspace's `unsafe` is the five such calls below.
 //! Each is reached only when the engine's `isa` is [`Isa::X86_64V3`], and
 //! that value is only ever stored after the detection said yes
 //! ([`Isa::best`], [`Engine::set_isa`]).
@@ -187,6 +188,23 @@ impl<T: EnergyTerm> Engine<T> {
         self.try_flip_in_window(b, rng)
     }
 
+    /// A checkerboard cube's flip trial on the engine's instruction set.
+    #[inline(always)]
+    pub(super) fn flip_in_cell_on_isa(
+        &mut self,
+        b: usize,
+        plan: &CellPlan,
+        c: usize,
+        rng: &mut rand_xoshiro::Xoshiro256PlusPlus,
+    ) -> Outcome {
+        #[cfg(target_arch = "x86_64")]
+        if self.isa == Isa::X86_64V3 {
+            // SAFETY: `isa` is X86_64V3 only after the detection said yes.
+            return unsafe { self.try_flip_in_cell_v3(b, plan, c, rng) };
+        }
+        self.try_flip_in_cell(b, plan, c, rng)
+    }
+
     /// # Safety
     /// The CPU must have the x86-64-v3 features ([`Isa::supported`]).
     #[cfg(target_arch = "x86_64")]
@@ -217,5 +235,19 @@ impl<T: EnergyTerm> Engine<T> {
     #[target_feature(enable = "avx,avx2,bmi1,bmi2,f16c,fma,lzcnt,movbe,popcnt,sse3,ssse3,sse4.1,sse4.2")]
     unsafe fn try_flip_in_window_v3<R: Rng + ?Sized>(&mut self, b: usize, rng: &mut R) -> Outcome {
         self.try_flip_in_window_body(b, rng)
+    }
+
+    /// # Safety
+    /// As [`Self::sweep_serial_v3`].
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx,avx2,bmi1,bmi2,f16c,fma,lzcnt,movbe,popcnt,sse3,ssse3,sse4.1,sse4.2")]
+    unsafe fn try_flip_in_cell_v3(
+        &mut self,
+        b: usize,
+        plan: &CellPlan,
+        c: usize,
+        rng: &mut rand_xoshiro::Xoshiro256PlusPlus,
+    ) -> Outcome {
+        self.try_flip_in_cell_body(b, plan, c, rng)
     }
 }
