@@ -11,7 +11,7 @@ use minicell::binding::Binding;
 use minicell::rand_core::SeedableRng;
 use minicell::rand_xoshiro::Xoshiro256PlusPlus;
 use minicell::shear::Shear;
-use minicell::{builder, vec3, EnergyTerm, Engine};
+use minicell::{builder, vec3, EnergyTerm, Engine, Isa};
 
 type Terms = (
     Option<Bending>,
@@ -101,6 +101,20 @@ fn scenes(c: &mut Criterion) {
     g.finish();
 }
 
+/// The polar scene's sweep on each copy of the trial code this CPU has
+/// (`Engine::set_isa`; the same bits on each, docs/PERFORMANCE.md §1.18).
+fn instruction_sets(c: &mut Criterion) {
+    let mut g = c.benchmark_group("sweep_n1447_isa");
+    g.sample_size(20);
+    for isa in Isa::ALL.into_iter().filter(|i| i.supported()) {
+        let (mut e, mut rng) = engine(17, 50, terms(17, [true, true, true, true, false], 0.0), RELAX);
+        e.set_isa(isa).unwrap();
+        g.throughput(Throughput::Elements(1));
+        g.bench_function(BenchmarkId::new("polar", isa.name()), |b| b.iter(|| e.sweep(&mut rng)));
+    }
+    g.finish();
+}
+
 fn scaling(c: &mut Criterion) {
     let mut g = c.benchmark_group("sweep_scaling_bending");
     g.sample_size(10);
@@ -117,7 +131,7 @@ fn scaling(c: &mut Criterion) {
 #[allow(missing_docs)]
 mod groups {
     use super::*;
-    criterion_group!(benches, trials, scenes, scaling);
+    criterion_group!(benches, trials, scenes, instruction_sets, scaling);
 }
 use groups::benches;
 criterion_main!(benches);
