@@ -115,6 +115,15 @@ pub fn check_text(path: &Path, text: &str) -> Result<String> {
             }
         );
     }
+    let isa = crate::run::selected_isa().unwrap_or_else(|_| minicell::Isa::best());
+    let _ = writeln!(
+        w,
+        "trial code: {isa} ({}; the results are the same bits on any)",
+        match std::env::var(crate::run::ISA_VAR) {
+            Ok(v) if v != "auto" => format!("{} = {v}", crate::run::ISA_VAR),
+            _ => format!("the widest this CPU has; {} pins one", crate::run::ISA_VAR),
+        }
+    );
     let _ = writeln!(
         w,
         "output: a frame every {} sweeps ({} τ), a snapshot every {} frame(s); {} sweeps in all ({} τ)",

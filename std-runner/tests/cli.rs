@@ -263,6 +263,14 @@ fn the_instruction_set_changes_no_output() {
         with("x86-64-v3", &["run", s(&sc), "-o", s(&c), "-q"]);
         assert_same_outputs(&a, &c);
     }
+    // `check` says which copy a run would use
+    let o = bin()
+        .env("MINICELL_ISA", "portable")
+        .args(["check", s(&sc)])
+        .output()
+        .unwrap();
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.contains("trial code: portable (MINICELL_ISA = portable"), "{out}");
     let d = t.path().join("d");
     for bad in ["avx9", "X86-64-V3", ""] {
         let o = bin()
