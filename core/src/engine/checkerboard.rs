@@ -493,21 +493,10 @@ impl<T: EnergyTerm> Engine<T> {
     /// the acceptance (Metropolis–Hastings). A flip whose new bond has no
     /// endpoint in the cube could not be undone from it and is refused.
     ///
-    /// The portable copy; [`Self::flip_in_cell_on_isa`] picks the copy.
-    #[inline]
-    pub(super) fn try_flip_in_cell(
-        &mut self,
-        b: usize,
-        plan: &CellPlan,
-        c: usize,
-        rng: &mut Xoshiro256PlusPlus,
-    ) -> Outcome {
-        self.try_flip_in_cell_body(b, plan, c, rng)
-    }
-
-    /// The body of every copy of [`Self::try_flip_in_cell`].
+    /// Inlined into both copies of the cube's trials
+    /// ([`Self::flip_in_cell_on_isa`]); it has one call site in each.
     #[inline(always)]
-    pub(super) fn try_flip_in_cell_body(
+    pub(super) fn try_flip_in_cell(
         &mut self,
         b: usize,
         plan: &CellPlan,

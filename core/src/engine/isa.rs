@@ -248,6 +248,6 @@ impl<T: EnergyTerm> Engine<T> {
         c: usize,
         rng: &mut rand_xoshiro::Xoshiro256PlusPlus,
     ) -> Outcome {
-        self.try_flip_in_cell_body(b, plan, c, rng)
+        self.try_flip_in_cell(b, plan, c, rng)
     }
 }
