@@ -532,12 +532,9 @@ fn speed(args: &[String]) {
     let mut cases = Vec::new();
     // `ISA=portable` times the baseline copy of the trial code (the
     // default is the widest this CPU has, `Engine::isa`).
-    let isa = std::env::var("ISA").ok().map(|name| {
-        minicell::Isa::ALL
-            .into_iter()
-            .find(|i| i.name() == name)
-            .expect("ISA: portable or x86-64-v3")
-    });
+    let isa = std::env::var("ISA")
+        .ok()
+        .map(|name| minicell::Isa::from_name(&name).expect("ISA: portable or x86-64-v3"));
     for c in &args[3..] {
         let (mut e, rng, batch) = timing_case(c, secs);
         if let Some(isa) = isa {

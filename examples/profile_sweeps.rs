@@ -58,10 +58,7 @@ fn main() {
     // `ISA=portable` runs the baseline copy of the trial code (the default
     // is the widest this CPU has, `Engine::isa`).
     if let Ok(name) = std::env::var("ISA") {
-        let isa = Isa::ALL
-            .into_iter()
-            .find(|i| i.name() == name)
-            .expect("ISA: portable or x86-64-v3");
+        let isa = Isa::from_name(&name).expect("ISA: portable or x86-64-v3");
         e.set_isa(isa).unwrap();
     }
     if coherent {

@@ -258,9 +258,6 @@ fn undefined_polarity(scene: &Scene, k: usize, why: &str) -> Error {
     ))
 }
 
-/// What is not finite in the engine's state, or `None` if all is. A
-/// parameter near the limit of double precision (κ, c0, E_ad, F ≈ 1e300)
-/// overflows an energy to ±inf and then a difference to NaN.
 /// The environment variable that pins the instruction set of the trial
 /// code ([`Isa`]); unset or `auto`, the widest this CPU has.
 pub const ISA_VAR: &str = "MINICELL_ISA";
@@ -275,7 +272,7 @@ pub fn selected_isa() -> Result<Isa> {
         return Ok(Isa::best());
     }
     let names = || Isa::ALL.map(Isa::name).join(", ");
-    let isa = Isa::ALL.into_iter().find(|i| i.name() == v).ok_or_else(|| {
+    let isa = Isa::from_name(&v).ok_or_else(|| {
         Error::input(format!(
             "environment variable {ISA_VAR} = {v:?}: allowed: auto, {}",
             names()
@@ -302,6 +299,9 @@ fn set_isa<T: EnergyTerm>(engine: &mut Engine<T>) -> Result<()> {
         .map_err(|e| Error::input(format!("environment variable {ISA_VAR}: {e}")))
 }
 
+/// What is not finite in the engine's state, or `None` if all is. A
+/// parameter near the limit of double precision (κ, c0, E_ad, F ≈ 1e300)
+/// overflows an energy to ±inf and then a difference to NaN.
 fn non_finite(engine: &Engine<Terms>) -> Option<String> {
     let mut bad = Vec::new();
     let total = engine.terms().total(engine.mesh()).unwrap_or(0.0);
@@ -371,7 +371,7 @@ pub fn start_in(root: &Path, source: &Path, text: &str, check_invariants: bool) 
         }
     }
     let config = engine_config(&scene, check_invariants);
-    let engine = Engine::new(mesh, Terms::default(), config).map_err(|e| match e {
+    let mut engine = Engine::new(mesh, Terms::default(), config).map_err(|e| match e {
         EngineError::Invariant(_) => {
             let origin = match &scene.mesh {
                 MeshSource::Vtu { path } => format!("{path} (mesh.input of {})", scene.source),
@@ -385,7 +385,6 @@ pub fn start_in(root: &Path, source: &Path, text: &str, check_invariants: bool) 
         // parameters are checked by the scene parser; this is a safety net
         _ => Error::input(format!("{}: {e}", scene.source)),
     })?;
-    let mut engine = engine;
     set_isa(&mut engine)?;
     let mut trial = engine.clone();
     enter_stage(&scene, 0, &mut trial)?;

@@ -66,6 +66,11 @@ impl Isa {
         }
     }
 
+    /// The set of that [`Isa::name`], if any.
+    pub fn from_name(name: &str) -> Option<Isa> {
+        Isa::ALL.into_iter().find(|i| i.name() == name)
+    }
+
     /// Its name, as written in run manifests: `portable` or `x86-64-v3`.
     pub fn name(self) -> &'static str {
         match self {
@@ -102,6 +107,18 @@ cpufeatures::new!(
     cpu_v3, "avx", "avx2", "bmi1", "bmi2", "f16c", "fma", "lzcnt", "movbe", "popcnt", "sse3", "ssse3", "sse4.1",
     "sse4.2"
 );
+
+/// One function of the x86-64-v3 copy: `#[target_feature]` with the
+/// features that `cpu_v3` detects, on x86-64 only. One list for all five
+/// (an attribute takes no constant, so the list lives here).
+macro_rules! v3_copy {
+    ($(#[$m:meta])* unsafe fn $($rest:tt)*) => {
+        $(#[$m])*
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = "avx,avx2,bmi1,bmi2,f16c,fma,lzcnt,movbe,popcnt,sse3,ssse3,sse4.1,sse4.2")]
+        unsafe fn $($rest)*
+    };
+}
 
 fn v3_detected() -> bool {
     #[cfg(target_arch = "x86_64")]
@@ -205,49 +222,49 @@ impl<T: EnergyTerm> Engine<T> {
         self.try_flip_in_cell(b, plan, c, rng)
     }
 
-    /// # Safety
-    /// The CPU must have the x86-64-v3 features ([`Isa::supported`]).
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx,avx2,bmi1,bmi2,f16c,fma,lzcnt,movbe,popcnt,sse3,ssse3,sse4.1,sse4.2")]
-    unsafe fn sweep_serial_v3<R: Rng + ?Sized>(&mut self, rng: &mut R) {
-        self.sweep_serial::<R, true>(rng);
+    v3_copy! {
+        /// # Safety
+        /// The CPU must have the x86-64-v3 features ([`Isa::supported`]).
+        unsafe fn sweep_serial_v3<R: Rng + ?Sized>(&mut self, rng: &mut R) {
+            self.sweep_serial::<R, true>(rng);
+        }
     }
 
-    /// # Safety
-    /// As [`Self::sweep_serial_v3`].
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx,avx2,bmi1,bmi2,f16c,fma,lzcnt,movbe,popcnt,sse3,ssse3,sse4.1,sse4.2")]
-    unsafe fn try_vertex_move_v3<R: Rng + ?Sized>(&mut self, i: usize, d: Vec3, rng: &mut R) -> Outcome {
-        self.try_vertex_move_body::<R, true>(i, d, rng)
+    v3_copy! {
+        /// # Safety
+        /// As [`Self::sweep_serial_v3`].
+        unsafe fn try_vertex_move_v3<R: Rng + ?Sized>(&mut self, i: usize, d: Vec3, rng: &mut R) -> Outcome {
+            self.try_vertex_move_body::<R, true>(i, d, rng)
+        }
     }
 
-    /// # Safety
-    /// As [`Self::sweep_serial_v3`].
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx,avx2,bmi1,bmi2,f16c,fma,lzcnt,movbe,popcnt,sse3,ssse3,sse4.1,sse4.2")]
-    unsafe fn vertex_move_patch_v3(mesh: &Mesh, i: usize, sc: &mut Scratch, upto_ring: bool) {
-        Self::vertex_move_patch_body(mesh, i, sc, upto_ring);
+    v3_copy! {
+        /// # Safety
+        /// As [`Self::sweep_serial_v3`].
+        unsafe fn vertex_move_patch_v3(mesh: &Mesh, i: usize, sc: &mut Scratch, upto_ring: bool) {
+            Self::vertex_move_patch_body(mesh, i, sc, upto_ring);
+        }
     }
 
-    /// # Safety
-    /// As [`Self::sweep_serial_v3`].
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx,avx2,bmi1,bmi2,f16c,fma,lzcnt,movbe,popcnt,sse3,ssse3,sse4.1,sse4.2")]
-    unsafe fn try_flip_in_window_v3<R: Rng + ?Sized>(&mut self, b: usize, rng: &mut R) -> Outcome {
-        self.try_flip_in_window_body(b, rng)
+    v3_copy! {
+        /// # Safety
+        /// As [`Self::sweep_serial_v3`].
+        unsafe fn try_flip_in_window_v3<R: Rng + ?Sized>(&mut self, b: usize, rng: &mut R) -> Outcome {
+            self.try_flip_in_window_body(b, rng)
+        }
     }
 
-    /// # Safety
-    /// As [`Self::sweep_serial_v3`].
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx,avx2,bmi1,bmi2,f16c,fma,lzcnt,movbe,popcnt,sse3,ssse3,sse4.1,sse4.2")]
-    unsafe fn try_flip_in_cell_v3(
-        &mut self,
-        b: usize,
-        plan: &CellPlan,
-        c: usize,
-        rng: &mut rand_xoshiro::Xoshiro256PlusPlus,
-    ) -> Outcome {
-        self.try_flip_in_cell(b, plan, c, rng)
+    v3_copy! {
+        /// # Safety
+        /// As [`Self::sweep_serial_v3`].
+        unsafe fn try_flip_in_cell_v3(
+            &mut self,
+            b: usize,
+            plan: &CellPlan,
+            c: usize,
+            rng: &mut rand_xoshiro::Xoshiro256PlusPlus,
+        ) -> Outcome {
+            self.try_flip_in_cell(b, plan, c, rng)
+        }
     }
 }
